@@ -1,0 +1,34 @@
+//! `hint-filter`: the intent filter as a process.
+
+mod replay;
+mod settings;
+
+use clap::{Parser, Subcommand};
+
+/// HINT's intent filter: turns pushes and directional hints into the goal and
+/// motion the robot should fly.
+#[derive(Parser)]
+#[command(version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Drive the filter from JSON Lines on stdin; one JSON line out per line in.
+    ///
+    /// Input lines:
+    ///   {"type":"push","x":[[x,y],...],"v":[[vx,vy],...],"last":false}
+    ///   {"type":"dir","source":"voice","d":[dx,dy],"pos":[x,y],"heading_deg":h}
+    /// where d is in the robot's command frame: (1,0) forward, (0,1) right.
+    Replay(replay::ReplayArgs),
+}
+
+fn main() -> anyhow::Result<()> {
+    hint_runtime::init_logging();
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Replay(args) => replay::run(args),
+    }
+}

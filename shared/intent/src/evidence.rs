@@ -1,0 +1,97 @@
+//! The two kinds of evidence a person gives, and their validation.
+
+use nalgebra::Vector2;
+use thiserror::Error;
+
+/// Where a directional hint came from (for logs; the likelihood is the same).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HintSource {
+    Voice,
+    Gesture,
+}
+
+/// The mocap samples of one push since the previous filter step, world frame.
+#[derive(Debug, Clone, Copy)]
+pub struct PushIncrement<'a> {
+    pub positions: &'a [Vector2<f64>],
+    pub velocities: &'a [Vector2<f64>],
+    /// This increment ends the push: the filter commits after it.
+    pub last: bool,
+}
+
+/// "Go that way": a direction in the command frame ((1,0) forward, (0,1) right)
+/// with the robot's pose when it was given.
+#[derive(Debug, Clone, Copy)]
+pub struct DirectionalHint {
+    pub direction: Vector2<f64>,
+    pub position: Vector2<f64>,
+    /// Heading ψ, radians, counter-clockwise from world +x.
+    pub heading: f64,
+    pub source: HintSource,
+}
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum EvidenceError {
+    #[error("push increment holds no samples")]
+    EmptyIncrement,
+    #[error("push increment has {positions} positions but {velocities} velocities")]
+    LengthMismatch { positions: usize, velocities: usize },
+    #[error("push sample {index}: {what} is not finite")]
+    NonFiniteSample { index: usize, what: &'static str },
+    #[error("directional hint: {what} is not finite")]
+    NonFiniteHint { what: &'static str },
+    #[error("directional hint: direction has zero length")]
+    ZeroDirection,
+}
+
+fn finite(v: &Vector2<f64>) -> bool {
+    v.x.is_finite() && v.y.is_finite()
+}
+
+impl PushIncrement<'_> {
+    pub fn validate(&self) -> Result<(), EvidenceError> {
+        if self.positions.len() != self.velocities.len() {
+            return Err(EvidenceError::LengthMismatch {
+                positions: self.positions.len(),
+                velocities: self.velocities.len(),
+            });
+        }
+        if self.positions.is_empty() {
+            return Err(EvidenceError::EmptyIncrement);
+        }
+        for (index, (x, v)) in self.positions.iter().zip(self.velocities).enumerate() {
+            if !finite(x) {
+                return Err(EvidenceError::NonFiniteSample {
+                    index,
+                    what: "position",
+                });
+            }
+            if !finite(v) {
+                return Err(EvidenceError::NonFiniteSample {
+                    index,
+                    what: "velocity",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl DirectionalHint {
+    pub fn validate(&self) -> Result<(), EvidenceError> {
+        if !finite(&self.direction) {
+            return Err(EvidenceError::NonFiniteHint { what: "direction" });
+        }
+        if !finite(&self.position) {
+            return Err(EvidenceError::NonFiniteHint { what: "position" });
+        }
+        if !self.heading.is_finite() {
+            return Err(EvidenceError::NonFiniteHint { what: "heading" });
+        }
+        if self.direction.norm_squared() == 0.0 {
+            return Err(EvidenceError::ZeroDirection);
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,280 @@
+//! The intent filter: evidence steps, commitment and the confidence ς.
+
+use crate::evidence::{DirectionalHint, EvidenceError, PushIncrement};
+use crate::frames::{bearing_right, command_bearing, wrap_pi};
+use crate::kernels::{self, PushSample, MIN_SPEED};
+use crate::params::FilterParams;
+use crate::particles::ParticleSet;
+use crate::scene::Scene;
+use crate::shape::Shape;
+use nalgebra::Matrix2;
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use thiserror::Error;
+
+/// The generator every random draw of the filter comes from.
+pub type FilterRng = Xoshiro256PlusPlus;
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum FilterError {
+    #[error("{particles} particles cannot keep the floor of {floor} on each of {goals} goals")]
+    TooFewParticles {
+        particles: usize,
+        floor: usize,
+        goals: usize,
+    },
+}
+
+/// One intent: a goal and the shape of the motion towards it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    pub goal: usize,
+    pub shape: Shape,
+}
+
+impl Estimate {
+    pub fn matrix(&self) -> Matrix2<f64> {
+        self.shape.matrix()
+    }
+}
+
+/// What one evidence step did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutcome {
+    pub step: u64,
+    /// This step moved the committed estimate (end of a push, or a hint).
+    pub committed: bool,
+}
+
+/// Running sums over the samples of the current push, at the committed estimate.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct PushProgress {
+    active: bool,
+    cos_sum: f64,
+    samples: usize,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct IntentFilter {
+    params: FilterParams,
+    scene: Scene,
+    particles: ParticleSet,
+    rng: FilterRng,
+    /// ς: 1 until the first push (shapes frozen), then the latest push's agreement.
+    varsigma: f64,
+    push: PushProgress,
+    step: u64,
+    committed: Estimate,
+    provisional: Estimate,
+    posterior: Vec<f64>,
+    // Per-step scratch, sized once.
+    log_w: Vec<f64>,
+    weights: Vec<f64>,
+    samples: Vec<PushSample>,
+}
+
+impl IntentFilter {
+    pub fn new(scene: Scene, params: FilterParams, seed: u64) -> Result<Self, FilterError> {
+        let k = scene.len();
+        if params.particles < k * params.floor_m || params.particles < k {
+            return Err(FilterError::TooFewParticles {
+                particles: params.particles,
+                floor: params.floor_m,
+                goals: k,
+            });
+        }
+        let mut rng = FilterRng::seed_from_u64(seed);
+        let particles = ParticleSet::from_prior(&scene, &params, &mut rng);
+        let n = params.particles;
+        let mut f = Self {
+            params,
+            particles,
+            rng,
+            varsigma: 1.0,
+            push: PushProgress::default(),
+            step: 0,
+            committed: Estimate {
+                goal: 0,
+                shape: Shape {
+                    theta1: 0.0,
+                    theta2: std::f64::consts::FRAC_PI_2,
+                    r: 1.0,
+                },
+            },
+            provisional: Estimate {
+                goal: 0,
+                shape: Shape {
+                    theta1: 0.0,
+                    theta2: std::f64::consts::FRAC_PI_2,
+                    r: 1.0,
+                },
+            },
+            posterior: vec![0.0; k],
+            log_w: vec![0.0; n],
+            weights: vec![0.0; n],
+            samples: Vec::with_capacity(256),
+            scene,
+        };
+        // Before any evidence the belief is the prior: uniform weights.
+        f.weigh_and_estimate();
+        f.committed = f.provisional;
+        Ok(f)
+    }
+
+    pub fn params(&self) -> &FilterParams {
+        &self.params
+    }
+
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    pub fn particles(&self) -> &ParticleSet {
+        &self.particles
+    }
+
+    /// Evidence steps taken so far.
+    pub fn step(&self) -> u64 {
+        self.step
+    }
+
+    pub fn varsigma(&self) -> f64 {
+        self.varsigma
+    }
+
+    pub fn committed(&self) -> &Estimate {
+        &self.committed
+    }
+
+    /// The argmax of the latest step, committed or not.
+    pub fn provisional(&self) -> &Estimate {
+        &self.provisional
+    }
+
+    /// P(goal) after the latest step's likelihood, before resampling.
+    pub fn posterior(&self) -> &[f64] {
+        &self.posterior
+    }
+
+    pub fn push_active(&self) -> bool {
+        self.push.active
+    }
+
+    /// One increment of a push (the mocap samples since the previous step).
+    pub fn push(&mut self, inc: &PushIncrement) -> Result<StepOutcome, EvidenceError> {
+        inc.validate()?;
+        if !self.push.active {
+            self.push = PushProgress {
+                active: true,
+                ..PushProgress::default()
+            };
+        }
+        self.samples.clear();
+        self.samples
+            .extend(inc.positions.iter().zip(inc.velocities).map(|(x, v)| {
+                let speed = v.norm();
+                PushSample {
+                    x: x.x,
+                    y: x.y,
+                    vx: v.x,
+                    vy: v.y,
+                    inv_speed: if speed >= MIN_SPEED { 1.0 / speed } else { 0.0 },
+                }
+            }));
+        self.diffuse();
+        self.log_w.fill(0.0);
+        for goal in 0..self.scene.len() {
+            let range = self.particles.group(goal);
+            let g = self.scene.position(goal);
+            kernels::add_push_cosines(
+                &self.particles.matrices(range.clone()),
+                [g.x, g.y],
+                &self.samples,
+                &mut self.log_w[range],
+            );
+        }
+        let scale = self.params.kappa_p / self.params.window_samples;
+        self.log_w.iter_mut().for_each(|l| *l *= scale);
+
+        // ς at the estimate the robot was flying while it was pushed.
+        let g = self.scene.position(self.committed.goal);
+        let a = self.committed.shape.matrix();
+        let a = [a[(0, 0)], a[(0, 1)], a[(1, 0)], a[(1, 1)]];
+        self.push.cos_sum += kernels::push_cosine_single(a, [g.x, g.y], &self.samples);
+        self.push.samples += self.samples.len();
+        let last = inc.last;
+        let outcome = self.finish_step(last);
+        self.varsigma = (self.push.cos_sum / self.push.samples as f64).max(0.0);
+        if last {
+            self.push.active = false;
+        }
+        Ok(outcome)
+    }
+
+    /// A directional hint (voice or gesture); commits at its own step.
+    pub fn direction(&mut self, hint: &DirectionalHint) -> Result<StepOutcome, EvidenceError> {
+        hint.validate()?;
+        self.diffuse();
+        let alpha_cmd = command_bearing(hint.direction);
+        let ln_kappa = self.params.kappa_d.ln();
+        let two_var = 2.0 * self.params.sigma_d * self.params.sigma_d;
+        for goal in 0..self.scene.len() {
+            let alpha = bearing_right(hint.position, hint.heading, self.scene.position(goal));
+            let d = wrap_pi(alpha_cmd - alpha);
+            let gamma = (-d * d / two_var).exp().max(self.params.eps_d);
+            self.log_w[self.particles.group(goal)].fill(gamma * ln_kappa);
+        }
+        Ok(self.finish_step(true))
+    }
+
+    fn diffuse(&mut self) {
+        let k = 1.0 - self.varsigma;
+        let (st, sr) = (k * self.params.sigma_theta, k * self.params.sigma_r);
+        self.particles.diffuse(&mut self.rng, st, sr, &self.params);
+    }
+
+    /// Weights from `log_w`, posterior, commitment, resampling.
+    fn finish_step(&mut self, commit: bool) -> StepOutcome {
+        let total = self.weigh_and_estimate();
+        if commit {
+            self.committed = self.provisional;
+        }
+        self.particles
+            .resample(&mut self.rng, &self.weights, total, &self.params);
+        self.step += 1;
+        StepOutcome {
+            step: self.step,
+            committed: commit,
+        }
+    }
+
+    /// Normalised weights into `posterior` and the argmax into `provisional`;
+    /// returns the unnormalised weight total.
+    fn weigh_and_estimate(&mut self) -> f64 {
+        let max = self.log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let total = kernels::exp_shifted(&self.log_w, max, &mut self.weights);
+        let mut best_goal = 0;
+        for goal in 0..self.scene.len() {
+            let mass: f64 = self.weights[self.particles.group(goal)].iter().sum();
+            self.posterior[goal] = mass / total;
+            if self.posterior[goal] > self.posterior[best_goal] {
+                best_goal = goal;
+            }
+        }
+        let range = self.particles.group(best_goal);
+        let mut best = range.start;
+        for i in range {
+            if self.log_w[i] > self.log_w[best] {
+                best = i;
+            }
+        }
+        self.provisional = Estimate {
+            goal: best_goal,
+            shape: self.particles.shape(best),
+        };
+        total
+    }
+}
+
+#[cfg(test)]
+mod tests;

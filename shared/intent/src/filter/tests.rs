@@ -1,0 +1,357 @@
+//! The filter's rules, each against numbers worked by hand.
+
+use super::*;
+use crate::evidence::HintSource;
+use crate::likelihood::{direction_log_likelihood, push_log_likelihood};
+use crate::params::FilterConfig;
+use crate::scene::{Goal, GoalPrior};
+use nalgebra::Vector2;
+use std::f64::consts::PI;
+
+fn goal(name: &str, x: f64, y: f64) -> Goal {
+    Goal {
+        name: name.into(),
+        position: Vector2::new(x, y),
+    }
+}
+
+/// Left (0, 2), ahead (3, 0), right (0, −2) of a robot at the origin facing +x.
+fn three_goals() -> Scene {
+    Scene::uniform(vec![
+        goal("left", 0.0, 2.0),
+        goal("ahead", 3.0, 0.0),
+        goal("right", 0.0, -2.0),
+    ])
+    .unwrap()
+}
+
+fn params(n: usize) -> FilterParams {
+    let mut c = FilterConfig::default();
+    c.particles = n;
+    c.validate().unwrap()
+}
+
+fn hint(dx: f64, dy: f64) -> DirectionalHint {
+    DirectionalHint {
+        direction: Vector2::new(dx, dy),
+        position: Vector2::zeros(),
+        heading: 0.0,
+        source: HintSource::Voice,
+    }
+}
+
+/// A straight push from the origin towards `to` at 0.3 m/s, `n` samples at 120 Hz.
+fn push_towards(to: Vector2<f64>, n: usize) -> (Vec<Vector2<f64>>, Vec<Vector2<f64>>) {
+    let dir = to.normalize();
+    let xs = (0..n).map(|t| dir * 0.3 * t as f64 / 120.0).collect();
+    let vs = vec![dir * 0.3; n];
+    (xs, vs)
+}
+
+fn shapes(f: &IntentFilter) -> Vec<(u64, u64, u64)> {
+    let p = f.particles();
+    (0..p.len())
+        .map(|i| {
+            let s = p.shape(i);
+            (s.theta1.to_bits(), s.theta2.to_bits(), s.r.to_bits())
+        })
+        .collect()
+}
+
+#[test]
+fn right_hint_favours_goal_on_the_right() {
+    let mut f = IntentFilter::new(three_goals(), params(2000), 1).unwrap();
+    f.direction(&hint(0.0, 1.0)).unwrap();
+    let post = f.posterior();
+    assert!(post[2] > 0.6 && post[2] > 5.0 * post[0], "{post:?}");
+    assert_eq!(f.committed().goal, 2);
+    // Turned to face +y, the robot has the goal at (3, 0) on its right.
+    let mut f = IntentFilter::new(three_goals(), params(2000), 1).unwrap();
+    f.direction(&DirectionalHint {
+        heading: PI / 2.0,
+        ..hint(0.0, 1.0)
+    })
+    .unwrap();
+    assert_eq!(f.committed().goal, 1, "{:?}", f.posterior());
+}
+
+#[test]
+fn hint_posterior_is_the_prior_times_the_likelihood() {
+    // With a uniform prior the posterior is exact up to the particle counts.
+    let mut f = IntentFilter::new(three_goals(), params(3000), 4).unwrap();
+    let counts: Vec<f64> = f.particles().counts().iter().map(|&c| c as f64).collect();
+    f.direction(&hint(1.0, 0.0)).unwrap();
+    let p = *f.params();
+    let lik: Vec<f64> = f
+        .scene()
+        .goals
+        .iter()
+        .map(|g| {
+            direction_log_likelihood(
+                &p,
+                g.position,
+                Vector2::new(1.0, 0.0),
+                Vector2::zeros(),
+                0.0,
+            )
+            .exp()
+        })
+        .collect();
+    let z: f64 = counts.iter().zip(&lik).map(|(c, l)| c * l).sum();
+    for k in 0..3 {
+        assert!((f.posterior()[k] - counts[k] * lik[k] / z).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn push_kernel_matches_the_reference_likelihood() {
+    // Before the first push ς = 1, so the first increment sees the prior's shapes as drawn.
+    let mut f = IntentFilter::new(three_goals(), params(500), 2).unwrap();
+    let before = f.clone();
+    let (xs, vs) = push_towards(Vector2::new(1.0, -0.4), 12);
+    f.push(&PushIncrement {
+        positions: &xs,
+        velocities: &vs,
+        last: false,
+    })
+    .unwrap();
+    let p = *f.params();
+    for i in 0..before.particles().len() {
+        let g = before.scene().position(before.particles().goal(i));
+        let reference = push_log_likelihood(&p, &before.particles().shape(i), g, &xs, &vs);
+        assert!((f.log_w[i] - reference).abs() < 1e-12, "particle {i}");
+    }
+}
+
+#[test]
+fn increments_sum_to_the_one_shot_log_likelihood() {
+    let p = params(100);
+    let shape = Shape {
+        theta1: 0.3,
+        theta2: 1.9,
+        r: 0.4,
+    };
+    let g = Vector2::new(2.0, -1.0);
+    let (xs, vs) = push_towards(Vector2::new(1.0, -0.2), 600);
+    let whole = push_log_likelihood(&p, &shape, g, &xs, &vs);
+    // Splits of 12, of 7, and one uneven split.
+    for cut in [12usize, 7, 250] {
+        let parts: f64 = xs
+            .chunks(cut)
+            .zip(vs.chunks(cut))
+            .map(|(x, v)| push_log_likelihood(&p, &shape, g, x, v))
+            .sum();
+        assert!((parts - whole).abs() < 1e-12, "{parts} vs {whole}");
+    }
+    // N_τ = 600 samples: the total is κ_p times the mean cosine.
+    let mean_cos: f64 = xs
+        .iter()
+        .zip(&vs)
+        .map(|(x, v)| crate::likelihood::push_cosine(&shape, g, *x, *v))
+        .sum::<f64>()
+        / 600.0;
+    assert!((whole - 10.0 * mean_cos).abs() < 1e-12);
+}
+
+#[test]
+fn a_push_towards_a_goal_commits_to_it_after_its_last_increment() {
+    let mut f = IntentFilter::new(three_goals(), params(2000), 3).unwrap();
+    let (xs, vs) = push_towards(Vector2::new(3.0, 0.0), 600);
+    let initial = *f.committed();
+    let increments: Vec<_> = xs.chunks(12).zip(vs.chunks(12)).collect();
+    for (i, (x, v)) in increments.iter().enumerate() {
+        let last = i + 1 == increments.len();
+        let out = f
+            .push(&PushIncrement {
+                positions: x,
+                velocities: v,
+                last,
+            })
+            .unwrap();
+        assert_eq!(out.committed, last);
+        if !last {
+            assert_eq!(*f.committed(), initial, "no commitment mid-push");
+        }
+    }
+    assert_eq!(f.committed().goal, 1, "{:?}", f.posterior());
+    assert!(!f.push_active());
+}
+
+#[test]
+fn shapes_are_frozen_before_the_first_push() {
+    let mut f = IntentFilter::new(three_goals(), params(1000), 5).unwrap();
+    let mut known = shapes(&f);
+    known.sort();
+    for d in [(1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
+        f.direction(&hint(d.0, d.1)).unwrap();
+        assert_eq!(f.varsigma(), 1.0);
+    }
+    // Resampling copies shapes; with no push none has moved. (The floor is not
+    // reached by three mild hints on 1000 particles.)
+    for s in shapes(&f) {
+        assert!(
+            known.binary_search(&s).is_ok(),
+            "a shape moved before the first push"
+        );
+    }
+}
+
+#[test]
+fn varsigma_is_the_mean_cosine_at_the_committed_estimate() {
+    let mut f = IntentFilter::new(three_goals(), params(500), 6).unwrap();
+    let est = *f.committed();
+    let g = f.scene().position(est.goal);
+    // Velocities exactly along the committed flow: ς = 1; exactly against it: ς = 0.
+    let xs: Vec<_> = (0..12).map(|t| Vector2::new(0.1 * t as f64, 0.5)).collect();
+    let along: Vec<_> = xs.iter().map(|x| est.matrix() * (x - g)).collect();
+    let against: Vec<_> = along.iter().map(|v| -v).collect();
+    let mut g1 = f.clone();
+    g1.push(&PushIncrement {
+        positions: &xs,
+        velocities: &along,
+        last: false,
+    })
+    .unwrap();
+    assert!((g1.varsigma() - 1.0).abs() < 1e-12);
+    f.push(&PushIncrement {
+        positions: &xs,
+        velocities: &against,
+        last: false,
+    })
+    .unwrap();
+    assert_eq!(f.varsigma(), 0.0);
+    // Half along, half against over the same push: mean 0.
+    f.push(&PushIncrement {
+        positions: &xs,
+        velocities: &along,
+        last: true,
+    })
+    .unwrap();
+    assert!(f.varsigma().abs() < 1e-12);
+    // ς keeps its value after the push, through a hint.
+    f.direction(&hint(1.0, 0.0)).unwrap();
+    assert!(f.varsigma().abs() < 1e-12);
+}
+
+#[test]
+fn the_floor_holds_and_a_correct_cue_recovers_the_true_goal() {
+    let mut f = IntentFilter::new(three_goals(), params(2000), 7).unwrap();
+    // Ten strongly misleading "left" hints.
+    for _ in 0..10 {
+        f.direction(&hint(0.0, -1.0)).unwrap();
+        assert!(
+            f.particles().counts().iter().all(|&c| c >= 5),
+            "{:?}",
+            f.particles().counts()
+        );
+    }
+    assert_eq!(f.committed().goal, 0);
+    assert_eq!(
+        f.particles().counts()[2],
+        5,
+        "the right goal sits on the floor"
+    );
+    // The truth was "right": a few correct hints bring it back.
+    let mut steps = 0;
+    while f.committed().goal != 2 {
+        f.direction(&hint(0.0, 1.0)).unwrap();
+        steps += 1;
+        assert!(
+            steps <= 3,
+            "no recovery after {steps} hints: {:?}",
+            f.posterior()
+        );
+    }
+}
+
+#[test]
+fn explicit_fractions_place_exact_particle_counts() {
+    let scene = Scene::new(
+        three_goals().goals,
+        GoalPrior::Fractions(vec![0.4, 0.3, 0.3]),
+    )
+    .unwrap();
+    let f = IntentFilter::new(scene, params(2000), 8).unwrap();
+    assert_eq!(f.particles().counts(), &[800, 600, 600]);
+    assert_eq!(f.committed().goal, 0);
+}
+
+#[test]
+fn a_fixed_seed_gives_identical_output() {
+    let run = |seed| {
+        let mut f = IntentFilter::new(three_goals(), params(1000), seed).unwrap();
+        let (xs, vs) = push_towards(Vector2::new(1.0, -1.0), 120);
+        for (i, (x, v)) in xs.chunks(12).zip(vs.chunks(12)).enumerate() {
+            f.push(&PushIncrement {
+                positions: x,
+                velocities: v,
+                last: i == 9,
+            })
+            .unwrap();
+        }
+        f.direction(&hint(0.0, 1.0)).unwrap();
+        (
+            f.posterior().to_vec(),
+            *f.committed(),
+            f.varsigma(),
+            shapes(&f),
+        )
+    };
+    assert_eq!(run(11), run(11));
+    assert_ne!(run(11).3, run(12).3);
+}
+
+#[test]
+fn rejected_evidence_leaves_the_state_unchanged() {
+    let mut f = IntentFilter::new(three_goals(), params(300), 9).unwrap();
+    f.direction(&hint(1.0, 0.0)).unwrap();
+    let before = f.clone();
+    let x = [Vector2::new(0.0, 0.0), Vector2::new(f64::NAN, 0.0)];
+    let v = [Vector2::new(0.1, 0.0); 2];
+    let bad_pushes = [
+        PushIncrement {
+            positions: &x,
+            velocities: &v,
+            last: true,
+        },
+        PushIncrement {
+            positions: &x[..1],
+            velocities: &v,
+            last: false,
+        },
+        PushIncrement {
+            positions: &[],
+            velocities: &[],
+            last: false,
+        },
+    ];
+    for p in &bad_pushes {
+        assert!(f.push(p).is_err());
+        assert_eq!(f, before);
+    }
+    let bad_hints = [
+        hint(0.0, 0.0),
+        hint(f64::INFINITY, 0.0),
+        DirectionalHint {
+            heading: f64::NAN,
+            ..hint(1.0, 0.0)
+        },
+        DirectionalHint {
+            position: Vector2::new(0.0, f64::NAN),
+            ..hint(1.0, 0.0)
+        },
+    ];
+    for h in &bad_hints {
+        assert!(f.direction(h).is_err());
+        assert_eq!(f, before);
+    }
+}
+
+#[test]
+fn too_few_particles_for_the_floor_is_refused() {
+    assert!(matches!(
+        IntentFilter::new(three_goals(), params(14), 0),
+        Err(FilterError::TooFewParticles { .. })
+    ));
+    assert!(IntentFilter::new(three_goals(), params(15), 0).is_ok());
+}

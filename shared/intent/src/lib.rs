@@ -1,0 +1,27 @@
+//! HINT's intent filter.
+//!
+//! A person's cues (pushes, spoken or pointed directions) are evidence about
+//! an intent: a goal x* among the scene's candidates and a stable linear
+//! dynamical system ẋ = A(x − x*) that says how to get there. The filter keeps
+//! particles θ = (ϑ₁, ϑ₂, r, goal) and commits to the most probable goal.
+//!
+//! Pure and deterministic: no IPC, files or clocks; all randomness comes from
+//! one seeded generator.
+
+pub mod evidence;
+mod fastmath;
+pub mod filter;
+pub mod frames;
+mod kernels;
+pub mod likelihood;
+pub mod params;
+pub mod particles;
+pub mod scene;
+pub mod shape;
+
+pub use evidence::{DirectionalHint, EvidenceError, HintSource, PushIncrement};
+pub use filter::{Estimate, FilterError, FilterRng, IntentFilter, StepOutcome};
+pub use params::{FilterConfig, FilterParams, ParamError, CONFIG_KEYS};
+pub use particles::ParticleSet;
+pub use scene::{Goal, GoalPrior, Scene, SceneError, SceneFile, MAX_GOALS};
+pub use shape::Shape;

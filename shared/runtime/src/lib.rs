@@ -1,0 +1,66 @@
+//! What every HINT binary does the same way: read TOML configs, start logging.
+
+use serde::de::DeserializeOwned;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    #[error("reading {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// toml's message names the field and shows the offending line.
+    #[error("in {path}: {message}")]
+    Parse { path: PathBuf, message: String },
+}
+
+/// Read and parse a TOML file into `T` (which should use `deny_unknown_fields`).
+pub fn load_toml<T: DeserializeOwned>(path: &Path) -> Result<T, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_toml(&text).map_err(|message| ConfigError::Parse {
+        path: path.to_path_buf(),
+        message,
+    })
+}
+
+/// Parse TOML text; the error is toml's own message.
+pub fn parse_toml<T: DeserializeOwned>(text: &str) -> Result<T, String> {
+    toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())
+}
+
+/// Logs to stderr, level from `RUST_LOG` (default `info`), so stdout stays data.
+pub fn init_logging() {
+    use tracing_subscriber::EnvFilter;
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
+    use std::io::IsTerminal;
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_ansi(std::io::stderr().is_terminal())
+        .with_writer(std::io::stderr)
+        .try_init();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct Cfg {
+        rate_hz: f64,
+    }
+
+    #[test]
+    fn an_unknown_field_is_named_in_the_error() {
+        let e = parse_toml::<Cfg>("rate_hz = 3.0\nrate_hx = 2").unwrap_err();
+        assert!(e.contains("rate_hx"), "{e}");
+        let e = parse_toml::<Cfg>("rate_hz = \"fast\"").unwrap_err();
+        assert!(e.contains("rate_hz"), "{e}");
+    }
+}
