@@ -1,0 +1,77 @@
+//! Every number of the participant model, with its default and why.
+
+use serde::{Deserialize, Serialize};
+
+/// How the participant cues the robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Strategy {
+    /// Only pushes.
+    Push,
+    /// Only spoken directions.
+    Voice,
+    /// A push first for the coarse direction, then spoken directions to pick
+    /// among the goals that way (the two-stage use the paper's participants reported).
+    Combined,
+}
+
+impl Strategy {
+    pub const ALL: [Strategy; 3] = [Strategy::Push, Strategy::Voice, Strategy::Combined];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Strategy::Push => "push",
+            Strategy::Voice => "voice",
+            Strategy::Combined => "combined",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ParticipantParams {
+    /// Mean delay from deciding to act until the cue starts, s (a considered
+    /// action, not a startle reflex: most of a second).
+    pub reaction_s: f64,
+    /// Half-width of the uniform spread around `reaction_s`, s.
+    pub reaction_jitter_s: f64,
+    /// How long the participant watches the robot follow a new commitment
+    /// before judging it, s.
+    pub watch_s: f64,
+    /// Standard deviation of the push direction around the aim, degrees
+    /// (a hand shove at a blimp is a coarse gesture).
+    pub push_direction_sd_deg: f64,
+    /// Mean speed a push gives the blimp, m/s.
+    pub push_speed_mps: f64,
+    /// Half-width of the uniform spread of the push speed, m/s.
+    pub push_speed_spread_mps: f64,
+    /// Fraction of the blimp's own velocity the hand cancels before pushing
+    /// (1: the person catches the blimp, then shoves it; 0: shoves on top of its motion).
+    pub catch_fraction: f64,
+    /// Standard deviation of the participant's judgement of the target's
+    /// bearing from the robot's heading, degrees (affects word choice near sector edges).
+    pub bearing_judgement_sd_deg: f64,
+    /// The straight line to the target counts as blocked if it passes within
+    /// this distance of an obstacle's edge, m (the blimp's size plus a margin).
+    pub clearance_m: f64,
+    /// Waypoints whose detour is within this fraction of the shortest are
+    /// equally good, and one is picked at random.
+    pub waypoint_tie_fraction: f64,
+}
+
+impl Default for ParticipantParams {
+    fn default() -> Self {
+        Self {
+            reaction_s: 0.8,
+            reaction_jitter_s: 0.3,
+            watch_s: 3.0,
+            push_direction_sd_deg: 20.0,
+            push_speed_mps: 0.4,
+            push_speed_spread_mps: 0.15,
+            catch_fraction: 1.0,
+            bearing_judgement_sd_deg: 10.0,
+            clearance_m: 0.35,
+            waypoint_tie_fraction: 0.1,
+        }
+    }
+}

@@ -1,0 +1,254 @@
+//! One trial in-process: blimp, mocap, participant, recognizer and the intent
+//! filter stepped together on the mocap clock, the filter fed exactly as the
+//! live system feeds it — a push window's mocap samples in increments at the
+//! filter's step rate (the last one marked), a spoken hint at its decode time
+//! with the pose the mocap reports then.
+
+mod record;
+
+pub use record::{CueKind, CueRecord, ShapeRecord, TrialRecord};
+
+use crate::autopilot;
+use crate::blimp::{Blimp, Drive};
+use crate::config::SimConfig;
+use crate::mocap::{Mocap, MocapSample};
+use crate::obstacles::{Circle, ContactTracker};
+use crate::participant::{Action, Observation, Participant, ParticipantPhase, Strategy};
+use crate::seeds::{derive, stream};
+use crate::speech::{Recognizer, Word};
+use hint_intent::{
+    DirectionalHint, EvidenceError, FilterError, FilterParams, HintSource, IntentFilter,
+    PushIncrement, Scene,
+};
+use nalgebra::Vector2;
+use thiserror::Error;
+
+/// Everything one trial needs.
+#[derive(Debug, Clone)]
+pub struct TrialSetup {
+    /// The filter's scene: goal positions and the prior.
+    pub scene: Scene,
+    pub obstacles: Vec<Circle>,
+    pub start_position: Vector2<f64>,
+    /// Radians, CCW from +x.
+    pub start_heading: f64,
+    pub filter: FilterParams,
+    /// Mocap rate f_m, Hz; the filter's `window_samples` is τ·f_m at this rate.
+    pub mocap_rate_hz: f64,
+    /// The filter's step rate, Hz (a push increment every f_m / rate samples).
+    pub filter_rate_hz: f64,
+    pub sim: SimConfig,
+    pub strategy: Strategy,
+    pub target: usize,
+    /// The participant gives at most this many cues.
+    pub max_cues: u32,
+    /// The trial's own seed; filter, participant, mocap and recognizer streams derive from it.
+    pub seed: u64,
+    pub time_limit_s: f64,
+    /// Once satisfied, keep flying until the blimp reaches the target (Experiment 2).
+    pub fly_to_arrival: bool,
+    /// Record the true position every this many mocap samples (0: none).
+    pub trajectory_every: usize,
+}
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum TrialError {
+    #[error("building the filter: {0}")]
+    Filter(#[from] FilterError),
+    #[error("the filter refused simulated evidence: {0}")]
+    Evidence(#[from] EvidenceError),
+    #[error("target {target} is not a goal of a {goals}-goal scene")]
+    BadTarget { target: usize, goals: usize },
+    #[error("mocap rate {mocap_hz} Hz / filter rate {filter_hz} Hz must be a whole number of samples >= 1")]
+    BadRates { mocap_hz: f64, filter_hz: f64 },
+}
+
+/// An open push window: the samples gathered since its start.
+struct PushWindow {
+    cue: usize,
+    taken: usize,
+    positions: Vec<Vector2<f64>>,
+    velocities: Vec<Vector2<f64>>,
+}
+
+struct PendingHint {
+    cue: usize,
+    decode_at: f64,
+    word: Word,
+}
+
+pub fn run_trial(setup: &TrialSetup) -> Result<TrialRecord, TrialError> {
+    let k = setup.scene.len();
+    if setup.target >= k {
+        return Err(TrialError::BadTarget {
+            target: setup.target,
+            goals: k,
+        });
+    }
+    let per_step = setup.mocap_rate_hz / setup.filter_rate_hz;
+    if !(per_step >= 1.0 && (per_step - per_step.round()).abs() < 1e-9) {
+        return Err(TrialError::BadRates {
+            mocap_hz: setup.mocap_rate_hz,
+            filter_hz: setup.filter_rate_hz,
+        });
+    }
+    let per_increment = per_step.round() as usize;
+    let window_len = setup.filter.window_samples.round().max(1.0) as usize;
+    let seed = |s| derive(setup.seed, 0, s);
+    let sim = &setup.sim;
+    let goals: Vec<Vector2<f64>> = setup.scene.goals.iter().map(|g| g.position).collect();
+    let target_pos = goals[setup.target];
+
+    let mut filter = IntentFilter::new(setup.scene.clone(), setup.filter, seed(stream::FILTER))?;
+    let mut participant = Participant::new(
+        sim.participant,
+        setup.strategy,
+        goals.clone(),
+        setup.target,
+        setup.obstacles.clone(),
+        setup.max_cues,
+        seed(stream::PARTICIPANT),
+        0.0,
+    );
+    let mut mocap = Mocap::new(sim.mocap, seed(stream::MOCAP));
+    let mut recognizer = Recognizer::new(sim.speech, seed(stream::SPEECH));
+    let mut blimp = Blimp::at_rest(setup.start_position, setup.start_heading);
+    let mut contacts = ContactTracker::new(setup.obstacles.len());
+
+    let dt = 1.0 / setup.mocap_rate_hz;
+    let mut tick: u64 = 0;
+    let mut pose: MocapSample = mocap.sample(0.0, &blimp);
+    let mut commitments: u64 = 0;
+    let mut window: Option<PushWindow> = None;
+    let mut hint: Option<PendingHint> = None;
+    let mut cues: Vec<CueRecord> = Vec::new();
+    let mut trajectory: Vec<[f64; 3]> = Vec::new();
+    let mut reached_at: Option<f64> = None;
+
+    loop {
+        let t = tick as f64 * dt;
+        let obs = Observation {
+            t,
+            position: blimp.position,
+            velocity: blimp.velocity,
+            heading: blimp.heading,
+            committed_goal: filter.committed().goal,
+            commitments,
+        };
+        match participant.step(&obs) {
+            Some(Action::Push { delta_v }) => {
+                blimp.push(delta_v);
+                cues.push(CueRecord::given(
+                    t,
+                    CueKind::Push {
+                        delta_v: [delta_v.x, delta_v.y],
+                    },
+                ));
+                window = Some(PushWindow {
+                    cue: cues.len() - 1,
+                    taken: 0,
+                    positions: Vec::with_capacity(per_increment),
+                    velocities: Vec::with_capacity(per_increment),
+                });
+            }
+            Some(Action::Say(said)) => {
+                let word = recognizer.decode(said);
+                cues.push(CueRecord::given(
+                    t,
+                    CueKind::Say {
+                        said,
+                        decoded: word,
+                    },
+                ));
+                hint = Some(PendingHint {
+                    cue: cues.len() - 1,
+                    decode_at: t + recognizer.latency(),
+                    word,
+                });
+            }
+            None => {}
+        }
+
+        let drive = if window.is_some() {
+            Drive::Yield(sim.radio_yield)
+        } else if commitments > 0 {
+            let est = filter.committed();
+            Drive::Track(autopilot::command(
+                &sim.autopilot,
+                est,
+                goals[est.goal],
+                pose.position,
+            ))
+        } else {
+            // Before the first cue the robot holds station.
+            Drive::Track(Vector2::zeros())
+        };
+        blimp.step(&sim.blimp, drive, dt);
+        tick += 1;
+        let t = tick as f64 * dt;
+        contacts.update(t, &setup.obstacles, blimp.position, sim.blimp.body_radius_m);
+        pose = mocap.sample(t, &blimp);
+
+        if let Some(w) = window.as_mut() {
+            w.positions.push(pose.position);
+            w.velocities.push(pose.velocity);
+            w.taken += 1;
+            let last = w.taken >= window_len;
+            if w.positions.len() == per_increment || last {
+                filter.push(&PushIncrement {
+                    positions: &w.positions,
+                    velocities: &w.velocities,
+                    last,
+                })?;
+                w.positions.clear();
+                w.velocities.clear();
+            }
+            if last {
+                let cue = w.cue;
+                window = None;
+                commitments += 1;
+                cues[cue].commit(&pose, &filter);
+            }
+        }
+        if hint.as_ref().is_some_and(|h| t >= h.decode_at) {
+            let h = hint.take().expect("checked");
+            filter.direction(&DirectionalHint {
+                direction: h.word.command_direction(),
+                position: pose.position,
+                heading: pose.heading,
+                source: HintSource::Voice,
+            })?;
+            commitments += 1;
+            cues[h.cue].commit(&pose, &filter);
+        }
+
+        if setup.trajectory_every > 0 && tick % setup.trajectory_every as u64 == 0 {
+            trajectory.push([t, blimp.position.x, blimp.position.y]);
+        }
+        if reached_at.is_none()
+            && (blimp.position - target_pos).norm() <= sim.autopilot.arrival_radius_m
+        {
+            reached_at = Some(t);
+        }
+        let finished = match participant.phase() {
+            ParticipantPhase::GaveUp => true,
+            ParticipantPhase::Satisfied => !setup.fly_to_arrival || reached_at.is_some(),
+            _ => false,
+        };
+        if finished || t >= setup.time_limit_s {
+            return Ok(TrialRecord::finish(
+                setup,
+                participant.phase(),
+                cues,
+                contacts.collisions,
+                reached_at,
+                t,
+                &filter,
+                trajectory,
+            ));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

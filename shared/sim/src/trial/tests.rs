@@ -1,0 +1,80 @@
+use super::*;
+use hint_intent::{FilterConfig, Goal};
+
+fn setup(strategy: Strategy, target: usize, seed: u64) -> TrialSetup {
+    let goals = [(3.0, 0.0), (0.0, 3.0), (0.0, -3.0), (-3.0, 0.0)];
+    let scene = Scene::uniform(
+        goals
+            .iter()
+            .enumerate()
+            .map(|(i, (x, y))| Goal {
+                name: format!("g{i}"),
+                position: Vector2::new(*x, *y),
+            })
+            .collect(),
+    )
+    .unwrap();
+    let mut filter = FilterConfig::default();
+    filter.particles = 400;
+    TrialSetup {
+        scene,
+        obstacles: vec![],
+        start_position: Vector2::zeros(),
+        start_heading: 0.0,
+        filter: filter.validate().unwrap(),
+        mocap_rate_hz: filter.f_m_hz,
+        filter_rate_hz: 10.0,
+        sim: SimConfig::default(),
+        strategy,
+        target,
+        max_cues: 5,
+        seed,
+        time_limit_s: 90.0,
+        fly_to_arrival: false,
+        trajectory_every: 12,
+    }
+}
+
+#[test]
+fn a_clear_push_toward_one_of_four_goals_commits_to_it() {
+    // Goals 90° apart and a 20° push noise: the first push nearly always wins.
+    let hits = (0..6)
+        .filter(|&s| {
+            let r = run_trial(&setup(Strategy::Push, 2, s)).unwrap();
+            r.cues_to_success == Some(1)
+        })
+        .count();
+    assert!(hits >= 5, "{hits} of 6");
+}
+
+#[test]
+fn a_push_window_commits_once_after_tau_seconds() {
+    let r = run_trial(&setup(Strategy::Push, 1, 3)).unwrap();
+    let c = &r.cues[0];
+    assert!(matches!(c.cue, CueKind::Push { .. }));
+    let span = c.t_committed.unwrap() - c.t_given;
+    // 600 samples at 120 Hz after the push.
+    assert!((span - 5.0).abs() < 1.5 / 120.0, "{span}");
+    assert!((c.posterior.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+}
+
+#[test]
+fn a_word_is_applied_at_its_decode_time() {
+    let r = run_trial(&setup(Strategy::Voice, 2, 5)).unwrap();
+    let c = &r.cues[0];
+    assert!(matches!(c.cue, CueKind::Say { .. }));
+    let lag = c.t_committed.unwrap() - c.t_given;
+    assert!(
+        (lag - SimConfig::default().speech.decode_latency_s).abs() < 1.0 / 120.0 + 1e-9,
+        "{lag}"
+    );
+}
+
+#[test]
+fn the_same_seed_gives_the_same_trial() {
+    let a = run_trial(&setup(Strategy::Combined, 3, 11)).unwrap();
+    let b = run_trial(&setup(Strategy::Combined, 3, 11)).unwrap();
+    assert_eq!(a, b);
+    let c = run_trial(&setup(Strategy::Combined, 3, 12)).unwrap();
+    assert_ne!(a.trajectory, c.trajectory);
+}
