@@ -1,0 +1,146 @@
+//! "Go that way": a directional hint from voice (`hint-voice`) or a gesture.
+
+use crate::error::{finite, in_range};
+use crate::message::impl_header_access;
+use crate::{Header, InvalidMessage, Label, Message};
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Where a hint came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HintSource {
+    Voice = 1,
+    Gesture = 2,
+    /// An operator at a keyboard, or a test.
+    Typed = 3,
+}
+
+impl HintSource {
+    pub fn from_code(code: u8) -> Result<Self, InvalidMessage> {
+        match code {
+            1 => Ok(Self::Voice),
+            2 => Ok(Self::Gesture),
+            3 => Ok(Self::Typed),
+            code => Err(InvalidMessage::UnknownCode {
+                field: "hint source",
+                code,
+            }),
+        }
+    }
+}
+
+/// A direction in the command frame ((1,0) forward, (0,1) right) with the
+/// robot's pose when the person gave it.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("hint.DirectionalHint.v1")]
+pub struct DirectionalHint {
+    /// `source_stamp_ns`: the stamp of the pose at the hint.
+    pub header: Header,
+    /// Unique per decoder (e.g. the utterance counter): (decoder, hint_id) is
+    /// what the filter deduplicates on, so a hint reaches it exactly once even
+    /// while two decoders run during a hot swap.
+    pub hint_id: u64,
+    /// Command frame, need not be unit length but not zero.
+    pub direction: [f64; 2],
+    /// Robot position (world x, y) at the hint.
+    pub position: [f64; 2],
+    /// Robot heading ψ at the hint, radians.
+    pub heading: f64,
+    /// The decoder (or gesture model) that made it: "pocketsphinx-en", "vosk-ko".
+    pub decoder: Label,
+    /// The recognizer's confidence in [0, 1]; 1 for typed hints.
+    pub confidence: f32,
+    /// A [`HintSource`] code.
+    pub source: u8,
+    _reserved: [u8; 3],
+}
+const _: () = assert!(core::mem::size_of::<DirectionalHint>() == 32 + 8 + 16 + 16 + 8 + 40 + 8);
+
+impl DirectionalHint {
+    pub fn new(
+        source: HintSource,
+        decoder: Label,
+        hint_id: u64,
+        direction: [f64; 2],
+        position: [f64; 2],
+        heading: f64,
+        confidence: f32,
+    ) -> Self {
+        Self {
+            header: Header::default(),
+            hint_id,
+            direction,
+            position,
+            heading,
+            decoder,
+            confidence,
+            source: source as u8,
+            _reserved: [0; 3],
+        }
+    }
+
+    pub fn source(&self) -> Result<HintSource, InvalidMessage> {
+        HintSource::from_code(self.source)
+    }
+}
+
+impl Message for DirectionalHint {
+    impl_header_access!("DirectionalHint");
+
+    fn validate(&self) -> Result<(), InvalidMessage> {
+        self.source()?;
+        finite("hint direction", &self.direction)?;
+        if self.direction[0] == 0.0 && self.direction[1] == 0.0 {
+            return Err(InvalidMessage::Inconsistent {
+                field: "hint direction",
+                why: "zero length",
+            });
+        }
+        finite("hint position", &self.position)?;
+        finite("hint heading", &[self.heading])?;
+        in_range("hint confidence", self.confidence as f64, 0.0, 1.0)?;
+        self.decoder.validate()?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn left() -> DirectionalHint {
+        let decoder = Label::new("decoder", "typed").unwrap();
+        DirectionalHint::new(
+            HintSource::Voice,
+            decoder,
+            7,
+            [0.0, -1.0],
+            [1.0, 2.0],
+            0.5,
+            0.9,
+        )
+    }
+
+    #[test]
+    fn a_well_formed_hint_is_valid() {
+        assert_eq!(left().validate(), Ok(()));
+        assert_eq!(left().source(), Ok(HintSource::Voice));
+    }
+
+    #[test]
+    fn a_zero_direction_is_invalid() {
+        let mut h = left();
+        h.direction = [0.0, 0.0];
+        assert!(!h.is_valid());
+    }
+
+    #[test]
+    fn a_confidence_above_one_is_out_of_range() {
+        let mut h = left();
+        h.confidence = 1.5;
+        assert!(matches!(
+            h.validate(),
+            Err(InvalidMessage::OutOfRange { .. })
+        ));
+    }
+}

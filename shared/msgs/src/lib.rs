@@ -1,0 +1,45 @@
+//! HINT's message contract: every message that crosses a process boundary on
+//! the hot path, the topic each travels on, and that topic's QoS.
+//!
+//! Every type is a fixed-size `#[repr(C)]` struct with no pointers, so iceoryx2
+//! can hand it between processes in shared memory without copying. Each carries
+//! a `#[type_name("hint.<Type>.v<N>")]`: iceoryx2 compares that name (plus size
+//! and alignment) when a process opens a service, so two builds that disagree
+//! on a layout fail to connect instead of misreading each other. Bump the
+//! version in the name whenever a layout changes.
+//!
+//! Enumerations travel as `u8` codes, not Rust enums: a Rust enum with an
+//! invalid bit pattern in shared memory is undefined behaviour, a `u8` is just
+//! a value that `validate()` can refuse.
+
+mod clock;
+mod error;
+mod estimate;
+mod estop;
+mod header;
+mod hint;
+mod message;
+mod pose;
+mod push;
+mod qos;
+mod setpoint;
+mod text;
+pub mod topics;
+mod transcript;
+
+pub use clock::monotonic_ns;
+pub use error::{CapacityError, InvalidMessage};
+pub use estimate::{Estimate, EvidenceKind, Intent, MAX_GOALS};
+pub use estop::{EStop, REASON_CAPACITY};
+pub use header::Header;
+pub use hint::{DirectionalHint, HintSource};
+pub use message::Message;
+pub use pose::{Pose, MAX_POSITION_M, MAX_SPEED_M_S};
+pub use push::{PushIncrement, PushPhase, PushSample, PushState, MAX_PUSH_SAMPLES};
+pub use qos::{Topic, TopicQos};
+pub use setpoint::{Setpoint, SetpointMode, MAX_SETPOINT_SPEED_M_S};
+pub use text::{FixedText, Label, LABEL_CAPACITY};
+pub use transcript::{Transcript, TRANSCRIPT_CAPACITY};
+
+/// Everything a service needs to derive `ZeroCopySend` on its own types, if it ever must.
+pub use iceoryx2::prelude::ZeroCopySend;

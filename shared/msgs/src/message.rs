@@ -1,0 +1,35 @@
+//! What every message type shares, so `hint-bus` can publish and check any of them.
+
+use crate::{Header, InvalidMessage};
+use core::fmt::Debug;
+use iceoryx2::prelude::ZeroCopySend;
+
+/// A hot-path message: fixed-size, shareable, with a header and a validity check.
+pub trait Message: ZeroCopySend + Copy + Debug + 'static {
+    /// Short name for logs ("Pose").
+    const KIND: &'static str;
+
+    fn header(&self) -> &Header;
+    fn header_mut(&mut self) -> &mut Header;
+
+    /// Whether a receiver may act on this message: every float finite, every
+    /// code known, every count within capacity, every value in its range.
+    fn validate(&self) -> Result<(), InvalidMessage>;
+
+    fn is_valid(&self) -> bool {
+        self.validate().is_ok()
+    }
+}
+
+macro_rules! impl_header_access {
+    ($kind:literal) => {
+        const KIND: &'static str = $kind;
+        fn header(&self) -> &$crate::Header {
+            &self.header
+        }
+        fn header_mut(&mut self) -> &mut $crate::Header {
+            &mut self.header
+        }
+    };
+}
+pub(crate) use impl_header_access;

@@ -1,0 +1,205 @@
+//! Every HINT topic, with its message type and its QoS, and why.
+//!
+//! Shared reasoning behind the numbers:
+//! - Safe overflow is on everywhere ([`TopicQos::SAFE_OVERFLOW`]).
+//! - History only on *state* topics, where a late joiner (a restarted radio,
+//!   a monitor) needs the current value before the next one comes: the last
+//!   estimate, push state, setpoint, e-stop, transcript. Never on *evidence*
+//!   topics (push increments, hints): a restarted filter restores its belief
+//!   from its checkpoint, and replaying old evidence into it would count it twice.
+//! - Buffers hold about a second of the topic's rate (at least 8), so a
+//!   subscriber that stalls briefly (a filter step, a log flush) loses nothing,
+//!   while one that stalls for long loses only stale samples.
+//! - Publisher, subscriber and node slots: what the lab runs, plus spares for
+//!   the tools of issue 8 (recorder, latency, live view, monitor), the bridge
+//!   of issue 9, a replay, and an `iox2` tap or two. Slots cost shared
+//!   memory (each subscriber slot reserves `subscriber_buffer` samples in every
+//!   publisher's data segment), so they are generous but not unbounded.
+
+use crate::{
+    DirectionalHint, EStop, Estimate, Pose, PushIncrement, PushState, Setpoint, Topic, TopicQos,
+    Transcript,
+};
+
+/// Node slots per service: lab services (≈7) + tools (≈6) + bridge + taps, with room to spare.
+const NODES: usize = 32;
+/// Subscriber slots per service: every service and tool that might listen, plus taps.
+const SUBSCRIBERS: usize = 16;
+/// A subscriber may hold the sample it is working on while taking the next.
+const BORROWED: usize = 2;
+
+/// Poses at f_m (120 Hz in the lab). Buffer 128 ≈ 1 s. No history: the next
+/// pose is 8 ms away, and a stale one would look fresh to a late joiner that
+/// did not check its stamp. Publishers: the mocap service or the simulator,
+/// a replay, a test injector, one spare.
+pub const POSE: Topic<Pose> = Topic::new(
+    "hint/mocap/pose",
+    TopicQos {
+        history: 0,
+        subscriber_buffer: 128,
+        subscriber_max_borrowed: BORROWED,
+        max_publishers: 4,
+        max_subscribers: SUBSCRIBERS,
+        max_nodes: NODES,
+    },
+);
+
+/// Push increments at the filter step rate (10 Hz) during a push. Buffer 16
+/// ≈ 1.6 s: every increment is evidence and must reach the filter. No history
+/// (evidence; see the module doc).
+pub const PUSH_INCREMENT: Topic<PushIncrement> = Topic::new(
+    "hint/push/increment",
+    TopicQos {
+        history: 0,
+        subscriber_buffer: 16,
+        subscriber_max_borrowed: BORROWED,
+        max_publishers: 4,
+        max_subscribers: SUBSCRIBERS,
+        max_nodes: NODES,
+    },
+);
+
+/// Push detector state, on change and at a low steady rate. History 1: a
+/// radio restarted mid-push must know at once that it has to yield.
+pub const PUSH_STATE: Topic<PushState> = Topic::new(
+    "hint/push/state",
+    TopicQos {
+        history: 1,
+        subscriber_buffer: 16,
+        subscriber_max_borrowed: BORROWED,
+        max_publishers: 4,
+        max_subscribers: SUBSCRIBERS,
+        max_nodes: NODES,
+    },
+);
+
+/// Directional hints from every cue source (voice decoders, gestures, the
+/// simulated participant, typed input); "cue" is the logical producer.
+/// Rare, but a burst must not be lost: buffer 16. No history (evidence).
+/// Publishers 8: two voice decoders during a hot swap, gesture, participant,
+/// typed, replay, two spare.
+pub const DIRECTIONAL_HINT: Topic<DirectionalHint> = Topic::new(
+    "hint/cue/direction",
+    TopicQos {
+        history: 0,
+        subscriber_buffer: 16,
+        subscriber_max_borrowed: BORROWED,
+        max_publishers: 8,
+        max_subscribers: SUBSCRIBERS,
+        max_nodes: NODES,
+    },
+);
+
+/// What the voice decoders heard. History 1 so a monitor that starts shows
+/// the last utterance. Publishers 8 as for hints.
+pub const TRANSCRIPT: Topic<Transcript> = Topic::new(
+    "hint/voice/transcript",
+    TopicQos {
+        history: 1,
+        subscriber_buffer: 16,
+        subscriber_max_borrowed: BORROWED,
+        max_publishers: 8,
+        max_subscribers: SUBSCRIBERS,
+        max_nodes: NODES,
+    },
+);
+
+/// The filter's estimate after every evidence step (≤ 10 Hz). History 1: the
+/// radio, restarted, must steer by the last committed estimate without
+/// waiting for new evidence. Publishers: the filter, a replay, spares.
+pub const ESTIMATE: Topic<Estimate> = Topic::new(
+    "hint/filter/estimate",
+    TopicQos {
+        history: 1,
+        subscriber_buffer: 16,
+        subscriber_max_borrowed: BORROWED,
+        max_publishers: 4,
+        max_subscribers: SUBSCRIBERS,
+        max_nodes: NODES,
+    },
+);
+
+/// What the radio commanded, every radio tick (50 Hz). Buffer 64 ≈ 1.3 s.
+/// History 1 for the monitor's mode display.
+pub const SETPOINT: Topic<Setpoint> = Topic::new(
+    "hint/radio/setpoint",
+    TopicQos {
+        history: 1,
+        subscriber_buffer: 64,
+        subscriber_max_borrowed: BORROWED,
+        max_publishers: 4,
+        max_subscribers: SUBSCRIBERS,
+        max_nodes: NODES,
+    },
+);
+
+/// Emergency stop (issue 5 names this topic). Anyone may publish: 16 slots.
+/// History 1 so a radio that (re)starts while an e-stop is engaged sees it,
+/// as long as the publisher that sent it is alive (history lives in the
+/// publisher).
+pub const ESTOP: Topic<EStop> = Topic::new(
+    "hint/radio/estop",
+    TopicQos {
+        history: 1,
+        subscriber_buffer: 8,
+        subscriber_max_borrowed: BORROWED,
+        max_publishers: 16,
+        max_subscribers: SUBSCRIBERS,
+        max_nodes: NODES,
+    },
+);
+
+/// Every topic's name, for tools that list or record them all.
+pub const ALL_NAMES: [&str; 8] = [
+    POSE.name,
+    PUSH_INCREMENT.name,
+    PUSH_STATE.name,
+    DIRECTIONAL_HINT.name,
+    TRANSCRIPT.name,
+    ESTIMATE.name,
+    SETPOINT.name,
+    ESTOP.name,
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Message;
+
+    fn check<T: Message>(t: &Topic<T>) {
+        let parts: Vec<&str> = t.name.split('/').collect();
+        assert_eq!(parts.len(), 3, "{} is not hint/<service>/<stream>", t.name);
+        assert_eq!(parts[0], "hint");
+        assert!(parts.iter().all(|p| !p.is_empty()));
+        // iceoryx2 refuses a service whose buffer cannot hold its history.
+        assert!(t.qos.subscriber_buffer >= t.qos.history, "{}", t.name);
+        assert!(t.qos.subscriber_buffer >= 8, "{}", t.name);
+        // Room for at least one tap beyond the lab's own processes.
+        assert!(t.qos.max_subscribers >= 8 && t.qos.max_nodes > t.qos.max_subscribers);
+    }
+
+    #[test]
+    fn every_topic_is_named_hint_service_stream_with_a_sane_qos() {
+        check(&POSE);
+        check(&PUSH_INCREMENT);
+        check(&PUSH_STATE);
+        check(&DIRECTIONAL_HINT);
+        check(&TRANSCRIPT);
+        check(&ESTIMATE);
+        check(&SETPOINT);
+        check(&ESTOP);
+        let mut names = ALL_NAMES.to_vec();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), ALL_NAMES.len(), "two topics share a name");
+    }
+
+    #[test]
+    fn state_topics_keep_history_and_evidence_topics_do_not() {
+        assert_eq!(ESTIMATE.qos.history, 1);
+        assert_eq!(ESTOP.qos.history, 1);
+        assert_eq!(PUSH_STATE.qos.history, 1);
+        assert_eq!(PUSH_INCREMENT.qos.history, 0);
+        assert_eq!(DIRECTIONAL_HINT.qos.history, 0);
+    }
+}
