@@ -37,7 +37,7 @@ pub enum EvidenceError {
     EmptyIncrement,
     #[error("push increment has {positions} positions but {velocities} velocities")]
     LengthMismatch { positions: usize, velocities: usize },
-    #[error("push sample {index}: {what} is not finite")]
+    #[error("push sample {index}: {what} is not finite or beyond ±1e6")]
     NonFiniteSample { index: usize, what: &'static str },
     #[error("directional hint: {what} is not finite")]
     NonFiniteHint { what: &'static str },
@@ -47,6 +47,12 @@ pub enum EvidenceError {
 
 fn finite(v: &Vector2<f64>) -> bool {
     v.x.is_finite() && v.y.is_finite()
+}
+
+/// Finite and within the bound the filter's arithmetic is built for.
+fn in_range(v: &Vector2<f64>) -> bool {
+    let bound = crate::kernels::MAX_COMPONENT;
+    finite(v) && v.x.abs() <= bound && v.y.abs() <= bound
 }
 
 impl PushIncrement<'_> {
@@ -61,13 +67,13 @@ impl PushIncrement<'_> {
             return Err(EvidenceError::EmptyIncrement);
         }
         for (index, (x, v)) in self.positions.iter().zip(self.velocities).enumerate() {
-            if !finite(x) {
+            if !in_range(x) {
                 return Err(EvidenceError::NonFiniteSample {
                     index,
                     what: "position",
                 });
             }
-            if !finite(v) {
+            if !in_range(v) {
                 return Err(EvidenceError::NonFiniteSample {
                     index,
                     what: "velocity",

@@ -182,6 +182,7 @@ impl IntentFilter {
                 }
             }));
         self.diffuse();
+        self.particles.update_matrices();
         self.log_w.fill(0.0);
         for goal in 0..self.scene.len() {
             let range = self.particles.group(goal);
@@ -251,12 +252,15 @@ impl IntentFilter {
     /// Normalised weights into `posterior` and the argmax into `provisional`;
     /// returns the unnormalised weight total.
     fn weigh_and_estimate(&mut self) -> f64 {
-        let max = self.log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let total = kernels::exp_shifted(&self.log_w, max, &mut self.weights);
+        let max = kernels::max(&self.log_w);
+        kernels::exp_shifted(&self.log_w, max, &mut self.weights);
+        for goal in 0..self.scene.len() {
+            self.posterior[goal] = kernels::sum(&self.weights[self.particles.group(goal)]);
+        }
+        let total: f64 = self.posterior.iter().sum();
         let mut best_goal = 0;
         for goal in 0..self.scene.len() {
-            let mass: f64 = self.weights[self.particles.group(goal)].iter().sum();
-            self.posterior[goal] = mass / total;
+            self.posterior[goal] /= total;
             if self.posterior[goal] > self.posterior[best_goal] {
                 best_goal = goal;
             }

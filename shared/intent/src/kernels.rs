@@ -8,6 +8,10 @@ use crate::shape::entries_from_trig;
 /// Speeds below this (m/s) give no direction: the sample contributes 0.
 pub const MIN_SPEED: f64 = 1e-6;
 
+/// Largest position or velocity component accepted as evidence (m, m/s): far
+/// beyond any lab, and it keeps the push kernel's squared speeds in f32 range.
+pub const MAX_COMPONENT: f64 = 1e6;
+
 /// Pick the widest instruction set this CPU has, once per call (the check is cached by std).
 macro_rules! dispatch {
     ($generic:ident, $avx2:ident ( $($arg:expr),* )) => {{
@@ -67,22 +71,52 @@ fn add_push_cosines_generic(
     samples: &[PushSample],
     cos_sum: &mut [f64],
 ) {
+    // Blocks of particles small enough to stay in L1 while every sample visits
+    // them: one pass over the particle arrays instead of one per sample.
+    const BLOCK: usize = 256;
     let n = cos_sum.len();
     let (a11, a12, a21, a22) = (&m.a11[..n], &m.a12[..n], &m.a21[..n], &m.a22[..n]);
-    for s in samples {
-        if s.inv_speed == 0.0 {
-            continue;
+    let mut start = 0;
+    while start < n {
+        let end = (start + BLOCK).min(n);
+        let (a11, a12, a21, a22) = (
+            &a11[start..end],
+            &a12[start..end],
+            &a21[start..end],
+            &a22[start..end],
+        );
+        let out = &mut cos_sum[start..end];
+        for s in samples {
+            if s.inv_speed == 0.0 {
+                continue;
+            }
+            let dx = s.x - goal[0];
+            let dy = s.y - goal[1];
+            for i in 0..out.len() {
+                let px = a11[i] * dx + a12[i] * dy;
+                let py = a21[i] * dx + a22[i] * dy;
+                let pp = px * px + py * py;
+                let cos = (px * s.vx + py * s.vy) * s.inv_speed * inv_sqrt(pp);
+                out[i] += if pp >= MIN_SPEED * MIN_SPEED {
+                    cos
+                } else {
+                    0.0
+                };
+            }
         }
-        let dx = s.x - goal[0];
-        let dy = s.y - goal[1];
-        for i in 0..n {
-            let px = a11[i] * dx + a12[i] * dy;
-            let py = a21[i] * dx + a22[i] * dy;
-            let speed = (px * px + py * py).sqrt();
-            let cos = (px * s.vx + py * s.vy) * s.inv_speed / speed.max(MIN_SPEED);
-            cos_sum[i] += if speed >= MIN_SPEED { cos } else { 0.0 };
-        }
+        start = end;
     }
+}
+
+/// 1/√x to ~1e-14 relative, for x in [1e-12, 1e36]. An f64 square root and
+/// division cost four times the f32 ones on the CPUs HINT runs on; this seeds
+/// from the f32 pair (both correctly rounded, so identical on every CPU) and
+/// takes one Newton step in f64. Out of range the result is garbage, and the
+/// caller discards it (below) or never produces it (evidence is bounded).
+#[inline(always)]
+fn inv_sqrt(x: f64) -> f64 {
+    let y = (1.0f32 / (x as f32).sqrt()) as f64;
+    y * (1.5 - 0.5 * x * y * y)
 }
 
 /// Σₜ cos(ẋₜ, A(xₜ − g)) for a single matrix (the committed estimate).
@@ -98,25 +132,55 @@ pub fn push_cosine_single(a: [f64; 4], goal: [f64; 2], samples: &[PushSample]) -
     out[0]
 }
 
-/// weights[i] = exp(log_w[i] − max); returns their sum.
-pub fn exp_shifted(log_w: &[f64], max: f64, weights: &mut [f64]) -> f64 {
+/// weights[i] = exp(log_w[i] − max).
+pub fn exp_shifted(log_w: &[f64], max: f64, weights: &mut [f64]) {
     dispatch!(exp_shifted_generic, exp_shifted_avx2(log_w, max, weights))
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn exp_shifted_avx2(log_w: &[f64], max: f64, weights: &mut [f64]) -> f64 {
+unsafe fn exp_shifted_avx2(log_w: &[f64], max: f64, weights: &mut [f64]) {
     exp_shifted_generic(log_w, max, weights)
 }
 
 #[inline(always)]
-fn exp_shifted_generic(log_w: &[f64], max: f64, weights: &mut [f64]) -> f64 {
+fn exp_shifted_generic(log_w: &[f64], max: f64, weights: &mut [f64]) {
     for (w, &l) in weights.iter_mut().zip(log_w) {
         *w = exp_nonpositive(l - max);
     }
-    // Summed apart from the loop above, in a fixed order, so the sum does not
-    // depend on how the loop was vectorized.
-    weights.iter().sum()
+}
+
+/// Lanes of the reductions below: independent accumulators in a fixed order,
+/// so the result is the same whether or not the loop is vectorized.
+const LANES: usize = 8;
+
+/// Σ xs, summed in `LANES` interleaved partial sums.
+pub fn sum(xs: &[f64]) -> f64 {
+    let mut acc = [0.0; LANES];
+    let chunks = xs.chunks_exact(LANES);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for l in 0..LANES {
+            acc[l] += c[l];
+        }
+    }
+    acc.iter().sum::<f64>() + tail.iter().sum::<f64>()
+}
+
+/// max xs (−∞ for an empty slice; log-weights are never NaN).
+pub fn max(xs: &[f64]) -> f64 {
+    let mut acc = [f64::NEG_INFINITY; LANES];
+    let chunks = xs.chunks_exact(LANES);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for l in 0..LANES {
+            acc[l] = if c[l] > acc[l] { c[l] } else { acc[l] };
+        }
+    }
+    acc.iter()
+        .chain(tail)
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// Recompute A for every particle from its shape.
@@ -147,5 +211,67 @@ fn lds_matrices_generic(theta1: &[f64], theta2: &[f64], r: &[f64], a: [&mut [f64
         a12[i] = e[1];
         a21[i] = e[2];
         a22[i] = e[3];
+    }
+}
+
+/// The process model's update: ϑ += δ wrapped into [0, π) (|δ| < π), r += δ_r
+/// clamped to [r_min, 1]; a particle whose move would bring its eigenvectors
+/// closer than `min_sep` (modulo π) keeps its old shape.
+pub fn random_walk_shapes(shape: [&mut [f64]; 3], steps: [&[f64]; 3], r_min: f64, min_sep: f64) {
+    dispatch!(
+        random_walk_generic,
+        random_walk_avx2(shape, steps, r_min, min_sep)
+    )
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn random_walk_avx2(shape: [&mut [f64]; 3], steps: [&[f64]; 3], r_min: f64, min_sep: f64) {
+    random_walk_generic(shape, steps, r_min, min_sep)
+}
+
+#[inline(always)]
+fn random_walk_generic(shape: [&mut [f64]; 3], steps: [&[f64]; 3], r_min: f64, min_sep: f64) {
+    use std::f64::consts::PI;
+    #[inline(always)]
+    fn fold(t: f64) -> f64 {
+        let t = if t < 0.0 { t + PI } else { t };
+        // Also catches t + π rounding up to π for a tiny negative t.
+        if t >= PI {
+            t - PI
+        } else {
+            t
+        }
+    }
+    let [theta1, theta2, r] = shape;
+    let n = theta1.len();
+    let (theta2, r) = (&mut theta2[..n], &mut r[..n]);
+    let (d1, d2, dr) = (&steps[0][..n], &steps[1][..n], &steps[2][..n]);
+    for i in 0..n {
+        let t1 = fold(theta1[i] + d1[i]);
+        let t2 = fold(theta2[i] + d2[i]);
+        let rn = (r[i] + dr[i]).max(r_min).min(1.0);
+        let d = (t1 - t2).abs();
+        let keep = d.min(PI - d) >= min_sep;
+        theta1[i] = if keep { t1 } else { theta1[i] };
+        theta2[i] = if keep { t2 } else { theta2[i] };
+        r[i] = if keep { rn } else { r[i] };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inv_sqrt_is_accurate_over_the_range_it_serves() {
+        let mut worst = 0.0f64;
+        let mut x: f64 = 1e-12;
+        while x < 1e36 {
+            let exact = 1.0 / x.sqrt();
+            worst = worst.max((inv_sqrt(x) - exact).abs() / exact);
+            x *= 1.0137;
+        }
+        assert!(worst < 1e-13, "worst relative error {worst}");
     }
 }

@@ -5,22 +5,38 @@
 use crate::kernels::{self, Matrices};
 use crate::params::FilterParams;
 use crate::scene::{GoalPrior, Scene};
-use crate::shape::{separation, wrap_half_turn, Shape};
+use crate::shape::Shape;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
+use std::f64::consts::PI;
 use std::ops::Range;
 
-/// Particle fields; the four A entries are derived from the shape and cached.
+/// The particles' own fields: shape and goal.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct Fields {
     pub theta1: Vec<f64>,
     pub theta2: Vec<f64>,
     pub r: Vec<f64>,
     pub goal: Vec<u16>,
-    pub a11: Vec<f64>,
-    pub a12: Vec<f64>,
-    pub a21: Vec<f64>,
-    pub a22: Vec<f64>,
+}
+
+/// A = V diag(−1, −1/r) V⁻¹ of every particle, derived from the shapes and
+/// rebuilt only when a step needs it after the shapes changed (a directional
+/// step never does).
+#[derive(Debug, Clone, Default)]
+struct MatrixCache {
+    a11: Vec<f64>,
+    a12: Vec<f64>,
+    a21: Vec<f64>,
+    a22: Vec<f64>,
+    current: bool,
+}
+
+/// The cache is derived state: two sets with the same particles are equal.
+impl PartialEq for MatrixCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl Fields {
@@ -30,10 +46,6 @@ impl Fields {
             theta2: vec![0.0; n],
             r: vec![0.0; n],
             goal: vec![0; n],
-            a11: vec![0.0; n],
-            a12: vec![0.0; n],
-            a21: vec![0.0; n],
-            a22: vec![0.0; n],
         }
     }
 
@@ -45,33 +57,11 @@ impl Fields {
         self.theta1[i] = s.theta1;
         self.theta2[i] = s.theta2;
         self.r[i] = s.r;
-        let [a11, a12, a21, a22] = crate::shape::lds_entries(s.theta1, s.theta2, s.r);
-        self.a11[i] = a11;
-        self.a12[i] = a12;
-        self.a21[i] = a21;
-        self.a22[i] = a22;
-    }
-
-    fn copy_from(&mut self, dst: usize, src: &Fields, i: usize) {
-        self.theta1[dst] = src.theta1[i];
-        self.theta2[dst] = src.theta2[i];
-        self.r[dst] = src.r[i];
-        self.goal[dst] = src.goal[i];
-        self.a11[dst] = src.a11[i];
-        self.a12[dst] = src.a12[i];
-        self.a21[dst] = src.a21[i];
-        self.a22[dst] = src.a22[i];
-    }
-
-    fn recompute_matrices(&mut self) {
-        kernels::lds_matrices(
-            &self.theta1,
-            &self.theta2,
-            &self.r,
-            [&mut self.a11, &mut self.a12, &mut self.a21, &mut self.a22],
-        );
     }
 }
+
+/// Marks a slot of the new set that takes a fresh prior shape (the floor).
+const FRESH: usize = usize::MAX;
 
 /// N particles over K goals, plus the scratch buffers the steps reuse so that
 /// no step allocates.
@@ -79,10 +69,19 @@ impl Fields {
 pub struct ParticleSet {
     pub(crate) f: Fields,
     spare: Fields,
+    matrices: MatrixCache,
+    /// Random-walk steps of ϑ₁, ϑ₂ and r, drawn before they are applied.
+    steps: [Vec<f64>; 3],
     group_start: Vec<usize>,
     counts: Vec<usize>,
+    /// Source index of each particle of the next set, grouped by goal.
     picks: Vec<usize>,
-    moved: Vec<bool>,
+    /// The same, after the floor: `FRESH` where a prior shape goes.
+    order: Vec<usize>,
+    dropped: Vec<bool>,
+    /// Where each goal's picks begin in `picks` (K + 1 entries).
+    pick_start: Vec<usize>,
+    fresh: Vec<usize>,
 }
 
 impl ParticleSet {
@@ -112,13 +111,39 @@ impl ParticleSet {
         let mut set = Self {
             spare: Fields::with_len(n),
             f,
+            matrices: MatrixCache {
+                a11: vec![0.0; n],
+                a12: vec![0.0; n],
+                a21: vec![0.0; n],
+                a22: vec![0.0; n],
+                current: false,
+            },
+            steps: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
             group_start: vec![0; k + 1],
             counts: vec![0; k],
             picks: vec![0; n],
-            moved: vec![false; n],
+            order: vec![0; n],
+            dropped: vec![false; n],
+            pick_start: vec![0; k + 1],
+            fresh: vec![0; k],
         };
-        set.regroup();
-        set.enforce_floor(rng, p);
+        // A stable counting sort of the indices by goal: the first "resampling".
+        let mut next = [0usize; crate::scene::MAX_GOALS];
+        for &g in &set.f.goal {
+            next[g as usize] += 1;
+        }
+        let mut start = 0;
+        for c in next.iter_mut().take(k) {
+            let count = *c;
+            *c = start;
+            start += count;
+        }
+        for i in 0..n {
+            let g = set.f.goal[i] as usize;
+            set.picks[next[g]] = i;
+            next[g] += 1;
+        }
+        set.rebuild(rng, p);
         set
     }
 
@@ -146,21 +171,42 @@ impl ParticleSet {
         self.f.goal[i] as usize
     }
 
-    pub fn matrix_entries(&self, i: usize) -> [f64; 4] {
-        [self.f.a11[i], self.f.a12[i], self.f.a21[i], self.f.a22[i]]
-    }
-
     /// The index range holding the particles of `goal`.
     pub fn group(&self, goal: usize) -> Range<usize> {
         self.group_start[goal]..self.group_start[goal + 1]
     }
 
+    /// Particles per goal.
+    pub fn counts(&self) -> &[usize] {
+        &self.counts
+    }
+
+    /// Bring the cached A matrices up to date with the shapes.
+    pub(crate) fn update_matrices(&mut self) {
+        let m = &mut self.matrices;
+        if !m.current {
+            kernels::lds_matrices(
+                &self.f.theta1,
+                &self.f.theta2,
+                &self.f.r,
+                [&mut m.a11, &mut m.a12, &mut m.a21, &mut m.a22],
+            );
+            m.current = true;
+        }
+    }
+
+    /// The A matrices of a run of particles; call `update_matrices` first.
     pub(crate) fn matrices(&self, range: Range<usize>) -> Matrices<'_> {
+        let m = &self.matrices;
+        assert!(
+            m.current,
+            "update_matrices must run after the shapes change"
+        );
         Matrices {
-            a11: &self.f.a11[range.clone()],
-            a12: &self.f.a12[range.clone()],
-            a21: &self.f.a21[range.clone()],
-            a22: &self.f.a22[range],
+            a11: &m.a11[range.clone()],
+            a12: &m.a12[range.clone()],
+            a21: &m.a21[range.clone()],
+            a22: &m.a22[range],
         }
     }
 
@@ -176,21 +222,24 @@ impl ParticleSet {
         if sigma_theta == 0.0 && sigma_r == 0.0 {
             return;
         }
-        let f = &mut self.f;
-        for i in 0..f.goal.len() {
+        let [d1, d2, dr] = &mut self.steps;
+        for ((d1, d2), dr) in d1.iter_mut().zip(d2.iter_mut()).zip(dr.iter_mut()) {
             let z1: f64 = StandardNormal.sample(rng);
             let z2: f64 = StandardNormal.sample(rng);
             let z3: f64 = StandardNormal.sample(rng);
-            let t1 = wrap_half_turn(f.theta1[i] + sigma_theta * z1);
-            let t2 = wrap_half_turn(f.theta2[i] + sigma_theta * z2);
-            let r = (f.r[i] + sigma_r * z3).clamp(p.r_min, 1.0);
-            if separation(t1, t2) >= p.min_sep {
-                f.theta1[i] = t1;
-                f.theta2[i] = t2;
-                f.r[i] = r;
-            }
+            // Steps of π or more (only with huge σ_ϑ) fold to (−π, π), so one
+            // wrap in the kernel suffices; a whole half-turn is no move at all.
+            *d1 = fold_step(sigma_theta * z1);
+            *d2 = fold_step(sigma_theta * z2);
+            *dr = sigma_r * z3;
         }
-        f.recompute_matrices();
+        kernels::random_walk_shapes(
+            [&mut self.f.theta1, &mut self.f.theta2, &mut self.f.r],
+            [d1, d2, dr],
+            p.r_min,
+            p.min_sep,
+        );
+        self.matrices.current = false;
     }
 
     /// Systematic resampling by `weights` (unnormalised, summing to `total`),
@@ -207,90 +256,113 @@ impl ParticleSet {
         let mut target = rng.random::<f64>() * step;
         let mut j = 0;
         let mut cumulative = weights[0];
-        for i in 0..n {
+        for pick in self.picks.iter_mut() {
             while cumulative < target && j + 1 < n {
                 j += 1;
                 cumulative += weights[j];
             }
-            self.picks[i] = j;
+            *pick = j;
             target += step;
         }
-        for i in 0..n {
-            self.spare.copy_from(i, &self.f, self.picks[i]);
-        }
-        std::mem::swap(&mut self.f, &mut self.spare);
-        // Sorted picks from goal-grouped particles stay grouped.
-        self.count_groups();
-        self.enforce_floor(rng, p);
+        // Sorted picks from goal-grouped particles are grouped by goal too.
+        self.rebuild(rng, p);
     }
 
-    /// Give every goal with fewer than m particles enough particles, taken at
-    /// random from whichever goal holds the most, with fresh prior shapes.
-    fn enforce_floor<R: Rng>(&mut self, rng: &mut R, p: &FilterParams) {
-        let m = p.floor_m;
-        if self.counts.iter().all(|&c| c >= m) {
-            return;
-        }
-        self.moved.fill(false);
-        let mut any = false;
-        for needy in 0..self.counts.len() {
-            while self.counts[needy] < m {
-                let donor = (0..self.counts.len())
-                    .max_by(|&a, &b| self.counts[a].cmp(&self.counts[b]).then(b.cmp(&a)))
-                    .expect("at least one goal");
-                if self.counts[donor] <= m {
-                    // N < K·m is refused when the filter is built, so this cannot starve.
-                    break;
-                }
-                let range = self.group(donor);
-                let i = loop {
-                    let i = rng.random_range(range.clone());
-                    if !self.moved[i] {
-                        break i;
-                    }
-                };
-                self.moved[i] = true;
-                self.f.goal[i] = needy as u16;
-                self.f.set_shape(i, Shape::sample_prior(rng, p));
-                self.counts[donor] -= 1;
-                self.counts[needy] += 1;
-                any = true;
-            }
-        }
-        if any {
-            self.regroup();
-        }
-    }
-
-    fn count_groups(&mut self) {
+    /// Build the next set from `picks` (grouped by goal), keeping the floor:
+    /// every goal with fewer than m picks takes picks, chosen at random, from
+    /// whichever goal holds the most, and gives them fresh prior shapes. The
+    /// new set is written grouped by goal in one pass.
+    fn rebuild<R: Rng>(&mut self, rng: &mut R, p: &FilterParams) {
+        let k = self.counts.len();
         self.counts.fill(0);
-        for &g in &self.f.goal {
-            self.counts[g as usize] += 1;
+        for &i in &self.picks {
+            self.counts[self.f.goal[i] as usize] += 1;
         }
         let mut start = 0;
-        for (k, &c) in self.counts.iter().enumerate() {
-            self.group_start[k] = start;
-            start += c;
+        for g in 0..k {
+            self.pick_start[g] = start;
+            start += self.counts[g];
         }
-        self.group_start[self.counts.len()] = start;
-    }
+        self.pick_start[k] = start;
 
-    /// Stable counting sort by goal.
-    fn regroup(&mut self) {
-        self.count_groups();
-        let k = self.counts.len();
-        let mut next: [usize; crate::scene::MAX_GOALS] = [0; crate::scene::MAX_GOALS];
-        next[..k].copy_from_slice(&self.group_start[..k]);
-        for i in 0..self.len() {
-            let g = self.f.goal[i] as usize;
-            self.spare.copy_from(next[g], &self.f, i);
-            next[g] += 1;
+        self.fresh.fill(0);
+        let floor_bites = self.counts.iter().any(|&c| c < p.floor_m);
+        if floor_bites {
+            self.dropped.fill(false);
+            for needy in 0..k {
+                while self.counts[needy] < p.floor_m {
+                    let donor = (0..k)
+                        .max_by(|&a, &b| self.counts[a].cmp(&self.counts[b]).then(b.cmp(&a)))
+                        .expect("at least one goal");
+                    if self.counts[donor] <= p.floor_m {
+                        // N >= K·m is checked when the filter is built; this cannot starve.
+                        break;
+                    }
+                    let range = self.pick_start[donor]..self.pick_start[donor + 1];
+                    let pos = loop {
+                        let pos = rng.random_range(range.clone());
+                        if !self.dropped[pos] {
+                            break pos;
+                        }
+                    };
+                    self.dropped[pos] = true;
+                    self.counts[donor] -= 1;
+                    self.counts[needy] += 1;
+                    self.fresh[needy] += 1;
+                }
+            }
+        }
+
+        let mut out = 0;
+        for g in 0..k {
+            self.group_start[g] = out;
+            for pos in self.pick_start[g]..self.pick_start[g + 1] {
+                if !(floor_bites && self.dropped[pos]) {
+                    self.order[out] = self.picks[pos];
+                    out += 1;
+                }
+            }
+            self.order[out..out + self.fresh[g]].fill(FRESH);
+            out += self.fresh[g];
+        }
+        self.group_start[k] = out;
+        debug_assert_eq!(out, self.len());
+
+        let (src, dst, order) = (&self.f, &mut self.spare, &self.order);
+        gather(&mut dst.theta1, &src.theta1, order);
+        gather(&mut dst.theta2, &src.theta2, order);
+        gather(&mut dst.r, &src.r, order);
+        for g in 0..k {
+            dst.goal[self.group_start[g]..self.group_start[g + 1]].fill(g as u16);
+        }
+        if floor_bites {
+            for i in 0..order.len() {
+                if order[i] == FRESH {
+                    dst.set_shape(i, Shape::sample_prior(rng, p));
+                }
+            }
         }
         std::mem::swap(&mut self.f, &mut self.spare);
+        self.matrices.current = false;
     }
+}
 
-    pub fn counts(&self) -> &[usize] {
-        &self.counts
+/// δ itself when |δ| < π (always, for sane σ_ϑ), else δ mod π.
+#[inline(always)]
+fn fold_step(delta: f64) -> f64 {
+    if delta.abs() < PI {
+        delta
+    } else {
+        delta % PI
+    }
+}
+
+/// dst[i] = src[order[i]], leaving `FRESH` slots for the caller to fill.
+fn gather<T: Copy>(dst: &mut [T], src: &[T], order: &[usize]) {
+    for (d, &i) in dst.iter_mut().zip(order) {
+        if i != FRESH {
+            *d = src[i];
+        }
     }
 }
 
