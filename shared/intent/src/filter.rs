@@ -17,6 +17,12 @@ pub type FilterRng = Xoshiro256PlusPlus;
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum FilterError {
+    #[error("checkpoint was made for another scene or other parameters")]
+    CheckpointMismatch,
+    #[error("checkpoint format {found}, this build reads {expected}")]
+    CheckpointFormat { found: u32, expected: u32 },
+    #[error("checkpoint is inconsistent: {0}")]
+    CheckpointCorrupt(String),
     #[error("{particles} particles cannot keep the floor of {floor} on each of {goals} goals")]
     TooFewParticles {
         particles: usize,
@@ -26,7 +32,7 @@ pub enum FilterError {
 }
 
 /// One intent: a goal and the shape of the motion towards it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Estimate {
     pub goal: usize,
     pub shape: Shape,
@@ -47,14 +53,14 @@ pub struct StepOutcome {
 }
 
 /// Running sums over the samples of the current push, at the committed estimate.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 struct PushProgress {
     active: bool,
     cos_sum: f64,
     samples: usize,
 }
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct IntentFilter {
     params: FilterParams,
     scene: Scene,
@@ -71,6 +77,23 @@ pub struct IntentFilter {
     log_w: Vec<f64>,
     weights: Vec<f64>,
     samples: Vec<PushSample>,
+}
+
+/// Equal belief: the same particles, generator, ς, push progress and estimates
+/// (scratch buffers are not state).
+impl PartialEq for IntentFilter {
+    fn eq(&self, o: &Self) -> bool {
+        self.params == o.params
+            && self.scene == o.scene
+            && self.particles == o.particles
+            && self.rng == o.rng
+            && self.varsigma == o.varsigma
+            && self.push == o.push
+            && self.step == o.step
+            && self.committed == o.committed
+            && self.provisional == o.provisional
+            && self.posterior == o.posterior
+    }
 }
 
 impl IntentFilter {
@@ -119,6 +142,72 @@ impl IntentFilter {
         f.weigh_and_estimate();
         f.committed = f.provisional;
         Ok(f)
+    }
+
+    /// Everything needed to continue exactly where this filter is: particles,
+    /// generator state, ς, push progress, step count and estimates.
+    pub fn checkpoint(&self) -> FilterCheckpoint {
+        let (theta1, theta2, r, goal) = self.particles.fields();
+        FilterCheckpoint {
+            format: FilterCheckpoint::FORMAT,
+            fingerprint: fingerprint(&self.scene, &self.params),
+            theta1: theta1.to_vec(),
+            theta2: theta2.to_vec(),
+            r: r.to_vec(),
+            goal: goal.to_vec(),
+            rng: self.rng.clone(),
+            varsigma: self.varsigma,
+            push: self.push,
+            step: self.step,
+            committed: self.committed,
+            provisional: self.provisional,
+            posterior: self.posterior.clone(),
+        }
+    }
+
+    /// Continue from a checkpoint made with the same scene and parameters.
+    pub fn restore(
+        scene: Scene,
+        params: FilterParams,
+        c: FilterCheckpoint,
+    ) -> Result<Self, FilterError> {
+        if c.format != FilterCheckpoint::FORMAT {
+            return Err(FilterError::CheckpointFormat {
+                found: c.format,
+                expected: FilterCheckpoint::FORMAT,
+            });
+        }
+        if c.fingerprint != fingerprint(&scene, &params) {
+            return Err(FilterError::CheckpointMismatch);
+        }
+        let k = scene.len();
+        let estimates_ok = [c.committed, c.provisional].iter().all(|e| e.goal < k)
+            && c.posterior.len() == k
+            && (0.0..=1.0).contains(&c.varsigma);
+        if !estimates_ok {
+            return Err(FilterError::CheckpointCorrupt(
+                "estimates out of range".into(),
+            ));
+        }
+        let mut rng = c.rng;
+        let particles = ParticleSet::restore(&mut rng, k, c.theta1, c.theta2, c.r, c.goal, &params)
+            .map_err(FilterError::CheckpointCorrupt)?;
+        let n = params.particles;
+        Ok(Self {
+            params,
+            scene,
+            particles,
+            rng,
+            varsigma: c.varsigma,
+            push: c.push,
+            step: c.step,
+            committed: c.committed,
+            provisional: c.provisional,
+            posterior: c.posterior,
+            log_w: vec![0.0; n],
+            weights: vec![0.0; n],
+            samples: Vec::with_capacity(256),
+        })
     }
 
     pub fn params(&self) -> &FilterParams {
@@ -278,6 +367,77 @@ impl IntentFilter {
         };
         total
     }
+}
+
+/// A filter's whole state, for a file (the live service writes it with bincode).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FilterCheckpoint {
+    format: u32,
+    /// Of the scene and parameters it was made with.
+    fingerprint: u64,
+    theta1: Vec<f64>,
+    theta2: Vec<f64>,
+    r: Vec<f64>,
+    goal: Vec<u16>,
+    rng: FilterRng,
+    varsigma: f64,
+    push: PushProgress,
+    step: u64,
+    committed: Estimate,
+    provisional: Estimate,
+    posterior: Vec<f64>,
+}
+
+impl FilterCheckpoint {
+    /// Bumped whenever the layout or the meaning of a field changes.
+    pub const FORMAT: u32 = 1;
+
+    pub fn step(&self) -> u64 {
+        self.step
+    }
+}
+
+/// FNV-1a over the scene's and parameters' exact values: stable across builds
+/// and Rust versions (std's hasher is not), so a checkpoint written by one
+/// build is recognised by the next.
+pub fn fingerprint(scene: &Scene, p: &FilterParams) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    for g in &scene.goals {
+        eat(g.name.as_bytes());
+        eat(&[0xff]);
+        eat(&g.position.x.to_le_bytes());
+        eat(&g.position.y.to_le_bytes());
+    }
+    let (kind, masses) = match &scene.prior {
+        crate::scene::GoalPrior::Plausibility(m) => (0u8, m),
+        crate::scene::GoalPrior::Fractions(m) => (1u8, m),
+    };
+    eat(&[kind]);
+    for m in masses {
+        eat(&m.to_le_bytes());
+    }
+    for v in [
+        p.kappa_p,
+        p.kappa_d,
+        p.sigma_d,
+        p.eps_d,
+        p.sigma_theta,
+        p.sigma_r,
+        p.r_min,
+        p.min_sep,
+        p.window_samples,
+    ] {
+        eat(&v.to_le_bytes());
+    }
+    eat(&(p.particles as u64).to_le_bytes());
+    eat(&(p.floor_m as u64).to_le_bytes());
+    h
 }
 
 #[cfg(test)]

@@ -20,7 +20,9 @@ pub mod scene;
 pub mod shape;
 
 pub use evidence::{DirectionalHint, EvidenceError, HintSource, PushIncrement};
-pub use filter::{Estimate, FilterError, FilterRng, IntentFilter, StepOutcome};
+pub use filter::{
+    fingerprint, Estimate, FilterCheckpoint, FilterError, FilterRng, IntentFilter, StepOutcome,
+};
 pub use params::{FilterConfig, FilterParams, ParamError, CONFIG_KEYS};
 pub use particles::ParticleSet;
 pub use scene::{Goal, GoalPrior, Scene, SceneError, SceneFile, MAX_GOALS};

@@ -32,13 +32,6 @@ struct MatrixCache {
     current: bool,
 }
 
-/// The cache is derived state: two sets with the same particles are equal.
-impl PartialEq for MatrixCache {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
 impl Fields {
     fn with_len(n: usize) -> Self {
         Self {
@@ -65,7 +58,7 @@ const FRESH: usize = usize::MAX;
 
 /// N particles over K goals, plus the scratch buffers the steps reuse so that
 /// no step allocates.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct ParticleSet {
     pub(crate) f: Fields,
     spare: Fields,
@@ -82,6 +75,13 @@ pub struct ParticleSet {
     /// Where each goal's picks begin in `picks` (K + 1 entries).
     pick_start: Vec<usize>,
     fresh: Vec<usize>,
+}
+
+/// Equal particles, in the same order; scratch buffers are not compared.
+impl PartialEq for ParticleSet {
+    fn eq(&self, o: &Self) -> bool {
+        self.f == o.f && self.group_start == o.group_start
+    }
 }
 
 impl ParticleSet {
@@ -108,6 +108,68 @@ impl ParticleSet {
         for i in 0..n {
             f.set_shape(i, Shape::sample_prior(rng, p));
         }
+        let mut set = Self::assemble(f, k);
+        set.rebuild(rng, p);
+        set
+    }
+
+    /// Rebuild a set from stored particles (a checkpoint taken after resampling).
+    pub(crate) fn restore<R: Rng>(
+        rng: &mut R,
+        k: usize,
+        theta1: Vec<f64>,
+        theta2: Vec<f64>,
+        r: Vec<f64>,
+        goal: Vec<u16>,
+        p: &FilterParams,
+    ) -> Result<Self, String> {
+        let n = goal.len();
+        if theta1.len() != n || theta2.len() != n || r.len() != n || n != p.particles {
+            return Err(format!("{n} particles stored, {} configured", p.particles));
+        }
+        for i in 0..n {
+            let s = Shape {
+                theta1: theta1[i],
+                theta2: theta2[i],
+                r: r[i],
+            };
+            let in_range = (0.0..PI).contains(&s.theta1)
+                && (0.0..PI).contains(&s.theta2)
+                && (p.r_min..=1.0).contains(&s.r)
+                && s.separation() >= p.min_sep
+                && (goal[i] as usize) < k;
+            if !in_range {
+                return Err(format!(
+                    "particle {i} is out of range: {s:?}, goal {}",
+                    goal[i]
+                ));
+            }
+        }
+        let mut set = Self::assemble(
+            Fields {
+                theta1,
+                theta2,
+                r,
+                goal,
+            },
+            k,
+        );
+        let mut counts = vec![0usize; k];
+        for &g in &set.f.goal {
+            counts[g as usize] += 1;
+        }
+        if counts.iter().any(|&c| c < p.floor_m) {
+            return Err(format!("stored particles break the floor: {counts:?}"));
+        }
+        // The floor holds, so rebuilding draws nothing from the generator.
+        set.rebuild(rng, p);
+        Ok(set)
+    }
+
+    /// Allocate the scratch buffers and order the particles by goal (a stable
+    /// counting sort, so an already grouped set keeps its order).
+    fn assemble(f: Fields, k: usize) -> Self {
+        let n = f.len();
         let mut set = Self {
             spare: Fields::with_len(n),
             f,
@@ -127,7 +189,6 @@ impl ParticleSet {
             pick_start: vec![0; k + 1],
             fresh: vec![0; k],
         };
-        // A stable counting sort of the indices by goal: the first "resampling".
         let mut next = [0usize; crate::scene::MAX_GOALS];
         for &g in &set.f.goal {
             next[g as usize] += 1;
@@ -143,8 +204,12 @@ impl ParticleSet {
             set.picks[next[g]] = i;
             next[g] += 1;
         }
-        set.rebuild(rng, p);
         set
+    }
+
+    /// The stored fields, in order: ϑ₁, ϑ₂, r, goal.
+    pub(crate) fn fields(&self) -> (&[f64], &[f64], &[f64], &[u16]) {
+        (&self.f.theta1, &self.f.theta2, &self.f.r, &self.f.goal)
     }
 
     pub fn len(&self) -> usize {

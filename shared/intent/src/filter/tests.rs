@@ -355,3 +355,36 @@ fn too_few_particles_for_the_floor_is_refused() {
     ));
     assert!(IntentFilter::new(three_goals(), params(15), 0).is_ok());
 }
+
+#[test]
+fn a_restored_checkpoint_continues_exactly() {
+    let mut f = IntentFilter::new(three_goals(), params(800), 13).unwrap();
+    let (xs, vs) = push_towards(Vector2::new(1.0, -1.0), 36);
+    for (i, (x, v)) in xs.chunks(12).zip(vs.chunks(12)).enumerate() {
+        f.push(&PushIncrement {
+            positions: x,
+            velocities: v,
+            last: i == 1,
+        })
+        .unwrap();
+    }
+    let c = f.checkpoint();
+    let mut g = IntentFilter::restore(three_goals(), params(800), c.clone()).unwrap();
+    assert_eq!(g, f);
+    // Mid-push state and generator carry over: both go on identically.
+    f.direction(&hint(0.0, 1.0)).unwrap();
+    g.direction(&hint(0.0, 1.0)).unwrap();
+    assert_eq!(g, f);
+    // Another scene or other parameters are refused.
+    let other = Scene::uniform(vec![
+        goal("a", 1.0, 1.0),
+        goal("b", 2.0, 2.0),
+        goal("c", 3.0, 3.0),
+    ])
+    .unwrap();
+    assert_eq!(
+        IntentFilter::restore(other, params(800), c.clone()),
+        Err(FilterError::CheckpointMismatch)
+    );
+    assert!(IntentFilter::restore(three_goals(), params(900), c).is_err());
+}
