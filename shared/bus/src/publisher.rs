@@ -1,0 +1,161 @@
+//! Sending on a topic: stamp, validate, send, wake the subscribers.
+
+use crate::events;
+use crate::open::{open_topic, TopicServices};
+use crate::{BusError, Ipc};
+use hint_msgs::{monotonic_ns, Message, Topic};
+use iceoryx2::node::Node;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::CallbackProgression;
+use iceoryx2::prelude::PortFactory;
+use std::cell::Cell;
+use std::collections::BTreeSet;
+
+/// One publisher on one topic. Methods take `&self` so a publisher can be
+/// used from inside a WaitSet callback that also borrows other ports.
+pub struct TopicPublisher<T: Message> {
+    topic: &'static str,
+    services: TopicServices<T>,
+    publisher: Publisher<Ipc, T, ()>,
+    notifier: Notifier<Ipc>,
+    publisher_id: u64,
+    next_seq: Cell<u64>,
+    /// Subscriber ids at the last [`Self::serve_late_joiners`].
+    known_subscribers: std::cell::RefCell<BTreeSet<u128>>,
+}
+
+impl<T: Message> TopicPublisher<T> {
+    pub(crate) fn open(node: &Node<Ipc>, topic: &Topic<T>) -> Result<Self, BusError> {
+        let services = open_topic(node, topic)?;
+        let port_err = |port, e: &dyn std::fmt::Debug| BusError::CreatePort {
+            topic: topic.name,
+            port,
+            cause: format!("{e:?}"),
+        };
+        let publisher = create_with_cleanup(node, || services.pubsub.publisher_builder().create())
+            .map_err(|e| port_err("publisher", &e))?;
+        let notifier = create_with_cleanup(node, || services.event.notifier_builder().create())
+            .map_err(|e| port_err("notifier", &e))?;
+        Ok(Self {
+            topic: topic.name,
+            publisher_id: publisher_id(publisher.id().value()),
+            services,
+            publisher,
+            notifier,
+            next_seq: Cell::new(0),
+            known_subscribers: Default::default(),
+        })
+    }
+
+    /// Stamps the header (`seq`, `stamp_ns`, `publisher_id`; the caller's
+    /// `source_stamp_ns` is kept), refuses an invalid message, sends it and
+    /// wakes the subscribers. Returns the message as sent.
+    pub fn publish(&self, msg: T) -> Result<T, BusError> {
+        msg.validate().map_err(|cause| BusError::InvalidOutgoing {
+            topic: self.topic,
+            kind: T::KIND,
+            cause,
+        })?;
+        self.publish_unchecked(msg)
+    }
+
+    /// Publishes without validating: only for fault fixtures that must put
+    /// bad input on a topic to test that receivers drop it.
+    pub fn publish_unchecked(&self, mut msg: T) -> Result<T, BusError> {
+        let header = msg.header_mut();
+        header.seq = self.next_seq.get();
+        header.publisher_id = self.publisher_id;
+        header.stamp_ns = monotonic_ns();
+        let publish_err = |e: &dyn std::fmt::Debug| BusError::Publish {
+            topic: self.topic,
+            cause: format!("{e:?}"),
+        };
+        let sample = self.publisher.loan_uninit().map_err(|e| publish_err(&e))?;
+        sample
+            .write_payload(msg)
+            .send()
+            .map_err(|e| publish_err(&e))?;
+        self.next_seq.set(self.next_seq.get() + 1);
+        self.notifier
+            .notify_with_custom_event_id(events::id(events::SAMPLE_SENT))
+            .map_err(|e| publish_err(&e))?;
+        Ok(msg)
+    }
+
+    /// Delivers the history to subscribers that connected since the last
+    /// send and wakes them.
+    ///
+    /// iceoryx2 hands a late joiner its history only when the publisher next
+    /// updates its connections, which `send` does; a publisher of a state
+    /// topic that may stay silent (the estimate between hints) calls this on
+    /// its periodic tick, so a late joiner waits at most one tick. Cheap when
+    /// nothing changed: it compares subscriber ids.
+    pub fn serve_late_joiners(&self) -> Result<bool, BusError> {
+        let mut now = BTreeSet::new();
+        self.services
+            .pubsub
+            .dynamic_config()
+            .list_subscribers(|details| {
+                now.insert(details.subscriber_id.value());
+                CallbackProgression::Continue
+            });
+        let mut known = self.known_subscribers.borrow_mut();
+        let joined = now.difference(&known).next().is_some();
+        *known = now;
+        if !joined {
+            return Ok(false);
+        }
+        let err = |e: &dyn std::fmt::Debug| BusError::Publish {
+            topic: self.topic,
+            cause: format!("{e:?}"),
+        };
+        self.publisher.update_connections().map_err(|e| err(&e))?;
+        self.notifier
+            .notify_with_custom_event_id(events::id(events::SAMPLE_SENT))
+            .map_err(|e| err(&e))?;
+        Ok(true)
+    }
+
+    pub fn topic(&self) -> &'static str {
+        self.topic
+    }
+
+    /// The id every header from this publisher carries.
+    pub fn publisher_id(&self) -> u64 {
+        self.publisher_id
+    }
+
+    /// Subscribers connected now (taps and tools included).
+    pub fn subscriber_count(&self) -> usize {
+        self.services
+            .pubsub
+            .dynamic_config()
+            .number_of_subscribers()
+    }
+}
+
+/// A 64-bit id from iceoryx2's 128-bit unique port id (unique per port and
+/// process start, so a restarted service gets a new one).
+fn publisher_id(unique: u128) -> u64 {
+    (unique as u64) ^ ((unique >> 64) as u64)
+}
+
+/// Creates a port; if its slots are full, a dead predecessor may hold one:
+/// clean up dead nodes once and try again.
+pub(crate) fn create_with_cleanup<P, E: std::fmt::Debug>(
+    node: &Node<Ipc>,
+    mut create: impl FnMut() -> Result<P, E>,
+) -> Result<P, E> {
+    match create() {
+        Ok(p) => Ok(p),
+        Err(e) if format!("{e:?}").starts_with("ExceedsMax") => {
+            let cleaned = node.try_cleanup_dead_nodes();
+            tracing::warn!(cause = ?e, cleaned_dead_nodes = cleaned.cleanups,
+                "port slots full; cleaned up dead nodes and retrying once");
+            create()
+        }
+        Err(e) => Err(e),
+    }
+}

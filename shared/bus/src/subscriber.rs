@@ -1,0 +1,196 @@
+//! Receiving on a topic: block until woken, drop what is invalid.
+
+use crate::events::TopicEvents;
+use crate::open::{open_topic, TopicServices};
+use crate::publisher::create_with_cleanup;
+use crate::{BusError, Ipc};
+use hint_msgs::{Message, Topic};
+use iceoryx2::node::Node;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::PortFactory;
+use iceoryx2::prelude::{
+    FileDescriptor, FileDescriptorBased, SynchronousMultiplexing, WaitSet, WaitSetGuard,
+};
+use std::cell::Cell;
+use std::time::Duration;
+use tracing::warn;
+
+/// Log the first invalid message and then every this-many, so a publisher
+/// gone mad cannot flood the log.
+const INVALID_LOG_EVERY: u64 = 100;
+
+/// One subscriber on one topic, with the listener that wakes it.
+///
+/// Messages are copied out of shared memory on receipt: they are at most a
+/// few KiB, a copy costs far less than the wake-up, and a copy frees the
+/// sample at once, so a slow service can never exhaust the borrow slots.
+pub struct TopicSubscriber<T: Message> {
+    topic: &'static str,
+    services: TopicServices<T>,
+    subscriber: Subscriber<Ipc, T, ()>,
+    listener: Listener<Ipc>,
+    invalid_dropped: Cell<u64>,
+}
+
+impl<T: Message> TopicSubscriber<T> {
+    pub(crate) fn open(node: &Node<Ipc>, topic: &Topic<T>) -> Result<Self, BusError> {
+        let services = open_topic(node, topic)?;
+        let port_err = |port, e: &dyn std::fmt::Debug| BusError::CreatePort {
+            topic: topic.name,
+            port,
+            cause: format!("{e:?}"),
+        };
+        // The listener first: a sample sent between the two creations then
+        // still wakes us.
+        let listener = create_with_cleanup(node, || services.event.listener_builder().create())
+            .map_err(|e| port_err("listener", &e))?;
+        let subscriber = create_with_cleanup(node, || {
+            services
+                .pubsub
+                .subscriber_builder()
+                .history_request(topic.qos.history)
+                .create()
+        })
+        .map_err(|e| port_err("subscriber", &e))?;
+        Ok(Self {
+            topic: topic.name,
+            services,
+            subscriber,
+            listener,
+            invalid_dropped: Cell::new(0),
+        })
+    }
+
+    /// Blocks (no spinning) until a publisher notifies or `timeout` passes,
+    /// and reports what happened. Then call [`Self::receive`] until `None`.
+    /// If samples are already waiting it returns at once.
+    pub fn wait(&self, timeout: Duration) -> Result<TopicEvents, BusError> {
+        let mut events = self.take_events()?;
+        if !events.is_empty() || self.has_samples()? {
+            return Ok(events);
+        }
+        self.listener
+            .timed_wait(|e| events.record(e.id, e.count), timeout)
+            .map_err(|e| BusError::Wait {
+                topic: self.topic,
+                cause: format!("{e:?}"),
+            })?;
+        events.timed_out = events.is_empty();
+        Ok(events)
+    }
+
+    /// Drains the pending wake-ups without blocking. After a WaitSet woke on
+    /// this subscriber, call this *before* [`Self::receive`]: a WaitSet keeps
+    /// waking while events are unread (100 % CPU), and draining events after
+    /// the samples could swallow the wake-up of a sample that arrived in between.
+    pub fn take_events(&self) -> Result<TopicEvents, BusError> {
+        let mut events = TopicEvents::default();
+        self.listener
+            .try_wait(|e| events.record(e.id, e.count))
+            .map_err(|e| BusError::Wait {
+                topic: self.topic,
+                cause: format!("{e:?}"),
+            })?;
+        Ok(events)
+    }
+
+    /// The next valid message, oldest first. Invalid ones (NaN, out of range,
+    /// unknown codes) are dropped, counted and logged, never returned.
+    pub fn receive(&self) -> Result<Option<T>, BusError> {
+        loop {
+            let Some(msg) = self.receive_unchecked()? else {
+                return Ok(None);
+            };
+            match msg.validate() {
+                Ok(()) => return Ok(Some(msg)),
+                Err(cause) => {
+                    let n = self.invalid_dropped.get() + 1;
+                    self.invalid_dropped.set(n);
+                    if n == 1 || n % INVALID_LOG_EVERY == 0 {
+                        warn!(topic = self.topic, kind = T::KIND, %cause, dropped_so_far = n,
+                            seq = msg.header().seq, publisher = msg.header().publisher_id,
+                            "dropped an invalid message");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The next message as it arrived, valid or not: for recorders and
+    /// monitors that must see everything.
+    pub fn receive_unchecked(&self) -> Result<Option<T>, BusError> {
+        self.subscriber
+            .receive()
+            .map(|sample| sample.map(|s| *s.payload()))
+            .map_err(|e| BusError::Receive {
+                topic: self.topic,
+                cause: format!("{e:?}"),
+            })
+    }
+
+    /// Drains the queue and returns the newest valid message: for consumers
+    /// that only care about the current value (the radio's pose).
+    pub fn latest(&self) -> Result<Option<T>, BusError> {
+        let mut newest = None;
+        while let Some(msg) = self.receive()? {
+            newest = Some(msg);
+        }
+        Ok(newest)
+    }
+
+    pub fn has_samples(&self) -> Result<bool, BusError> {
+        self.subscriber
+            .has_samples()
+            .map_err(|e| BusError::Receive {
+                topic: self.topic,
+                cause: format!("{e:?}"),
+            })
+    }
+
+    /// Invalid messages dropped so far.
+    pub fn invalid_dropped(&self) -> u64 {
+        self.invalid_dropped.get()
+    }
+
+    /// Publishers on the topic now (a dead one counts until someone cleans it up).
+    pub fn publisher_count(&self) -> usize {
+        self.services.pubsub.dynamic_config().number_of_publishers()
+    }
+
+    pub fn topic(&self) -> &'static str {
+        self.topic
+    }
+
+    /// Makes `waitset` wake when a publisher notifies this topic; the guard
+    /// tells wake-ups apart (`attachment_id.has_event_from(&guard)`) and
+    /// detaches on drop.
+    pub fn attach_to<'w, 'a>(
+        &'a self,
+        waitset: &'w WaitSet<Ipc>,
+    ) -> Result<WaitSetGuard<'w, 'a, Ipc>, BusError> {
+        waitset
+            .attach_notification(self)
+            .map_err(|e| BusError::WaitSet {
+                cause: format!("attaching {}: {e:?}", self.topic),
+            })
+    }
+}
+
+impl<T: Message> std::fmt::Debug for TopicSubscriber<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TopicSubscriber")
+            .field("topic", &self.topic)
+            .field("kind", &T::KIND)
+            .finish()
+    }
+}
+
+/// Attachable to an iceoryx2 WaitSet: the listener's file descriptor.
+impl<T: Message> FileDescriptorBased for TopicSubscriber<T> {
+    fn file_descriptor(&self) -> &FileDescriptor {
+        self.listener.file_descriptor()
+    }
+}
+
+impl<T: Message> SynchronousMultiplexing for TopicSubscriber<T> {}
