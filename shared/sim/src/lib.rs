@@ -23,7 +23,8 @@ pub use config::{ConfigError, SimConfig};
 pub use mocap::{Mocap, MocapParams, MocapSample};
 pub use obstacles::{Circle, Collision, ContactTracker};
 pub use participant::{
-    Action, Observation, Participant, ParticipantParams, ParticipantPhase, Strategy,
+    Action, IntentPerception, Observation, Participant, ParticipantParams, ParticipantPhase,
+    Strategy,
 };
 pub use speech::{Recognizer, SpeechParams, Word};
 pub use trial::{run_trial, CueKind, CueRecord, TrialError, TrialRecord, TrialSetup};

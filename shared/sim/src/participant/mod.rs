@@ -10,7 +10,7 @@ mod aim;
 mod params;
 
 pub use aim::{blocked, waypoint};
-pub use params::{ParticipantParams, Strategy};
+pub use params::{IntentPerception, ParticipantParams, Strategy};
 
 use crate::obstacles::Circle;
 use crate::speech::Word;
@@ -27,7 +27,8 @@ pub struct Observation {
     pub position: Vector2<f64>,
     pub velocity: Vector2<f64>,
     pub heading: f64,
-    /// The goal the robot is committed to (its motion shows it).
+    /// The goal the robot is committed to (read exactly only with
+    /// [`IntentPerception::Exact`]; otherwise the participant judges from the motion).
     pub committed_goal: usize,
     /// How many commitments the filter has made so far (ends of pushes, hints).
     pub commitments: u64,
@@ -142,7 +143,7 @@ impl Participant {
                 None
             }
             ParticipantPhase::Watching { until } if obs.t >= until => {
-                self.phase = if obs.committed_goal == self.target {
+                self.phase = if self.perceived_goal(obs) == self.target {
                     ParticipantPhase::Satisfied
                 } else if self.cues >= self.max_cues {
                     ParticipantPhase::GaveUp
@@ -155,6 +156,26 @@ impl Participant {
             }
             _ => None,
         }
+    }
+
+    /// Which goal the robot seems to be going to.
+    pub fn perceived_goal(&self, obs: &Observation) -> usize {
+        if self.params.perception == IntentPerception::Exact {
+            return obs.committed_goal;
+        }
+        let by = |key: &dyn Fn(&Vector2<f64>) -> f64| {
+            (0..self.goals.len())
+                .min_by(|&a, &b| key(&self.goals[a]).total_cmp(&key(&self.goals[b])))
+                .expect("a scene has goals")
+        };
+        if obs.velocity.norm() < self.params.stopped_speed_mps {
+            return by(&|g| (g - obs.position).norm());
+        }
+        let course = obs.velocity.y.atan2(obs.velocity.x);
+        by(&|g| {
+            let d = g - obs.position;
+            wrap_pi(d.y.atan2(d.x) - course).abs()
+        })
     }
 
     fn reaction(&mut self) -> f64 {

@@ -27,6 +27,18 @@ impl Strategy {
     }
 }
 
+/// How the participant tells which goal the robot is committed to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum IntentPerception {
+    /// From the robot's motion at the end of the watch, as a person does: the
+    /// goal its velocity points at most nearly (the goal it sits on, if stopped).
+    #[default]
+    Motion,
+    /// The committed goal exactly (an upper bound: a display showing it).
+    Exact,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ParticipantParams {
@@ -54,6 +66,10 @@ pub struct ParticipantParams {
     /// The straight line to the target counts as blocked if it passes within
     /// this distance of an obstacle's edge, m (the blimp's size plus a margin).
     pub clearance_m: f64,
+    /// How the robot's commitment is perceived: `motion` (default) or `exact`.
+    pub perception: IntentPerception,
+    /// Below this speed the robot counts as stopped, m/s.
+    pub stopped_speed_mps: f64,
     /// Waypoints whose detour is within this fraction of the shortest are
     /// equally good, and one is picked at random.
     pub waypoint_tie_fraction: f64,
@@ -71,6 +87,8 @@ impl Default for ParticipantParams {
             catch_fraction: 1.0,
             bearing_judgement_sd_deg: 10.0,
             clearance_m: 0.35,
+            perception: IntentPerception::Motion,
+            stopped_speed_mps: 0.05,
             waypoint_tie_fraction: 0.1,
         }
     }

@@ -6,6 +6,7 @@ fn quiet() -> ParticipantParams {
         push_direction_sd_deg: 0.0,
         push_speed_spread_mps: 0.0,
         bearing_judgement_sd_deg: 0.0,
+        perception: IntentPerception::Exact,
         ..ParticipantParams::default()
     }
 }
@@ -135,4 +136,26 @@ fn a_blocked_target_gets_a_waypoint_push_then_a_left_or_right() {
     let word = word.or_else(|| p.step(&obs(11.0, heading, 1, 1)));
     let expect = if went_left { Word::Right } else { Word::Left };
     assert_eq!(word, Some(Action::Say(expect)));
+}
+
+#[test]
+fn from_motion_the_participant_reads_the_goal_the_robot_flies_toward() {
+    let goals = vec![
+        Vector2::new(3.0, 0.0),
+        Vector2::new(0.0, 3.0),
+        Vector2::new(-3.0, 0.0),
+    ];
+    let params = ParticipantParams {
+        perception: IntentPerception::Motion,
+        ..quiet()
+    };
+    let p = Participant::new(params, Strategy::Push, goals, 0, vec![], 5, 1, 0.0);
+    let mut o = obs(5.0, 0.0, 2, 1);
+    // Committed to goal 2, but flying toward goal 1 (a curved path): it looks like goal 1.
+    o.velocity = Vector2::new(0.05, 0.3);
+    assert_eq!(p.perceived_goal(&o), 1);
+    // Stopped next to goal 0: it is there.
+    o.velocity = Vector2::zeros();
+    o.position = Vector2::new(2.8, 0.1);
+    assert_eq!(p.perceived_goal(&o), 0);
 }

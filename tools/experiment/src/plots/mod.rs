@@ -1,0 +1,111 @@
+//! Plots, each drawn once for PNG and once for SVG through the same code.
+
+mod bars;
+mod heatmap;
+mod scene;
+
+pub use bars::{ticks_integer, ticks_percent, ticks_plain, BarChart};
+pub use heatmap::HeatMap;
+pub use scene::SceneFigure;
+
+use anyhow::{anyhow, bail, Context, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Where the plot font is looked for; `HINT_PLOT_FONT` overrides.
+/// `tools/setup.sh` installs Debian's fonts-dejavu-core, which provides the first.
+const FONT_CANDIDATES: [&str; 2] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+];
+
+pub const FONT: &str = "sans-serif";
+
+/// Series colours, colour-blind safe (Okabe–Ito).
+pub const PALETTE: [RGBColor; 6] = [
+    RGBColor(0, 114, 178),
+    RGBColor(230, 159, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(86, 180, 233),
+    RGBColor(213, 94, 0),
+];
+
+/// Register the font with plotters' pure-Rust text renderer, once per process.
+pub fn register_font() -> Result<()> {
+    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        let path = font_path().ok_or_else(|| {
+            format!(
+                "no plot font found (looked for $HINT_PLOT_FONT and {}); run tools/setup.sh, \
+                 which installs fonts-dejavu-core, or pass --no-plots",
+                FONT_CANDIDATES.join(", ")
+            )
+        })?;
+        let bytes = std::fs::read(&path).map_err(|e| format!("reading {}: {e}", path.display()))?;
+        // plotters keeps fonts for the life of the process.
+        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        plotters::style::register_font(FONT, FontStyle::Normal, bytes)
+            .map_err(|_| format!("{} is not a font plotters can read", path.display()))
+    })
+    .clone()
+    .map_err(anyhow::Error::msg)
+}
+
+fn font_path() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("HINT_PLOT_FONT") {
+        return Some(PathBuf::from(p));
+    }
+    FONT_CANDIDATES
+        .iter()
+        .map(PathBuf::from)
+        .find(|p| p.exists())
+}
+
+/// A figure that draws itself on any plotters backend.
+pub trait Figure {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>;
+}
+
+/// Drawing errors carry the backend's error type; keep their text.
+pub fn de<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow!("drawing: {e:?}")
+}
+
+/// Write `stem`.png and `stem`.svg.
+pub fn save(fig: &impl Figure, stem: &Path, size: (u32, u32)) -> Result<()> {
+    register_font()?;
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        root.fill(&WHITE).map_err(de)?;
+        fig.draw(&root)
+            .with_context(|| format!("drawing {}", png.display()))?;
+        root.present().map_err(de)?;
+    }
+    {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        root.fill(&WHITE).map_err(de)?;
+        fig.draw(&root)
+            .with_context(|| format!("drawing {}", svg.display()))?;
+        root.present().map_err(de)?;
+    }
+    if !png.exists() {
+        bail!("{} was not written", png.display());
+    }
+    tracing::info!(png = %png.display(), svg = %svg.display(), "plotted");
+    Ok(())
+}
+
+/// Integer tick positions of a categorical f64 axis, named; "" elsewhere.
+pub fn category_label(names: &[String], x: f64) -> String {
+    let i = x.round();
+    if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < names.len() {
+        names[i as usize].clone()
+    } else {
+        String::new()
+    }
+}

@@ -1,0 +1,189 @@
+//! The Experiment 2 figure (like the paper's Figure 1): goals, obstacle, the
+//! vector field of the committed LDS, the executed trajectory, and the goal
+//! posterior after each cue.
+
+use super::{de, BarChart, Figure, FONT, PALETTE};
+use anyhow::Result;
+use hint_intent::Shape;
+use nalgebra::Vector2;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+pub struct SceneFigure {
+    pub title: String,
+    pub goals: Vec<(String, [f64; 2])>,
+    pub target: usize,
+    pub obstacles: Vec<([f64; 2], f64)>,
+    pub start: [f64; 2],
+    /// The committed LDS drawn as a field, with its goal.
+    pub field: Option<(Shape, [f64; 2])>,
+    /// The trial shown.
+    pub trajectory: Vec<[f64; 2]>,
+    /// Every other trial's path, faint.
+    pub others: Vec<Vec<[f64; 2]>>,
+    /// Where each cue took effect, labelled.
+    pub cue_marks: Vec<(String, [f64; 2])>,
+    /// (x_min, x_max, y_min, y_max), metres.
+    pub bounds: (f64, f64, f64, f64),
+    pub posterior: BarChart,
+}
+
+impl Figure for SceneFigure {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        let (w, _) = root.dim_in_pixel();
+        let (left, right) = root.split_horizontally(w * 60 / 100);
+        self.draw_scene(&left)?;
+        self.posterior.draw(&right)
+    }
+}
+
+impl SceneFigure {
+    fn draw_scene<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<()> {
+        let (x0, x1, y0, y1) = self.bounds;
+        let mut chart = ChartBuilder::on(area)
+            .caption(&self.title, (FONT, 20))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(44)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(de)?;
+        chart
+            .configure_mesh()
+            .light_line_style(BLACK.mix(0.05))
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .label_style((FONT, 14))
+            .axis_desc_style((FONT, 15))
+            .draw()
+            .map_err(de)?;
+
+        if let Some((shape, goal)) = &self.field {
+            let a = shape.matrix();
+            let g = Vector2::new(goal[0], goal[1]);
+            let step = 0.35;
+            let mut arrows = Vec::new();
+            let mut y = y0 + step / 2.0;
+            while y < y1 {
+                let mut x = x0 + step / 2.0;
+                while x < x1 {
+                    let p = Vector2::new(x, y);
+                    let v = a * (p - g);
+                    if v.norm() > 1e-9 && (p - g).norm() > 0.15 {
+                        arrows.push(arrow(p, v.normalize() * step * 0.7));
+                    }
+                    x += step;
+                }
+                y += step;
+            }
+            let field = RGBColor(120, 150, 200);
+            chart
+                .draw_series(
+                    arrows
+                        .into_iter()
+                        .map(|pts| PathElement::new(pts, field.stroke_width(1))),
+                )
+                .map_err(de)?
+                .label("committed LDS ẋ = A(x − x*)")
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], field));
+        }
+        for (c, r) in &self.obstacles {
+            let pts: Vec<(f64, f64)> = (0..72)
+                .map(|k| {
+                    let a = k as f64 * std::f64::consts::TAU / 72.0;
+                    (c[0] + r * a.cos(), c[1] + r * a.sin())
+                })
+                .collect();
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    pts,
+                    RGBColor(90, 90, 90).mix(0.6).filled(),
+                )))
+                .map_err(de)?;
+        }
+        let faint = BLACK.mix(0.12);
+        chart
+            .draw_series(self.others.iter().map(|t| {
+                PathElement::new(t.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>(), faint)
+            }))
+            .map_err(de)?
+            .label("other trials")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], faint));
+        let shown = PALETTE[5];
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                self.trajectory
+                    .iter()
+                    .map(|p| (p[0], p[1]))
+                    .collect::<Vec<_>>(),
+                shown.stroke_width(3),
+            )))
+            .map_err(de)?
+            .label("executed trajectory")
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 14, y)], shown.stroke_width(3))
+            });
+        for (i, (name, p)) in self.goals.iter().enumerate() {
+            let color = if i == self.target {
+                PALETTE[2]
+            } else {
+                PALETTE[0]
+            };
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    (p[0], p[1]),
+                    7,
+                    color.filled(),
+                )))
+                .map_err(de)?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    name.clone(),
+                    (p[0] + 0.12, p[1] + 0.32),
+                    (FONT, 15).into_font(),
+                )))
+                .map_err(de)?;
+        }
+        chart
+            .draw_series(std::iter::once(TriangleMarker::new(
+                (self.start[0], self.start[1]),
+                8,
+                BLACK.filled(),
+            )))
+            .map_err(de)?;
+        for (label, p) in &self.cue_marks {
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    (p[0], p[1]),
+                    5,
+                    BLACK.filled(),
+                )))
+                .map_err(de)?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    label.clone(),
+                    (p[0] + 0.1, p[1] - 0.1),
+                    (FONT, 14).into_font(),
+                )))
+                .map_err(de)?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.4))
+            .label_font((FONT, 13))
+            .draw()
+            .map_err(de)?;
+        Ok(())
+    }
+}
+
+/// A shaft from `p` along `d` with a two-stroke head.
+fn arrow(p: Vector2<f64>, d: Vector2<f64>) -> Vec<(f64, f64)> {
+    let tip = p + d;
+    let back = -d * 0.3;
+    let left = nalgebra::Rotation2::new(0.5) * back;
+    let right = nalgebra::Rotation2::new(-0.5) * back;
+    let pt = |v: Vector2<f64>| (v.x, v.y);
+    vec![pt(p), pt(tip), pt(tip + left), pt(tip), pt(tip + right)]
+}
