@@ -1,0 +1,469 @@
+//! Push detection: when the measured velocity leaves the one the radio
+//! commanded, a person is pushing. Pure: samples in, events out.
+//!
+//! The blimp does not follow a command at once (its onboard controller has a
+//! time constant), so the measured velocity is compared with the *expected*
+//! one, the commanded velocity passed through that first-order lag. Otherwise
+//! every new commitment would look like a push while the blimp speeds up.
+
+use hint_msgs::PushSample;
+use serde::{Deserialize, Serialize};
+
+/// Detection parameters (TOML `[detector]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DetectorConfig {
+    /// A push starts when |v_measured − v_expected| exceeds this (m/s) ...
+    pub threshold_m_s: f64,
+    /// ... for this many consecutive tracked samples (debounce).
+    pub onset_samples: u32,
+    /// Push window τ (s); with the mocap rate it gives N_τ = τ·f_m samples.
+    pub window_s: f64,
+    /// Mocap rate f_m (Hz).
+    pub mocap_hz: f64,
+    /// Filter step rate (Hz): an increment every f_m / step_hz samples.
+    pub step_hz: f64,
+    /// After a push, no new push is detected for this long (s): the blimp is
+    /// still moving from the shove while the radio takes over again.
+    pub cooldown_s: f64,
+    /// Time constant of the blimp's velocity controller (s), for v_expected.
+    pub controller_tau_s: f64,
+    /// Tracking lost for this long (s) ends a push early.
+    pub lost_timeout_s: f64,
+}
+
+impl Default for DetectorConfig {
+    fn default() -> Self {
+        Self {
+            threshold_m_s: 0.12,
+            onset_samples: 3,
+            window_s: 5.0,
+            mocap_hz: 120.0,
+            step_hz: 10.0,
+            cooldown_s: 1.5,
+            controller_tau_s: 0.8,
+            lost_timeout_s: 0.25,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("push detector: `{field}` = {value} is out of range: expected {expected}")]
+pub struct ConfigError {
+    pub field: &'static str,
+    pub value: f64,
+    pub expected: &'static str,
+}
+
+impl DetectorConfig {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let checks: [(&'static str, f64, bool, &'static str); 8] = [
+            (
+                "threshold_m_s",
+                self.threshold_m_s,
+                self.threshold_m_s > 0.0,
+                "> 0",
+            ),
+            (
+                "onset_samples",
+                self.onset_samples as f64,
+                self.onset_samples >= 1,
+                ">= 1",
+            ),
+            ("window_s", self.window_s, self.window_s > 0.0, "> 0"),
+            ("mocap_hz", self.mocap_hz, self.mocap_hz > 0.0, "> 0"),
+            (
+                "step_hz",
+                self.step_hz,
+                self.step_hz > 0.0 && self.step_hz <= self.mocap_hz,
+                "in (0, mocap_hz]",
+            ),
+            (
+                "cooldown_s",
+                self.cooldown_s,
+                self.cooldown_s >= 0.0,
+                ">= 0",
+            ),
+            (
+                "controller_tau_s",
+                self.controller_tau_s,
+                self.controller_tau_s > 0.0,
+                "> 0",
+            ),
+            (
+                "lost_timeout_s",
+                self.lost_timeout_s,
+                self.lost_timeout_s > 0.0,
+                "> 0",
+            ),
+        ];
+        for (field, value, ok, expected) in checks {
+            if !(value.is_finite() && ok) {
+                return Err(ConfigError {
+                    field,
+                    value,
+                    expected,
+                });
+            }
+        }
+        if self.window_len() < self.onset_samples {
+            return Err(ConfigError {
+                field: "window_s",
+                value: self.window_s,
+                expected: "a window of at least onset_samples samples",
+            });
+        }
+        Ok(())
+    }
+
+    /// N_τ = τ·f_m.
+    pub fn window_len(&self) -> u32 {
+        (self.window_s * self.mocap_hz).round() as u32
+    }
+
+    pub fn samples_per_step(&self) -> usize {
+        ((self.mocap_hz / self.step_hz).round() as usize).max(1)
+    }
+}
+
+/// One mocap sample as the detector sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    pub stamp_ns: u64,
+    pub position: [f64; 2],
+    pub velocity: [f64; 2],
+    pub tracked: bool,
+}
+
+/// Where the detector is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    Idle,
+    InPush,
+    Cooldown,
+}
+
+/// What one observation produced.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DetectorEvent {
+    /// A push began (its id); the window has N_τ samples.
+    Started { push_id: u64 },
+    /// Samples of the current push, in order, starting at `first_index`.
+    Increment {
+        push_id: u64,
+        first_index: u32,
+        samples: Vec<PushSample>,
+        last: bool,
+    },
+    /// The cooldown ended; detection is armed again.
+    Armed,
+}
+
+/// The detector's state machine.
+#[derive(Debug, Clone)]
+pub struct PushDetector {
+    cfg: DetectorConfig,
+    phase: Phase,
+    push_id: u64,
+    expected: [f64; 2],
+    last_stamp_ns: Option<u64>,
+    /// Consecutive deviating samples while idle (they open the window).
+    onset: Vec<PushSample>,
+    /// Samples of the open window not yet sent. One is always held back so
+    /// that a push cut short still has a sample to carry its `last` flag.
+    pending: Vec<PushSample>,
+    sent: u32,
+    collected: u32,
+    last_tracked_ns: u64,
+    cooldown_until_ns: u64,
+}
+
+impl PushDetector {
+    pub fn new(cfg: DetectorConfig) -> Result<Self, ConfigError> {
+        cfg.validate()?;
+        Ok(Self {
+            phase: Phase::Idle,
+            push_id: 0,
+            expected: [0.0; 2],
+            last_stamp_ns: None,
+            onset: Vec::new(),
+            pending: Vec::new(),
+            sent: 0,
+            collected: 0,
+            last_tracked_ns: 0,
+            cooldown_until_ns: 0,
+            cfg,
+        })
+    }
+
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    pub fn push_id(&self) -> u64 {
+        self.push_id
+    }
+
+    /// Samples of the current push seen so far.
+    pub fn collected(&self) -> u32 {
+        self.collected
+    }
+
+    pub fn window_len(&self) -> u32 {
+        self.cfg.window_len()
+    }
+
+    /// Feed one mocap sample with the velocity the radio currently commands
+    /// (zero while it yields or stops). Events are appended to `out`.
+    pub fn observe(&mut self, obs: Observation, commanded: [f64; 2], out: &mut Vec<DetectorEvent>) {
+        let dt = match self.last_stamp_ns {
+            Some(prev) if obs.stamp_ns > prev => (obs.stamp_ns - prev) as f64 * 1e-9,
+            Some(_) => return, // out of order or repeated: ignore
+            None => 0.0,
+        };
+        self.last_stamp_ns = Some(obs.stamp_ns);
+        // First-order lag towards the command: what the blimp would do unpushed.
+        let alpha = 1.0 - (-dt / self.cfg.controller_tau_s).exp();
+        for i in 0..2 {
+            self.expected[i] += alpha * (commanded[i] - self.expected[i]);
+        }
+        match self.phase {
+            Phase::Idle => self.watch(obs, out),
+            Phase::InPush => self.collect(obs, out),
+            Phase::Cooldown => {
+                if obs.stamp_ns >= self.cooldown_until_ns {
+                    self.phase = Phase::Idle;
+                    // Re-anchor the expectation on what the blimp does now.
+                    if obs.tracked {
+                        self.expected = obs.velocity;
+                    }
+                    out.push(DetectorEvent::Armed);
+                }
+            }
+        }
+    }
+
+    fn sample(obs: &Observation) -> PushSample {
+        PushSample {
+            stamp_ns: obs.stamp_ns,
+            position: obs.position,
+            velocity: obs.velocity,
+        }
+    }
+
+    fn watch(&mut self, obs: Observation, out: &mut Vec<DetectorEvent>) {
+        if !obs.tracked {
+            self.onset.clear();
+            return;
+        }
+        let dv = [
+            obs.velocity[0] - self.expected[0],
+            obs.velocity[1] - self.expected[1],
+        ];
+        if dv[0].hypot(dv[1]) <= self.cfg.threshold_m_s {
+            self.onset.clear();
+            return;
+        }
+        self.onset.push(Self::sample(&obs));
+        if self.onset.len() < self.cfg.onset_samples as usize {
+            return;
+        }
+        self.push_id += 1;
+        self.phase = Phase::InPush;
+        self.sent = 0;
+        self.collected = 0;
+        self.pending.clear();
+        self.last_tracked_ns = obs.stamp_ns;
+        out.push(DetectorEvent::Started {
+            push_id: self.push_id,
+        });
+        // The onset samples are the push's first samples.
+        let onset = std::mem::take(&mut self.onset);
+        for s in onset {
+            self.add(s, out);
+        }
+    }
+
+    fn collect(&mut self, obs: Observation, out: &mut Vec<DetectorEvent>) {
+        if obs.tracked {
+            self.last_tracked_ns = obs.stamp_ns;
+            self.add(Self::sample(&obs), out);
+            return;
+        }
+        let lost_for = obs.stamp_ns.saturating_sub(self.last_tracked_ns) as f64 * 1e-9;
+        if lost_for >= self.cfg.lost_timeout_s {
+            self.finish(obs.stamp_ns, out);
+        }
+    }
+
+    fn add(&mut self, s: PushSample, out: &mut Vec<DetectorEvent>) {
+        if self.phase != Phase::InPush {
+            return;
+        }
+        self.pending.push(s);
+        self.collected += 1;
+        if self.collected >= self.cfg.window_len() {
+            self.finish(s.stamp_ns, out);
+        } else if self.pending.len() > self.cfg.samples_per_step() {
+            let step = self.cfg.samples_per_step();
+            let samples: Vec<PushSample> = self.pending.drain(..step).collect();
+            self.emit(samples, false, out);
+        }
+    }
+
+    fn finish(&mut self, now_ns: u64, out: &mut Vec<DetectorEvent>) {
+        let samples = std::mem::take(&mut self.pending);
+        if !samples.is_empty() {
+            self.emit(samples, true, out);
+        }
+        self.phase = Phase::Cooldown;
+        self.cooldown_until_ns = now_ns + (self.cfg.cooldown_s * 1e9) as u64;
+    }
+
+    fn emit(&mut self, samples: Vec<PushSample>, last: bool, out: &mut Vec<DetectorEvent>) {
+        let first_index = self.sent;
+        self.sent += samples.len() as u32;
+        out.push(DetectorEvent::Increment {
+            push_id: self.push_id,
+            first_index,
+            samples,
+            last,
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DT_NS: u64 = 8_333_333;
+
+    fn obs(i: u64, v: [f64; 2]) -> Observation {
+        Observation {
+            stamp_ns: 1_000_000_000 + i * DT_NS,
+            position: [i as f64 * 0.001, 0.0],
+            velocity: v,
+            tracked: true,
+        }
+    }
+
+    fn run(
+        d: &mut PushDetector,
+        range: std::ops::Range<u64>,
+        v: [f64; 2],
+        cmd: [f64; 2],
+    ) -> Vec<DetectorEvent> {
+        let mut out = Vec::new();
+        for i in range {
+            d.observe(obs(i, v), cmd, &mut out);
+        }
+        out
+    }
+
+    fn increments(events: &[DetectorEvent]) -> Vec<(u32, usize, bool)> {
+        events
+            .iter()
+            .filter_map(|e| match e {
+                DetectorEvent::Increment {
+                    first_index,
+                    samples,
+                    last,
+                    ..
+                } => Some((*first_index, samples.len(), *last)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_shove_opens_a_window_of_n_tau_samples_in_step_increments() {
+        let mut d = PushDetector::new(DetectorConfig::default()).unwrap();
+        assert!(run(&mut d, 0..50, [0.0, 0.0], [0.0, 0.0]).is_empty());
+        let ev = run(&mut d, 50..50 + 700, [0.4, 0.1], [0.0, 0.0]);
+        assert_eq!(ev[0], DetectorEvent::Started { push_id: 1 });
+        let inc = increments(&ev);
+        let total: usize = inc.iter().map(|i| i.1).sum();
+        assert_eq!(total, 600, "N_τ = 5 s · 120 Hz");
+        assert!(inc[..inc.len() - 1].iter().all(|i| i.1 == 12 && !i.2));
+        assert!(inc.last().unwrap().2, "the final increment is marked last");
+        // Indices are contiguous.
+        let mut next = 0;
+        for (first, len, _) in &inc {
+            assert_eq!(*first, next);
+            next += *len as u32;
+        }
+        assert_eq!(d.phase(), Phase::Cooldown);
+    }
+
+    #[test]
+    fn noise_below_the_threshold_and_short_blips_are_not_pushes() {
+        let mut d = PushDetector::new(DetectorConfig::default()).unwrap();
+        assert!(run(&mut d, 0..100, [0.05, -0.05], [0.0, 0.0]).is_empty());
+        // Two deviating samples (onset needs three), then back to normal.
+        let mut out = Vec::new();
+        d.observe(obs(100, [0.5, 0.0]), [0.0, 0.0], &mut out);
+        d.observe(obs(101, [0.5, 0.0]), [0.0, 0.0], &mut out);
+        d.observe(obs(102, [0.0, 0.0]), [0.0, 0.0], &mut out);
+        assert!(out.is_empty());
+        assert_eq!(d.phase(), Phase::Idle);
+    }
+
+    #[test]
+    fn a_blimp_speeding_up_after_a_new_command_is_not_a_push() {
+        // The controller's lag: the measured velocity follows the command with τ.
+        let cfg = DetectorConfig::default();
+        let mut d = PushDetector::new(cfg.clone()).unwrap();
+        let mut out = Vec::new();
+        let mut v = 0.0;
+        for i in 0..600 {
+            let dt = DT_NS as f64 * 1e-9;
+            v += (1.0 - (-dt / cfg.controller_tau_s).exp()) * (0.4 - v);
+            d.observe(obs(i, [v, 0.0]), [0.4, 0.0], &mut out);
+        }
+        assert!(out.is_empty(), "{out:?}");
+    }
+
+    #[test]
+    fn lost_tracking_ends_the_push_early_with_a_last_increment() {
+        let mut d = PushDetector::new(DetectorConfig::default()).unwrap();
+        let mut ev = run(&mut d, 0..40, [0.4, 0.0], [0.0, 0.0]);
+        for i in 40..80 {
+            d.observe(
+                Observation {
+                    tracked: false,
+                    ..obs(i, [0.0, 0.0])
+                },
+                [0.0, 0.0],
+                &mut ev,
+            );
+        }
+        let inc = increments(&ev);
+        assert_eq!(inc.iter().map(|i| i.1).sum::<usize>(), 40);
+        assert!(inc.last().unwrap().2);
+        assert_eq!(inc.iter().filter(|i| i.2).count(), 1);
+        assert_eq!(d.phase(), Phase::Cooldown);
+    }
+
+    #[test]
+    fn the_cooldown_holds_off_a_second_push_then_rearms() {
+        let mut d = PushDetector::new(DetectorConfig::default()).unwrap();
+        run(&mut d, 0..605, [0.4, 0.0], [0.0, 0.0]);
+        assert_eq!(d.phase(), Phase::Cooldown);
+        // Still moving fast just after: no new push during the cooldown.
+        let ev = run(&mut d, 605..700, [0.4, 0.0], [0.0, 0.0]);
+        assert!(ev.is_empty(), "{ev:?}");
+        let ev = run(&mut d, 700..900, [0.0, 0.0], [0.0, 0.0]);
+        assert!(ev.contains(&DetectorEvent::Armed));
+        let ev = run(&mut d, 900..910, [0.0, 0.5], [0.0, 0.0]);
+        assert!(ev.contains(&DetectorEvent::Started { push_id: 2 }));
+    }
+
+    #[test]
+    fn a_bad_config_names_its_field() {
+        let cfg = DetectorConfig {
+            step_hz: 500.0,
+            ..DetectorConfig::default()
+        };
+        assert_eq!(PushDetector::new(cfg).unwrap_err().field, "step_hz");
+    }
+}

@@ -1,0 +1,2 @@
+mod command;
+fn main() {}
