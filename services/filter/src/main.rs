@@ -1,5 +1,8 @@
 //! `hint-filter`: the intent filter as a process.
 
+mod checkpoint;
+mod evidence;
+mod live;
 mod replay;
 mod settings;
 
@@ -23,6 +26,10 @@ enum Command {
     ///   {"type":"dir","source":"voice","d":[dx,dy],"pos":[x,y],"heading_deg":h}
     /// where d is in the robot's command frame: (1,0) forward, (0,1) right.
     Replay(replay::ReplayArgs),
+    /// The live filter: push increments and directional hints from the bus in,
+    /// the estimate out, the belief checkpointed after every evidence step and
+    /// restored on start when it matches the scene and parameters.
+    Run(live::RunArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -30,5 +37,6 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Replay(args) => replay::run(args),
+        Command::Run(args) => live::run(args),
     }
 }

@@ -9,6 +9,8 @@ use thiserror::Error;
 pub enum HintSource {
     Voice,
     Gesture,
+    /// An operator at a keyboard, or a test.
+    Typed,
 }
 
 /// The mocap samples of one push since the previous filter step, world frame.

@@ -1,0 +1,66 @@
+//! The filter's belief on disk: bincode 2, written atomically (write a
+//! temporary file, fsync, rename), so a kill -9 leaves either the previous
+//! checkpoint or the new one, never half of one.
+
+use anyhow::{Context, Result};
+use hint_intent::FilterCheckpoint;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Magic + version in front of the bincode body, so a foreign file is refused at once.
+const MAGIC: &[u8; 8] = b"HINTCKP1";
+
+pub struct CheckpointFile {
+    path: PathBuf,
+    tmp: PathBuf,
+    buf: Vec<u8>,
+}
+
+impl CheckpointFile {
+    pub fn new(path: PathBuf) -> Result<Self> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("creating the checkpoint folder {}", dir.display()))?;
+        }
+        let mut tmp = path.clone().into_os_string();
+        tmp.push(".tmp");
+        Ok(Self {
+            path,
+            tmp: tmp.into(),
+            buf: Vec::with_capacity(64 * 1024),
+        })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    pub fn write(&mut self, c: &FilterCheckpoint) -> Result<()> {
+        self.buf.clear();
+        self.buf.extend_from_slice(MAGIC);
+        bincode::serde::encode_into_std_write(c, &mut self.buf, bincode::config::standard())
+            .context("encoding the checkpoint")?;
+        let mut f = std::fs::File::create(&self.tmp)
+            .with_context(|| format!("creating {}", self.tmp.display()))?;
+        f.write_all(&self.buf)?;
+        f.sync_data()?;
+        std::fs::rename(&self.tmp, &self.path)
+            .with_context(|| format!("renaming into {}", self.path.display()))?;
+        Ok(())
+    }
+
+    /// The stored checkpoint, None if there is none.
+    pub fn read(&self) -> Result<Option<FilterCheckpoint>> {
+        let bytes = match std::fs::read(&self.path) {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(e).with_context(|| format!("reading {}", self.path.display())),
+        };
+        let body = bytes
+            .strip_prefix(MAGIC.as_slice())
+            .with_context(|| format!("{} is not a HINT filter checkpoint", self.path.display()))?;
+        let (c, _) = bincode::serde::decode_from_slice(body, bincode::config::standard())
+            .with_context(|| format!("decoding {}", self.path.display()))?;
+        Ok(Some(c))
+    }
+}

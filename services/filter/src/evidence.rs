@@ -1,0 +1,101 @@
+//! Which messages count as new evidence: every push sample and every hint
+//! must move the belief exactly once.
+
+use hint_msgs::{DirectionalHint, PushIncrement};
+use std::collections::VecDeque;
+
+/// Hints remembered for duplicate detection (a few minutes of talking).
+const REMEMBERED_HINTS: usize = 256;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    Apply,
+    Drop(&'static str),
+}
+
+/// Remembers what was applied, to refuse repeats.
+#[derive(Debug, Default)]
+pub struct EvidenceGate {
+    /// The push being received and the index of its next sample.
+    push: Option<(u64, u32)>,
+    /// Pushes whose last increment was applied.
+    finished_push: Option<u64>,
+    hints: VecDeque<(u64, u64)>,
+}
+
+impl EvidenceGate {
+    pub fn increment(&mut self, m: &PushIncrement) -> Verdict {
+        if self.finished_push == Some(m.push_id) {
+            return Verdict::Drop("its push already ended");
+        }
+        match self.push {
+            Some((id, next)) if id == m.push_id && m.first_index < next => {
+                return Verdict::Drop("samples already applied");
+            }
+            Some((id, next)) if id == m.push_id && m.first_index > next => {
+                tracing::warn!(push = id, expected = next, got = m.first_index,
+                    "push increments missing (a restart or a drop); applying what arrived");
+            }
+            _ if m.first_index > 0 && self.push.map(|p| p.0) != Some(m.push_id) => {
+                tracing::info!(push = m.push_id, first = m.first_index, "joining a push already under way");
+            }
+            _ => {}
+        }
+        let next = m.first_index + m.count;
+        if m.is_last() {
+            self.push = None;
+            self.finished_push = Some(m.push_id);
+        } else {
+            self.push = Some((m.push_id, next));
+        }
+        Verdict::Apply
+    }
+
+    pub fn hint(&mut self, m: &DirectionalHint) -> Verdict {
+        let key = (m.header.publisher_id, m.hint_id);
+        if self.hints.contains(&key) {
+            return Verdict::Drop("hint already applied");
+        }
+        if self.hints.len() == REMEMBERED_HINTS {
+            self.hints.pop_front();
+        }
+        self.hints.push_back(key);
+        Verdict::Apply
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hint_msgs::{Label, PushSample};
+
+    fn inc(push: u64, first: u32, n: usize, last: bool) -> PushIncrement {
+        PushIncrement::new(push, 600, first, &vec![PushSample::default(); n], last).unwrap()
+    }
+
+    #[test]
+    fn each_push_sample_is_applied_once() {
+        let mut g = EvidenceGate::default();
+        assert_eq!(g.increment(&inc(1, 0, 12, false)), Verdict::Apply);
+        assert!(matches!(g.increment(&inc(1, 0, 12, false)), Verdict::Drop(_)));
+        assert_eq!(g.increment(&inc(1, 12, 12, false)), Verdict::Apply);
+        // A gap (missed while restarting) is still evidence.
+        assert_eq!(g.increment(&inc(1, 48, 12, true)), Verdict::Apply);
+        assert!(matches!(g.increment(&inc(1, 60, 12, true)), Verdict::Drop(_)));
+        assert_eq!(g.increment(&inc(2, 0, 12, false)), Verdict::Apply);
+    }
+
+    #[test]
+    fn a_repeated_hint_is_dropped() {
+        let mut g = EvidenceGate::default();
+        let label = Label::new("decoder", "typed").unwrap();
+        let mut h = DirectionalHint::new(hint_msgs::HintSource::Typed, label, 1, [0.0, 1.0], [0.0; 2], 0.0, 1.0);
+        h.header.publisher_id = 9;
+        assert_eq!(g.hint(&h), Verdict::Apply);
+        assert!(matches!(g.hint(&h), Verdict::Drop(_)));
+        h.hint_id = 2;
+        assert_eq!(g.hint(&h), Verdict::Apply);
+        h.header.publisher_id = 10; // another decoder's hint 2
+        assert_eq!(g.hint(&h), Verdict::Apply);
+    }
+}

@@ -1,0 +1,254 @@
+//! `hint-filter run`: the live filter. Push increments and directional hints
+//! in, the committed and provisional estimate out, a checkpoint after every
+//! evidence step.
+
+use crate::checkpoint::CheckpointFile;
+use crate::evidence::{EvidenceGate, Verdict};
+use crate::settings::FilterSettings;
+use anyhow::{Context, Result};
+use hint_bus::iceoryx2::prelude::CallbackProgression;
+use hint_bus::iceoryx2::waitset::WaitSetRunResult;
+use hint_bus::{Bus, BusConfig, TopicPublisher, TopicSubscriber};
+use hint_intent::{DirectionalHint, HintSource, IntentFilter, PushIncrement};
+use hint_msgs::{topics, Estimate, EvidenceKind, Intent};
+use nalgebra::Vector2;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+use tracing::{info, warn};
+
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub filter: FilterSettings,
+    /// Where the belief is checkpointed after every evidence step.
+    #[arg(long, default_value = "state/hint-filter.ckpt")]
+    pub checkpoint: PathBuf,
+    /// Start from the prior even if a matching checkpoint exists.
+    #[arg(long)]
+    pub fresh: bool,
+    /// The estimate is republished at this rate without evidence, so the
+    /// radio can tell a quiet filter from a dead one.
+    #[arg(long, default_value_t = 10.0)]
+    pub heartbeat_hz: f64,
+    /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
+    #[arg(long)]
+    pub domain: Option<String>,
+}
+
+struct Live {
+    filter: IntentFilter,
+    gate: EvidenceGate,
+    estimates: TopicPublisher<Estimate>,
+    checkpoint: CheckpointFile,
+    last_publish: Instant,
+    positions: Vec<Vector2<f64>>,
+    velocities: Vec<Vector2<f64>>,
+}
+
+fn intent(filter: &IntentFilter, e: &hint_intent::Estimate) -> Intent {
+    let a = e.matrix();
+    let g = filter.scene().position(e.goal);
+    Intent::new(
+        e.goal as u32,
+        [g.x, g.y],
+        [a[(0, 0)], a[(0, 1)], a[(1, 0)], a[(1, 1)]],
+        e.shape.theta1,
+        e.shape.theta2,
+        e.shape.r,
+    )
+}
+
+impl Live {
+    fn publish(&mut self, kind: EvidenceKind, evidence_stamp_ns: u64, source_stamp_ns: u64) -> Result<()> {
+        let f = &self.filter;
+        let mut msg = Estimate::new(
+            f.step(),
+            intent(f, f.committed()),
+            intent(f, f.provisional()),
+            f.varsigma(),
+            f.posterior(),
+            kind,
+            evidence_stamp_ns,
+        )?;
+        msg.header.source_stamp_ns = source_stamp_ns;
+        self.estimates.publish(msg)?;
+        self.last_publish = Instant::now();
+        Ok(())
+    }
+
+    fn stepped(&mut self, kind: EvidenceKind, stamp: u64, source: u64) -> Result<()> {
+        self.publish(kind, stamp, source)?;
+        if let Err(e) = self.checkpoint.write(&self.filter.checkpoint()) {
+            // Flying on matters more than the file: log and go on.
+            warn!(error = %format!("{e:#}"), "could not write the checkpoint");
+        }
+        Ok(())
+    }
+
+    fn on_increment(&mut self, m: &hint_msgs::PushIncrement) -> Result<()> {
+        match self.gate.increment(m) {
+            Verdict::Apply => {}
+            Verdict::Drop(why) => {
+                warn!(push = m.push_id, first = m.first_index, why, "push increment dropped");
+                return Ok(());
+            }
+        }
+        self.positions.clear();
+        self.velocities.clear();
+        for s in m.samples() {
+            self.positions.push(Vector2::new(s.position[0], s.position[1]));
+            self.velocities.push(Vector2::new(s.velocity[0], s.velocity[1]));
+        }
+        let inc = PushIncrement {
+            positions: &self.positions,
+            velocities: &self.velocities,
+            last: m.is_last(),
+        };
+        match self.filter.push(&inc) {
+            Ok(out) => {
+                if out.committed {
+                    info!(push = m.push_id, goal = self.goal_name(), posterior = ?self.filter.posterior(), "push committed");
+                }
+                self.stepped(EvidenceKind::Push, m.header.stamp_ns, m.header.source_stamp_ns)
+            }
+            Err(e) => {
+                warn!(push = m.push_id, error = %e, "push increment refused");
+                Ok(())
+            }
+        }
+    }
+
+    fn on_hint(&mut self, m: &hint_msgs::DirectionalHint) -> Result<()> {
+        if let Verdict::Drop(why) = self.gate.hint(m) {
+            warn!(hint = m.hint_id, why, "hint dropped");
+            return Ok(());
+        }
+        let source = match m.source() {
+            Ok(hint_msgs::HintSource::Voice) => HintSource::Voice,
+            Ok(hint_msgs::HintSource::Gesture) => HintSource::Gesture,
+            Ok(hint_msgs::HintSource::Typed) => HintSource::Typed,
+            Err(e) => {
+                warn!(error = %e, "hint dropped");
+                return Ok(());
+            }
+        };
+        let hint = DirectionalHint {
+            direction: Vector2::new(m.direction[0], m.direction[1]),
+            position: Vector2::new(m.position[0], m.position[1]),
+            heading: m.heading,
+            source,
+        };
+        match self.filter.direction(&hint) {
+            Ok(_) => {
+                info!(hint = m.hint_id, decoder = m.decoder.as_str().unwrap_or("?"), ?source,
+                    direction = ?m.direction, goal = self.goal_name(), "hint committed");
+                self.stepped(EvidenceKind::Hint, m.header.stamp_ns, m.header.source_stamp_ns)
+            }
+            Err(e) => {
+                warn!(hint = m.hint_id, error = %e, "hint refused");
+                Ok(())
+            }
+        }
+    }
+
+    fn goal_name(&self) -> &str {
+        &self.filter.scene().goals[self.filter.committed().goal].name
+    }
+}
+
+fn drain_increments(live: &mut Live, sub: &TopicSubscriber<hint_msgs::PushIncrement>) -> Result<()> {
+    sub.take_events()?;
+    while let Some(m) = sub.receive()? {
+        live.on_increment(&m)?;
+    }
+    Ok(())
+}
+
+fn drain_hints(live: &mut Live, sub: &TopicSubscriber<hint_msgs::DirectionalHint>) -> Result<()> {
+    sub.take_events()?;
+    while let Some(m) = sub.receive()? {
+        live.on_hint(&m)?;
+    }
+    Ok(())
+}
+
+/// Start from the checkpoint if it was made for this scene and these
+/// parameters, else from the prior.
+fn start_filter(args: &RunArgs, file: &CheckpointFile) -> Result<IntentFilter> {
+    let r = args.filter.resolve()?;
+    if !args.fresh {
+        match file.read() {
+            Ok(Some(c)) => match IntentFilter::restore(r.scene.clone(), r.params, c) {
+                Ok(f) => {
+                    info!(path = %file.path().display(), step = f.step(), posterior = ?f.posterior(),
+                        "restored the belief from the checkpoint");
+                    return Ok(f);
+                }
+                Err(e) => warn!(path = %file.path().display(), error = %e, "checkpoint not used; starting from the prior"),
+            },
+            Ok(None) => info!(path = %file.path().display(), "no checkpoint; starting from the prior"),
+            Err(e) => warn!(error = %format!("{e:#}"), "checkpoint unreadable; starting from the prior"),
+        }
+    }
+    Ok(IntentFilter::new(r.scene, r.params, args.filter.seed)?)
+}
+
+pub fn run(args: RunArgs) -> Result<()> {
+    anyhow::ensure!(
+        args.heartbeat_hz > 0.0 && args.heartbeat_hz.is_finite(),
+        "--heartbeat-hz must be > 0"
+    );
+    let resolved = args.filter.resolve()?;
+    info!(scene = %args.filter.scene.display(), goals = resolved.scene.len(), seed = args.filter.seed,
+        config = ?resolved.config, checkpoint = %args.checkpoint.display(), "hint-filter run: configured");
+    let checkpoint = CheckpointFile::new(args.checkpoint.clone())?;
+    let filter = start_filter(&args, &checkpoint)?;
+    let bus = Bus::open(&BusConfig::new("hint-filter", args.domain.as_deref())).context("opening the bus")?;
+    let increments = bus.subscriber(&topics::PUSH_INCREMENT)?;
+    let hints = bus.subscriber(&topics::DIRECTIONAL_HINT)?;
+    let estimates = bus.publisher(&topics::ESTIMATE)?;
+    let mut live = Live {
+        gate: EvidenceGate::default(),
+        filter,
+        estimates,
+        checkpoint,
+        last_publish: Instant::now(),
+        positions: Vec::with_capacity(hint_msgs::MAX_PUSH_SAMPLES),
+        velocities: Vec::with_capacity(hint_msgs::MAX_PUSH_SAMPLES),
+    };
+    live.publish(EvidenceKind::None, 0, 0)?;
+    let waitset = bus.waitset()?;
+    let _guards = [increments.attach_to(&waitset)?, hints.attach_to(&waitset)?];
+    let heartbeat = Duration::from_secs_f64(1.0 / args.heartbeat_hz);
+    info!(domain = bus.domain().name(), "hint-filter run: waiting for evidence");
+    loop {
+        let mut failure = None;
+        let outcome = waitset.wait_and_process_once_with_timeout(
+            |_| {
+                let r = drain_increments(&mut live, &increments).and_then(|_| drain_hints(&mut live, &hints));
+                if let Err(e) = r {
+                    failure = Some(e);
+                    return CallbackProgression::Stop;
+                }
+                CallbackProgression::Continue
+            },
+            heartbeat,
+        );
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        match outcome {
+            Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => {
+                info!("hint-filter run: stopping");
+                return Ok(());
+            }
+            Ok(_) => {}
+            Err(e) => anyhow::bail!("waiting for evidence: {e:?}"),
+        }
+        // Without evidence, a heartbeat keeps the estimate fresh for the radio's watchdog.
+        if live.last_publish.elapsed() >= heartbeat {
+            live.publish(EvidenceKind::None, 0, 0)?;
+        }
+        bus.maintain();
+    }
+}
