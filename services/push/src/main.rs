@@ -1,2 +1,135 @@
+//! `hint-push`: push detection. Poses and the radio's setpoints in; push
+//! increments (at the filter step rate) and the detector's state out.
+
 mod detector;
-fn main() {}
+
+use anyhow::{Context, Result};
+use clap::Parser;
+use detector::{DetectorConfig, DetectorEvent, Observation, Phase, PushDetector};
+use hint_bus::{Bus, BusConfig};
+use hint_msgs::{topics, PushIncrement, PushPhase, PushState, SetpointMode};
+use serde::Deserialize;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+use tracing::{info, warn};
+
+/// Detects pushes: the measured velocity leaving the commanded one.
+#[derive(Parser, Debug)]
+#[command(version, about, long_about = None)]
+struct Args {
+    /// Config file (TOML, `[detector]` table); defaults apply without one.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
+    #[arg(long)]
+    domain: Option<String>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileConfig {
+    #[serde(default)]
+    detector: DetectorConfig,
+}
+
+/// The push state is republished at this rate even without change, so a
+/// late joiner or a watchdog sees it.
+const STATE_PERIOD: Duration = Duration::from_millis(100);
+
+fn phase_code(p: Phase) -> PushPhase {
+    match p {
+        Phase::Idle => PushPhase::Idle,
+        Phase::InPush => PushPhase::InPush,
+        Phase::Cooldown => PushPhase::Cooldown,
+    }
+}
+
+fn main() -> Result<()> {
+    hint_runtime::init_logging();
+    let args = Args::parse();
+    let cfg: FileConfig = match &args.config {
+        Some(p) => hint_runtime::load_toml(p)?,
+        None => FileConfig::default(),
+    };
+    let mut det = PushDetector::new(cfg.detector.clone())?;
+    info!(config = ?cfg.detector, window_len = det.window_len(), "hint-push: configured");
+    let bus = Bus::open(&BusConfig::new("hint-push", args.domain.as_deref()))
+        .context("opening the bus")?;
+    let poses = bus.subscriber(&topics::POSE)?;
+    let setpoints = bus.subscriber(&topics::SETPOINT)?;
+    let increments = bus.publisher(&topics::PUSH_INCREMENT)?;
+    let states = bus.publisher(&topics::PUSH_STATE)?;
+    let mut commanded = [0.0; 2];
+    let mut events = Vec::new();
+    let mut last_state: Option<(PushPhase, u64)> = None;
+    let mut last_state_at = Instant::now();
+    info!(
+        domain = bus.domain().name(),
+        "hint-push: watching for pushes"
+    );
+    loop {
+        // iceoryx2 turns SIGTERM/SIGINT into a request; honour it between waits.
+        if bus.node().wait(Duration::ZERO).is_err() {
+            info!("hint-push: stopping");
+            return Ok(());
+        }
+        poses.wait(STATE_PERIOD)?;
+        if let Some(sp) = setpoints.latest()? {
+            // Only a streamed command is one the blimp tries to follow.
+            commanded = match sp.mode() {
+                Ok(SetpointMode::Streaming) => [sp.velocity[0], sp.velocity[1]],
+                _ => [0.0, 0.0],
+            };
+        }
+        while let Some(pose) = poses.receive()? {
+            let obs = Observation {
+                stamp_ns: pose.header.stamp_ns,
+                position: [pose.position[0], pose.position[1]],
+                velocity: [pose.velocity[0], pose.velocity[1]],
+                tracked: pose.is_tracked(),
+            };
+            det.observe(obs, commanded, &mut events);
+            for e in events.drain(..) {
+                match e {
+                    DetectorEvent::Started { push_id } => info!(push = push_id, "push started"),
+                    DetectorEvent::Armed => info!("push detection armed again"),
+                    DetectorEvent::Increment {
+                        push_id,
+                        first_index,
+                        samples,
+                        last,
+                    } => {
+                        for m in PushIncrement::split(
+                            push_id,
+                            det.window_len(),
+                            first_index,
+                            &samples,
+                            last,
+                        )? {
+                            increments.publish(m)?;
+                        }
+                        if last {
+                            info!(push = push_id, samples = det.collected(), "push ended");
+                        }
+                    }
+                }
+            }
+        }
+        let state = (phase_code(det.phase()), det.push_id());
+        if last_state != Some(state) || last_state_at.elapsed() >= STATE_PERIOD {
+            let window = if det.phase() == Phase::InPush {
+                det.window_len()
+            } else {
+                0
+            };
+            if let Err(e) =
+                states.publish(PushState::new(state.0, state.1, window, det.collected()))
+            {
+                warn!(error = %e, "could not publish the push state");
+            }
+            last_state = Some(state);
+            last_state_at = Instant::now();
+        }
+        bus.maintain();
+    }
+}

@@ -70,6 +70,8 @@ pub struct IntentFilter {
     varsigma: f64,
     push: PushProgress,
     step: u64,
+    /// Commitments made on evidence (ends of pushes and hints).
+    commitments: u64,
     committed: Estimate,
     provisional: Estimate,
     posterior: Vec<f64>,
@@ -90,6 +92,7 @@ impl PartialEq for IntentFilter {
             && self.varsigma == o.varsigma
             && self.push == o.push
             && self.step == o.step
+            && self.commitments == o.commitments
             && self.committed == o.committed
             && self.provisional == o.provisional
             && self.posterior == o.posterior
@@ -116,6 +119,7 @@ impl IntentFilter {
             varsigma: 1.0,
             push: PushProgress::default(),
             step: 0,
+            commitments: 0,
             committed: Estimate {
                 goal: 0,
                 shape: Shape {
@@ -159,6 +163,7 @@ impl IntentFilter {
             varsigma: self.varsigma,
             push: self.push,
             step: self.step,
+            commitments: self.commitments,
             committed: self.committed,
             provisional: self.provisional,
             posterior: self.posterior.clone(),
@@ -201,6 +206,7 @@ impl IntentFilter {
             varsigma: c.varsigma,
             push: c.push,
             step: c.step,
+            commitments: c.commitments,
             committed: c.committed,
             provisional: c.provisional,
             posterior: c.posterior,
@@ -225,6 +231,12 @@ impl IntentFilter {
     /// Evidence steps taken so far.
     pub fn step(&self) -> u64 {
         self.step
+    }
+
+    /// Commitments made on evidence so far; 0 means the committed estimate
+    /// is still the prior's (the robot should hold still).
+    pub fn commitments(&self) -> u64 {
+        self.commitments
     }
 
     pub fn varsigma(&self) -> f64 {
@@ -328,6 +340,7 @@ impl IntentFilter {
         let total = self.weigh_and_estimate();
         if commit {
             self.committed = self.provisional;
+            self.commitments += 1;
         }
         self.particles
             .resample(&mut self.rng, &self.weights, total, &self.params);
@@ -383,6 +396,7 @@ pub struct FilterCheckpoint {
     varsigma: f64,
     push: PushProgress,
     step: u64,
+    commitments: u64,
     committed: Estimate,
     provisional: Estimate,
     posterior: Vec<f64>,
