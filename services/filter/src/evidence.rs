@@ -33,11 +33,19 @@ impl EvidenceGate {
                 return Verdict::Drop("samples already applied");
             }
             Some((id, next)) if id == m.push_id && m.first_index > next => {
-                tracing::warn!(push = id, expected = next, got = m.first_index,
-                    "push increments missing (a restart or a drop); applying what arrived");
+                tracing::warn!(
+                    push = id,
+                    expected = next,
+                    got = m.first_index,
+                    "push increments missing (a restart or a drop); applying what arrived"
+                );
             }
             _ if m.first_index > 0 && self.push.map(|p| p.0) != Some(m.push_id) => {
-                tracing::info!(push = m.push_id, first = m.first_index, "joining a push already under way");
+                tracing::info!(
+                    push = m.push_id,
+                    first = m.first_index,
+                    "joining a push already under way"
+                );
             }
             _ => {}
         }
@@ -77,11 +85,17 @@ mod tests {
     fn each_push_sample_is_applied_once() {
         let mut g = EvidenceGate::default();
         assert_eq!(g.increment(&inc(1, 0, 12, false)), Verdict::Apply);
-        assert!(matches!(g.increment(&inc(1, 0, 12, false)), Verdict::Drop(_)));
+        assert!(matches!(
+            g.increment(&inc(1, 0, 12, false)),
+            Verdict::Drop(_)
+        ));
         assert_eq!(g.increment(&inc(1, 12, 12, false)), Verdict::Apply);
         // A gap (missed while restarting) is still evidence.
         assert_eq!(g.increment(&inc(1, 48, 12, true)), Verdict::Apply);
-        assert!(matches!(g.increment(&inc(1, 60, 12, true)), Verdict::Drop(_)));
+        assert!(matches!(
+            g.increment(&inc(1, 60, 12, true)),
+            Verdict::Drop(_)
+        ));
         assert_eq!(g.increment(&inc(2, 0, 12, false)), Verdict::Apply);
     }
 
@@ -89,7 +103,15 @@ mod tests {
     fn a_repeated_hint_is_dropped() {
         let mut g = EvidenceGate::default();
         let label = Label::new("decoder", "typed").unwrap();
-        let mut h = DirectionalHint::new(hint_msgs::HintSource::Typed, label, 1, [0.0, 1.0], [0.0; 2], 0.0, 1.0);
+        let mut h = DirectionalHint::new(
+            hint_msgs::HintSource::Typed,
+            label,
+            1,
+            [0.0, 1.0],
+            [0.0; 2],
+            0.0,
+            1.0,
+        );
         h.header.publisher_id = 9;
         assert_eq!(g.hint(&h), Verdict::Apply);
         assert!(matches!(g.hint(&h), Verdict::Drop(_)));

@@ -59,7 +59,12 @@ fn intent(filter: &IntentFilter, e: &hint_intent::Estimate) -> Intent {
 }
 
 impl Live {
-    fn publish(&mut self, kind: EvidenceKind, evidence_stamp_ns: u64, source_stamp_ns: u64) -> Result<()> {
+    fn publish(
+        &mut self,
+        kind: EvidenceKind,
+        evidence_stamp_ns: u64,
+        source_stamp_ns: u64,
+    ) -> Result<()> {
         let f = &self.filter;
         let mut msg = Estimate::new(
             f.step(),
@@ -71,6 +76,7 @@ impl Live {
             evidence_stamp_ns,
         )?;
         msg.header.source_stamp_ns = source_stamp_ns;
+        msg.commitments = f.commitments();
         self.estimates.publish(msg)?;
         self.last_publish = Instant::now();
         Ok(())
@@ -89,15 +95,22 @@ impl Live {
         match self.gate.increment(m) {
             Verdict::Apply => {}
             Verdict::Drop(why) => {
-                warn!(push = m.push_id, first = m.first_index, why, "push increment dropped");
+                warn!(
+                    push = m.push_id,
+                    first = m.first_index,
+                    why,
+                    "push increment dropped"
+                );
                 return Ok(());
             }
         }
         self.positions.clear();
         self.velocities.clear();
         for s in m.samples() {
-            self.positions.push(Vector2::new(s.position[0], s.position[1]));
-            self.velocities.push(Vector2::new(s.velocity[0], s.velocity[1]));
+            self.positions
+                .push(Vector2::new(s.position[0], s.position[1]));
+            self.velocities
+                .push(Vector2::new(s.velocity[0], s.velocity[1]));
         }
         let inc = PushIncrement {
             positions: &self.positions,
@@ -109,7 +122,11 @@ impl Live {
                 if out.committed {
                     info!(push = m.push_id, goal = self.goal_name(), posterior = ?self.filter.posterior(), "push committed");
                 }
-                self.stepped(EvidenceKind::Push, m.header.stamp_ns, m.header.source_stamp_ns)
+                self.stepped(
+                    EvidenceKind::Push,
+                    m.header.stamp_ns,
+                    m.header.source_stamp_ns,
+                )
             }
             Err(e) => {
                 warn!(push = m.push_id, error = %e, "push increment refused");
@@ -142,7 +159,11 @@ impl Live {
             Ok(_) => {
                 info!(hint = m.hint_id, decoder = m.decoder.as_str().unwrap_or("?"), ?source,
                     direction = ?m.direction, goal = self.goal_name(), "hint committed");
-                self.stepped(EvidenceKind::Hint, m.header.stamp_ns, m.header.source_stamp_ns)
+                self.stepped(
+                    EvidenceKind::Hint,
+                    m.header.stamp_ns,
+                    m.header.source_stamp_ns,
+                )
             }
             Err(e) => {
                 warn!(hint = m.hint_id, error = %e, "hint refused");
@@ -156,7 +177,10 @@ impl Live {
     }
 }
 
-fn drain_increments(live: &mut Live, sub: &TopicSubscriber<hint_msgs::PushIncrement>) -> Result<()> {
+fn drain_increments(
+    live: &mut Live,
+    sub: &TopicSubscriber<hint_msgs::PushIncrement>,
+) -> Result<()> {
     sub.take_events()?;
     while let Some(m) = sub.receive()? {
         live.on_increment(&m)?;
@@ -184,10 +208,16 @@ fn start_filter(args: &RunArgs, file: &CheckpointFile) -> Result<IntentFilter> {
                         "restored the belief from the checkpoint");
                     return Ok(f);
                 }
-                Err(e) => warn!(path = %file.path().display(), error = %e, "checkpoint not used; starting from the prior"),
+                Err(e) => {
+                    warn!(path = %file.path().display(), error = %e, "checkpoint not used; starting from the prior")
+                }
             },
-            Ok(None) => info!(path = %file.path().display(), "no checkpoint; starting from the prior"),
-            Err(e) => warn!(error = %format!("{e:#}"), "checkpoint unreadable; starting from the prior"),
+            Ok(None) => {
+                info!(path = %file.path().display(), "no checkpoint; starting from the prior")
+            }
+            Err(e) => {
+                warn!(error = %format!("{e:#}"), "checkpoint unreadable; starting from the prior")
+            }
         }
     }
     Ok(IntentFilter::new(r.scene, r.params, args.filter.seed)?)
@@ -203,7 +233,8 @@ pub fn run(args: RunArgs) -> Result<()> {
         config = ?resolved.config, checkpoint = %args.checkpoint.display(), "hint-filter run: configured");
     let checkpoint = CheckpointFile::new(args.checkpoint.clone())?;
     let filter = start_filter(&args, &checkpoint)?;
-    let bus = Bus::open(&BusConfig::new("hint-filter", args.domain.as_deref())).context("opening the bus")?;
+    let bus = Bus::open(&BusConfig::new("hint-filter", args.domain.as_deref()))
+        .context("opening the bus")?;
     let increments = bus.subscriber(&topics::PUSH_INCREMENT)?;
     let hints = bus.subscriber(&topics::DIRECTIONAL_HINT)?;
     let estimates = bus.publisher(&topics::ESTIMATE)?;
@@ -220,12 +251,16 @@ pub fn run(args: RunArgs) -> Result<()> {
     let waitset = bus.waitset()?;
     let _guards = [increments.attach_to(&waitset)?, hints.attach_to(&waitset)?];
     let heartbeat = Duration::from_secs_f64(1.0 / args.heartbeat_hz);
-    info!(domain = bus.domain().name(), "hint-filter run: waiting for evidence");
+    info!(
+        domain = bus.domain().name(),
+        "hint-filter run: waiting for evidence"
+    );
     loop {
         let mut failure = None;
         let outcome = waitset.wait_and_process_once_with_timeout(
             |_| {
-                let r = drain_increments(&mut live, &increments).and_then(|_| drain_hints(&mut live, &hints));
+                let r = drain_increments(&mut live, &increments)
+                    .and_then(|_| drain_hints(&mut live, &hints));
                 if let Err(e) = r {
                     failure = Some(e);
                     return CallbackProgression::Stop;

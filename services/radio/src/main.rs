@@ -138,7 +138,7 @@ fn main() -> Result<()> {
         if let Some(e) = estimates.latest()? {
             inputs.intent = Some(IntentInput {
                 stamp_ns: e.header.stamp_ns,
-                committed_on_evidence: e.step > 0,
+                committed_on_evidence: e.commitments > 0,
                 goal: e.committed.goal_position,
                 a: e.committed.a,
                 seq: e.header.seq,

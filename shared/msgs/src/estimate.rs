@@ -94,12 +94,15 @@ const POSTERIOR_SUM_TOLERANCE: f64 = 1e-6;
 /// `hint-filter`'s belief after an evidence step.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("hint.Estimate.v1")]
+#[type_name("hint.Estimate.v2")]
 pub struct Estimate {
     /// `source_stamp_ns`: the originating mocap sample of the evidence.
     pub header: Header,
     /// Evidence steps the filter has taken (survives a restart via its checkpoint).
     pub step: u64,
+    /// Commitments made on evidence (ends of pushes, hints). 0: the committed
+    /// intent is still the prior's, and the radio holds still.
+    pub commitments: u64,
     /// `header.stamp_ns` of the push increment or hint that produced this
     /// step, so hint → estimate latency can be measured; 0 for none.
     pub evidence_stamp_ns: u64,
@@ -145,6 +148,7 @@ impl Estimate {
         Ok(Self {
             header: Header::default(),
             step,
+            commitments: 0,
             evidence_stamp_ns,
             committed,
             provisional,

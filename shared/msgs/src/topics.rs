@@ -17,7 +17,7 @@
 //!   publisher's data segment), so they are generous but not unbounded.
 
 use crate::{
-    DirectionalHint, EStop, Estimate, Pose, PushIncrement, PushState, Setpoint, Topic, TopicQos,
+    DirectionalHint, EStop, Estimate, Impulse, Pose, PushIncrement, PushState, Setpoint, Topic, TopicQos,
     Transcript,
 };
 
@@ -149,8 +149,22 @@ pub const ESTOP: Topic<EStop> = Topic::new(
     },
 );
 
+/// The simulated participant's pushes to `hint-sim` (simulation only). Rare;
+/// buffer 8, no history (a replayed shove would push twice).
+pub const SIM_IMPULSE: Topic<Impulse> = Topic::new(
+    "hint/sim/impulse",
+    TopicQos {
+        history: 0,
+        subscriber_buffer: 8,
+        subscriber_max_borrowed: BORROWED,
+        max_publishers: 4,
+        max_subscribers: SUBSCRIBERS,
+        max_nodes: NODES,
+    },
+);
+
 /// Every topic's name, for tools that list or record them all.
-pub const ALL_NAMES: [&str; 8] = [
+pub const ALL_NAMES: [&str; 9] = [
     POSE.name,
     PUSH_INCREMENT.name,
     PUSH_STATE.name,
@@ -159,6 +173,7 @@ pub const ALL_NAMES: [&str; 8] = [
     ESTIMATE.name,
     SETPOINT.name,
     ESTOP.name,
+    SIM_IMPULSE.name,
 ];
 
 #[cfg(test)]
@@ -188,6 +203,7 @@ mod tests {
         check(&ESTIMATE);
         check(&SETPOINT);
         check(&ESTOP);
+        check(&SIM_IMPULSE);
         let mut names = ALL_NAMES.to_vec();
         names.sort();
         names.dedup();
