@@ -79,9 +79,20 @@ impl Bus {
             last_cleanup: Cell::new(Instant::now()),
         };
         bus.cleanup_dead_nodes();
+        // Installs iceoryx2's SIGINT/SIGTERM handler now (it is set up on
+        // first use): without it a supervisor's SIGTERM kills the process
+        // on the spot, like SIGKILL, and its shared memory stays behind.
+        let _ = bus.stop_requested();
         info!(domain = %bus.domain, node = %config.node_name, prefix = %bus.domain.prefix(),
             "joined the bus");
         Ok(bus)
+    }
+
+    /// True once SIGINT or SIGTERM arrived. Loops check it at least once
+    /// per wait timeout and return, so the ports drop and nothing of this
+    /// process stays in shared memory. (A WaitSet returns by itself.)
+    pub fn stop_requested(&self) -> bool {
+        self.node.wait(Duration::ZERO).is_err()
     }
 
     pub fn domain(&self) -> &Domain {

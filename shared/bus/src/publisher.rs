@@ -142,20 +142,28 @@ fn publisher_id(unique: u128) -> u64 {
     (unique as u64) ^ ((unique >> 64) as u64)
 }
 
-/// Creates a port; if its slots are full, a dead predecessor may hold one:
-/// clean up dead nodes once and try again.
+/// Creates a port; if its slots are full, dead predecessors may hold them:
+/// clean up dead nodes and try again, a bounded number of times (another
+/// process starting at the same moment may be in the middle of that cleanup).
 pub(crate) fn create_with_cleanup<P, E: std::fmt::Debug>(
     node: &Node<Ipc>,
     mut create: impl FnMut() -> Result<P, E>,
 ) -> Result<P, E> {
-    match create() {
-        Ok(p) => Ok(p),
-        Err(e) if format!("{e:?}").starts_with("ExceedsMax") => {
-            let cleaned = node.try_cleanup_dead_nodes();
-            tracing::warn!(cause = ?e, cleaned_dead_nodes = cleaned.cleanups,
-                "port slots full; cleaned up dead nodes and retrying once");
-            create()
+    const ATTEMPTS: u32 = 12;
+    let mut backoff = std::time::Duration::from_millis(2);
+    let mut attempt = 1;
+    loop {
+        match create() {
+            Ok(p) => return Ok(p),
+            Err(e) if attempt < ATTEMPTS && format!("{e:?}").starts_with("ExceedsMax") => {
+                let cleaned = node.try_cleanup_dead_nodes();
+                tracing::warn!(cause = ?e, attempt, cleaned_dead_nodes = cleaned.cleanups,
+                    "port slots full; cleaning up dead nodes and retrying");
+                std::thread::sleep(backoff);
+                backoff = (backoff * 2).min(std::time::Duration::from_millis(250));
+                attempt += 1;
+            }
+            Err(e) => return Err(e),
         }
-        Err(e) => Err(e),
     }
 }

@@ -107,7 +107,7 @@ impl<T: Message> TopicSubscriber<T> {
                 Err(cause) => {
                     let n = self.invalid_dropped.get() + 1;
                     self.invalid_dropped.set(n);
-                    if n == 1 || n % INVALID_LOG_EVERY == 0 {
+                    if n == 1 || n.is_multiple_of(INVALID_LOG_EVERY) {
                         warn!(topic = self.topic, kind = T::KIND, %cause, dropped_so_far = n,
                             seq = msg.header().seq, publisher = msg.header().publisher_id,
                             "dropped an invalid message");

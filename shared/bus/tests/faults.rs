@@ -115,3 +115,65 @@ fn an_invalid_message_is_refused_on_publish_and_dropped_on_receive() {
     }
     assert_no_leftovers(&domain);
 }
+
+#[test]
+fn a_service_stopped_with_sigterm_leaves_nothing_in_shared_memory() {
+    let domain = private_domain("sigterm");
+    let mut subscriber = Fixture::start(&domain, "hang-subscriber");
+    let mut publisher = Fixture::start(&domain, "publish-poses");
+    for f in [&mut subscriber, &mut publisher] {
+        // SAFETY: plain kill(2) on our own child.
+        assert_eq!(unsafe { libc::kill(f.child.id() as i32, libc::SIGTERM) }, 0);
+        assert_eq!(
+            f.wait_exit_code(),
+            Some(0),
+            "did not exit cleanly on SIGTERM"
+        );
+    }
+    // No sweep first: a clean exit must remove its own resources. Only the
+    // domain's node counter, which iceoryx2 keeps on purpose, may remain.
+    let left: Vec<_> = hint_bus::stale_files(&domain)
+        .into_iter()
+        .filter(|p| !p.to_string_lossy().ends_with(".global_mgmt"))
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+    assert_no_leftovers(&domain);
+}
+
+#[test]
+fn publishers_starting_together_after_their_predecessors_were_killed_all_open() {
+    let domain = private_domain("stampede");
+    {
+        let slots = topics::POSE.qos.max_publishers;
+        // Fill every publisher slot, then kill them all: the slots are now
+        // held by dead nodes nobody has cleaned up yet.
+        let mut dead: Vec<Fixture> = (0..slots)
+            .map(|_| Fixture::start(&domain, "publish-poses"))
+            .collect();
+        for f in &mut dead {
+            f.sigkill();
+        }
+        // A full set of successors at the same instant: each must clean up
+        // (or wait for another's cleanup) and open, none may give up.
+        let successors: Vec<Fixture> = (0..slots)
+            .map(|_| Fixture::spawn(&domain, "publish-poses"))
+            .collect();
+        for f in &successors {
+            f.expect_ready("successor publisher");
+        }
+        let bus = bus(&domain, "observer");
+        let poses = bus.subscriber(&topics::POSE).unwrap();
+        let mut from = std::collections::BTreeSet::new();
+        for _ in 0..500 {
+            poses.wait(Duration::from_millis(20)).unwrap();
+            while let Some(p) = poses.receive().unwrap() {
+                from.insert(p.header.publisher_id);
+            }
+            if from.len() == slots {
+                break;
+            }
+        }
+        assert_eq!(from.len(), slots, "not every successor is publishing");
+    }
+    assert_no_leftovers(&domain);
+}

@@ -17,8 +17,8 @@
 //!   publisher's data segment), so they are generous but not unbounded.
 
 use crate::{
-    DirectionalHint, EStop, Estimate, Impulse, Pose, PushIncrement, PushState, Setpoint, Topic, TopicQos,
-    Transcript,
+    DirectionalHint, EStop, Estimate, Impulse, Pose, PushIncrement, PushState, Setpoint, Topic,
+    TopicQos, Transcript,
 };
 
 /// Node slots per service: lab services (≈7) + tools (≈6) + bridge + taps, with room to spare.

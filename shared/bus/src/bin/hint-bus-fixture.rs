@@ -35,19 +35,22 @@ fn run(role: &str) -> Result<i32, BusError> {
         "receive-all" => receive_all(&bus),
         "late-estimate" => late_estimate(&bus),
         "hang-subscriber" => {
+            // Never reads; leaves on SIGTERM (and can only be SIGKILLed otherwise).
             let _setpoints = bus.subscriber(&topics::SETPOINT)?;
             say("ready");
-            loop {
-                std::thread::sleep(Duration::from_secs(3600));
+            while !bus.stop_requested() {
+                std::thread::sleep(Duration::from_millis(20));
             }
+            Ok(0)
         }
         "publish-poses" => {
             let poses = bus.publisher(&topics::POSE)?;
             say("ready");
-            loop {
+            while !bus.stop_requested() {
                 poses.publish(testing::pose())?;
                 std::thread::sleep(Duration::from_millis(5));
             }
+            Ok(0)
         }
         other => {
             eprintln!("unknown role {other:?}");

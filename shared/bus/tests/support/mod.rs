@@ -27,6 +27,21 @@ pub struct Fixture {
 
 impl Fixture {
     pub fn start(domain: &Domain, role: &str) -> Self {
+        let f = Self::spawn(domain, role);
+        f.expect_ready(role);
+        f
+    }
+
+    pub fn expect_ready(&self, role: &str) {
+        assert_eq!(
+            self.next_line().as_deref(),
+            Some("ready"),
+            "{role} did not start"
+        );
+    }
+
+    /// Starts without waiting for `ready` (to start several at once).
+    pub fn spawn(domain: &Domain, role: &str) -> Self {
         let mut child = Command::new(env!("CARGO_BIN_EXE_hint-bus-fixture"))
             .arg(role)
             .env(DOMAIN_ENV, domain.name())
@@ -43,13 +58,7 @@ impl Fixture {
                 }
             }
         });
-        let f = Self { child, lines };
-        assert_eq!(
-            f.next_line().as_deref(),
-            Some("ready"),
-            "{role} did not start"
-        );
-        f
+        Self { child, lines }
     }
 
     pub fn next_line(&self) -> Option<String> {
