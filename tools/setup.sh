@@ -47,3 +47,7 @@ if [ "$want_bench" -eq 1 ]; then
 fi
 
 # (later sections: fonts for plots, supervisord, decoders, models)
+
+# Fonts for hint-experiment's plots: plotters renders text in pure Rust
+# (ab_glyph) from DejaVu Sans, so no freetype or fontconfig is needed.
+apt_install fonts-dejavu-core

@@ -10,6 +10,7 @@
 pub mod autopilot;
 pub mod blimp;
 pub mod config;
+pub mod lab_scene;
 pub mod mocap;
 pub mod obstacles;
 pub mod participant;
@@ -20,11 +21,12 @@ pub mod trial;
 pub use autopilot::AutopilotParams;
 pub use blimp::{Blimp, BlimpParams, Drive, RadioYield};
 pub use config::{ConfigError, SimConfig};
+pub use lab_scene::LabScene;
 pub use mocap::{Mocap, MocapParams, MocapSample};
 pub use obstacles::{Circle, Collision, ContactTracker};
 pub use participant::{
     Action, IntentPerception, Observation, Participant, ParticipantParams, ParticipantPhase,
-    Strategy,
+    ParticipantTask, Strategy,
 };
 pub use speech::{Recognizer, SpeechParams, Word};
 pub use trial::{run_trial, CueKind, CueRecord, TrialError, TrialRecord, TrialSetup};

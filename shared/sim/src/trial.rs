@@ -13,7 +13,9 @@ use crate::blimp::{Blimp, Drive};
 use crate::config::SimConfig;
 use crate::mocap::{Mocap, MocapSample};
 use crate::obstacles::{Circle, ContactTracker};
-use crate::participant::{Action, Observation, Participant, ParticipantPhase, Strategy};
+use crate::participant::{
+    Action, Observation, Participant, ParticipantPhase, ParticipantTask, Strategy,
+};
 use crate::seeds::{derive, stream};
 use crate::speech::{Recognizer, Word};
 use hint_intent::{
@@ -103,10 +105,12 @@ pub fn run_trial(setup: &TrialSetup) -> Result<TrialRecord, TrialError> {
     let mut participant = Participant::new(
         sim.participant,
         setup.strategy,
-        goals.clone(),
-        setup.target,
-        setup.obstacles.clone(),
-        setup.max_cues,
+        ParticipantTask {
+            goals: goals.clone(),
+            target: setup.target,
+            obstacles: setup.obstacles.clone(),
+            max_cues: setup.max_cues,
+        },
         seed(stream::PARTICIPANT),
         0.0,
     );
@@ -123,6 +127,7 @@ pub fn run_trial(setup: &TrialSetup) -> Result<TrialRecord, TrialError> {
     let mut hint: Option<PendingHint> = None;
     let mut cues: Vec<CueRecord> = Vec::new();
     let mut trajectory: Vec<[f64; 3]> = Vec::new();
+    let mut since_recorded = 0usize;
     let mut reached_at: Option<f64> = None;
 
     loop {
@@ -222,8 +227,12 @@ pub fn run_trial(setup: &TrialSetup) -> Result<TrialRecord, TrialError> {
             cues[h.cue].commit(&pose, &filter);
         }
 
-        if setup.trajectory_every > 0 && tick % setup.trajectory_every as u64 == 0 {
-            trajectory.push([t, blimp.position.x, blimp.position.y]);
+        if setup.trajectory_every > 0 {
+            since_recorded += 1;
+            if since_recorded == setup.trajectory_every {
+                since_recorded = 0;
+                trajectory.push([t, blimp.position.x, blimp.position.y]);
+            }
         }
         if reached_at.is_none()
             && (blimp.position - target_pos).norm() <= sim.autopilot.arrival_radius_m

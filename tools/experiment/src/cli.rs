@@ -35,7 +35,7 @@ pub enum Command {
 
 #[derive(Debug, Clone, Args)]
 pub struct Common {
-    /// Trials per condition [default: 100 for exp1 and exp2, 40 for exp3, 40 per cell for sweep].
+    /// Trials per condition [default: 100 for exp1 and exp2, 40 for exp3, 100 per cell for sweep].
     #[arg(long)]
     pub trials: Option<usize>,
     /// Base seed; trial i's seeds derive from (seed, i), so any trial reruns alone

@@ -14,7 +14,6 @@ use crate::runner::run_all;
 use anyhow::Result;
 use hint_sim::{CueKind, TrialRecord};
 use serde::Serialize;
-use serde_json::json;
 
 #[derive(Debug, Serialize)]
 struct Exp2Figures {
@@ -85,14 +84,7 @@ pub fn run(args: &Common) -> Result<()> {
     print_table(&figures, &records, seed);
 
     if let Some(path) = &args.summary_json {
-        let v = serde_json::to_value(&figures)?;
-        let mut v = match v {
-            serde_json::Value::Object(m) => m,
-            _ => unreachable!("a struct serialises to an object"),
-        };
-        v.insert("success_rate".into(), json!(figures.success_rate));
-        v.insert("collision_rate".into(), json!(figures.collision_rate));
-        merge_summary(path, "exp2", serde_json::Value::Object(v))?;
+        merge_summary(path, "exp2", serde_json::to_value(&figures)?)?;
     }
     if !args.no_plots {
         plot(&out, &lab, target, &records)?;
@@ -175,7 +167,7 @@ fn plot(out: &std::path::Path, lab: &Lab, target: usize, records: &[TrialRecord]
         paper: None,
         y_max: 1.3,
         value_text: |v| format!("{v:.2}"),
-        tick_text: plots::ticks_plain,
+        tick_text: plots::ticks_probability,
     };
     let field = r
         .cues

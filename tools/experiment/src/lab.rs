@@ -4,7 +4,7 @@
 use crate::cli::Common;
 use anyhow::{bail, Context, Result};
 use hint_intent::{FilterConfig, GoalPrior, Scene, SceneFile};
-use hint_sim::{Circle, SimConfig, Strategy, TrialSetup};
+use hint_sim::{Circle, LabScene, SimConfig, Strategy, TrialSetup};
 use nalgebra::Vector2;
 use std::path::Path;
 
@@ -56,27 +56,12 @@ impl Lab {
     }
 
     pub fn new(scene_file: SceneFile, filter: FilterConfig, sim: SimConfig) -> Result<Self> {
-        let scene = scene_file.to_scene().context("the scene")?;
-        let obstacles = scene_file
-            .obstacle
-            .iter()
-            .map(|o| Circle {
-                center: Vector2::new(o.center[0], o.center[1]),
-                radius: o.radius,
-            })
-            .collect();
-        let (start_position, start_heading) = match &scene_file.start {
-            Some(s) => (
-                Vector2::new(s.position[0], s.position[1]),
-                s.heading_deg.to_radians(),
-            ),
-            None => (Vector2::zeros(), 0.0),
-        };
+        let lab = LabScene::from_file(&scene_file).context("the scene")?;
         Ok(Self {
-            scene,
-            obstacles,
-            start_position,
-            start_heading,
+            scene: lab.scene,
+            obstacles: lab.obstacles,
+            start_position: lab.start_position,
+            start_heading: lab.start_heading,
             filter,
             sim,
         })

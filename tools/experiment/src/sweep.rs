@@ -69,7 +69,7 @@ fn parse_grid(text: &str) -> Result<(Axis, Axis)> {
 pub fn run(args: &SweepArgs) -> Result<()> {
     let common = &args.common;
     let seed = common.seed.unwrap_or(2);
-    let trials = common.trials.unwrap_or(40);
+    let trials = common.trials.unwrap_or(100);
     let cond = args.condition;
     let max_cues = match cond.label() {
         l if l.starts_with("exp3") => EXP3_MAX_CUES,

@@ -57,6 +57,18 @@ pub enum ParticipantPhase {
     GaveUp,
 }
 
+/// What the participant knows and is asked to do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParticipantTask {
+    /// Every goal's position (the participant sees them all).
+    pub goals: Vec<Vector2<f64>>,
+    /// The goal the participant wants the robot to go to.
+    pub target: usize,
+    pub obstacles: Vec<Circle>,
+    /// The participant gives at most this many cues.
+    pub max_cues: u32,
+}
+
 #[derive(Debug, Clone)]
 pub struct Participant {
     params: ParticipantParams,
@@ -73,25 +85,21 @@ pub struct Participant {
 }
 
 impl Participant {
-    /// A participant who will give at most `max_cues` cues, starting to act
-    /// one reaction time after `t0`.
+    /// A participant with `task`, starting to act one reaction time after `t0`.
     pub fn new(
         params: ParticipantParams,
         strategy: Strategy,
-        goals: Vec<Vector2<f64>>,
-        target: usize,
-        obstacles: Vec<Circle>,
-        max_cues: u32,
+        task: ParticipantTask,
         seed: u64,
         t0: f64,
     ) -> Self {
         let mut p = Self {
             params,
             strategy,
-            goals,
-            target,
-            obstacles,
-            max_cues,
+            goals: task.goals,
+            target: task.target,
+            obstacles: task.obstacles,
+            max_cues: task.max_cues,
             rng: Xoshiro256PlusPlus::seed_from_u64(seed),
             phase: ParticipantPhase::Satisfied,
             cues: 0,
@@ -255,11 +263,17 @@ impl Participant {
                 self.params.bearing_judgement_sd_deg.to_radians(),
             );
         let judged = wrap_pi(judged);
-        if self.redirect_pending || self.target_blocked(obs.position) {
+        let word = if self.redirect_pending || self.target_blocked(obs.position) {
             self.redirect_pending = false;
             Word::side_of(judged)
         } else {
             Word::for_bearing(judged)
+        };
+        let slip = self.params.left_right_slip_rate;
+        match word {
+            Word::Left if slip > 0.0 && self.rng.random::<f64>() < slip => Word::Right,
+            Word::Right if slip > 0.0 && self.rng.random::<f64>() < slip => Word::Left,
+            w => w,
         }
     }
 }

@@ -51,7 +51,7 @@ pub struct ParticipantParams {
     /// before judging it, s.
     pub watch_s: f64,
     /// Standard deviation of the push direction around the aim, degrees
-    /// (a hand shove at a blimp is a coarse gesture).
+    /// (a hand shove at a floating envelope is a coarse gesture: a few tens of degrees).
     pub push_direction_sd_deg: f64,
     /// Mean speed a push gives the blimp, m/s.
     pub push_speed_mps: f64,
@@ -61,8 +61,12 @@ pub struct ParticipantParams {
     /// (1: the person catches the blimp, then shoves it; 0: shoves on top of its motion).
     pub catch_fraction: f64,
     /// Standard deviation of the participant's judgement of the target's
-    /// bearing from the robot's heading, degrees (affects word choice near sector edges).
+    /// bearing from the robot's heading, degrees (a blimp's envelope is nearly
+    /// symmetric, so its heading is hard to read; affects words near sector edges).
     pub bearing_judgement_sd_deg: f64,
+    /// Probability that a spoken "left" or "right" comes out as the other side
+    /// (the well-known left/right slip, worse when the robot faces the speaker).
+    pub left_right_slip_rate: f64,
     /// The straight line to the target counts as blocked if it passes within
     /// this distance of an obstacle's edge, m (the blimp's size plus a margin).
     pub clearance_m: f64,
@@ -81,11 +85,12 @@ impl Default for ParticipantParams {
             reaction_s: 0.8,
             reaction_jitter_s: 0.3,
             watch_s: 3.0,
-            push_direction_sd_deg: 20.0,
+            push_direction_sd_deg: 30.0,
             push_speed_mps: 0.4,
             push_speed_spread_mps: 0.15,
             catch_fraction: 1.0,
-            bearing_judgement_sd_deg: 10.0,
+            bearing_judgement_sd_deg: 20.0,
+            left_right_slip_rate: 0.05,
             clearance_m: 0.35,
             perception: IntentPerception::Motion,
             stopped_speed_mps: 0.05,

@@ -7,6 +7,7 @@ fn quiet() -> ParticipantParams {
         push_speed_spread_mps: 0.0,
         bearing_judgement_sd_deg: 0.0,
         perception: IntentPerception::Exact,
+        left_right_slip_rate: 0.0,
         ..ParticipantParams::default()
     }
 }
@@ -22,8 +23,22 @@ fn obs(t: f64, heading: f64, committed_goal: usize, commitments: u64) -> Observa
     }
 }
 
+fn task(
+    goals: Vec<Vector2<f64>>,
+    target: usize,
+    obstacles: Vec<Circle>,
+    max_cues: u32,
+) -> ParticipantTask {
+    ParticipantTask {
+        goals,
+        target,
+        obstacles,
+        max_cues,
+    }
+}
+
 fn participant(strategy: Strategy, goals: Vec<Vector2<f64>>, target: usize) -> Participant {
-    Participant::new(quiet(), strategy, goals, target, vec![], 5, 1, 0.0)
+    Participant::new(quiet(), strategy, task(goals, target, vec![], 5), 1, 0.0)
 }
 
 #[test]
@@ -83,7 +98,7 @@ fn the_participant_is_satisfied_only_after_watching_the_right_commitment() {
 #[test]
 fn the_participant_gives_up_after_the_allowed_cues() {
     let goals = vec![Vector2::new(2.0, 0.0), Vector2::new(0.0, -2.0)];
-    let mut p = Participant::new(quiet(), Strategy::Voice, goals, 0, vec![], 2, 1, 0.0);
+    let mut p = Participant::new(quiet(), Strategy::Voice, task(goals, 0, vec![], 2), 1, 0.0);
     let mut t = 0.0;
     let mut commits = 0;
     while !p.done() && t < 100.0 {
@@ -110,10 +125,7 @@ fn a_blocked_target_gets_a_waypoint_push_then_a_left_or_right() {
     let mut p = Participant::new(
         quiet(),
         Strategy::Combined,
-        goals.clone(),
-        0,
-        obstacles,
-        5,
+        task(goals.clone(), 0, obstacles, 5),
         4,
         0.0,
     );
@@ -149,7 +161,7 @@ fn from_motion_the_participant_reads_the_goal_the_robot_flies_toward() {
         perception: IntentPerception::Motion,
         ..quiet()
     };
-    let p = Participant::new(params, Strategy::Push, goals, 0, vec![], 5, 1, 0.0);
+    let p = Participant::new(params, Strategy::Push, task(goals, 0, vec![], 5), 1, 0.0);
     let mut o = obs(5.0, 0.0, 2, 1);
     // Committed to goal 2, but flying toward goal 1 (a curved path): it looks like goal 1.
     o.velocity = Vector2::new(0.05, 0.3);

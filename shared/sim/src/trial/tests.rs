@@ -14,8 +14,10 @@ fn setup(strategy: Strategy, target: usize, seed: u64) -> TrialSetup {
             .collect(),
     )
     .unwrap();
-    let mut filter = FilterConfig::default();
-    filter.particles = 400;
+    let filter = FilterConfig {
+        particles: 400,
+        ..FilterConfig::default()
+    };
     TrialSetup {
         scene,
         obstacles: vec![],

@@ -20,8 +20,24 @@ pub struct BarChart {
     pub tick_text: fn(&f64) -> String,
 }
 
+/// At most two decimals, no trailing zeros (tick values carry rounding noise).
 pub fn ticks_plain(v: &f64) -> String {
-    format!("{v}")
+    let s = format!("{v:.2}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
+
+/// A probability axis: nothing above 1.
+pub fn ticks_probability(v: &f64) -> String {
+    if *v <= 1.0 + 1e-9 {
+        ticks_plain(v)
+    } else {
+        String::new()
+    }
 }
 
 pub fn ticks_integer(v: &f64) -> String {

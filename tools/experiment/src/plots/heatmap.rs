@@ -11,7 +11,7 @@ pub struct HeatMap {
     pub y_name: String,
     pub x_values: Vec<String>,
     pub y_values: Vec<String>,
-    /// value[iy][ix] in [0, 1] (the colour).
+    /// value[iy][ix] (the colour, scaled to the grid's range).
     pub value: Vec<Vec<f64>>,
     /// Text in each cell, same indexing.
     pub annotation: Vec<Vec<String>>,
@@ -43,9 +43,24 @@ impl Figure for HeatMap {
             .axis_desc_style((FONT, 16))
             .draw()
             .map_err(de)?;
+        // Colour spans this grid's own range, so small differences show.
+        let all = self.value.iter().flatten().copied();
+        let lo = all.clone().fold(f64::INFINITY, f64::min);
+        let hi = all.fold(f64::NEG_INFINITY, f64::max);
+        let span = if hi > lo { hi - lo } else { 1.0 };
+        root.draw(&Text::new(
+            format!(
+                "colour: {:.0}% (dark) to {:.0}% (light)",
+                100.0 * lo,
+                100.0 * hi
+            ),
+            (14, root.dim_in_pixel().1 as i32 - 20),
+            (FONT, 13).into_font(),
+        ))
+        .map_err(de)?;
         for iy in 0..ny {
             for ix in 0..nx {
-                let v = self.value[iy][ix].clamp(0.0, 1.0);
+                let v = ((self.value[iy][ix] - lo) / span).clamp(0.0, 1.0);
                 let color: RGBColor = ViridisRGB.get_color(v as f32);
                 let (x, y) = (ix as f64, iy as f64);
                 chart

@@ -4,7 +4,7 @@ mod bars;
 mod heatmap;
 mod scene;
 
-pub use bars::{ticks_integer, ticks_percent, ticks_plain, BarChart};
+pub use bars::{ticks_integer, ticks_percent, ticks_plain, ticks_probability, BarChart};
 pub use heatmap::HeatMap;
 pub use scene::SceneFigure;
 

@@ -1,0 +1,100 @@
+//! The built binary: same figures for any job count, the summary's stable form, plots written.
+
+use std::path::Path;
+use std::process::Command;
+
+fn run(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_hint-experiment"))
+        .args(args)
+        .output()
+        .expect("hint-experiment runs");
+    assert!(
+        out.status.success(),
+        "hint-experiment {args:?} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("utf-8 table")
+}
+
+fn read_json(p: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(p).expect("file written")).expect("valid JSON")
+}
+
+#[test]
+fn one_job_and_two_jobs_write_the_same_trials_and_summary() {
+    let dir = std::env::temp_dir().join(format!("hint-exp-jobs-{}", std::process::id()));
+    let mut results = Vec::new();
+    for jobs in ["1", "2"] {
+        let out = dir.join(jobs);
+        let summary = out.join("summary.json");
+        let table = run(&[
+            "exp1",
+            "--trials",
+            "4",
+            "--seed",
+            "9",
+            "--jobs",
+            jobs,
+            "--no-plots",
+            "--filter",
+            "particles=400",
+            "--out",
+            out.to_str().unwrap(),
+            "--summary-json",
+            summary.to_str().unwrap(),
+        ]);
+        assert!(
+            table.contains("combined") && table.contains("86%"),
+            "{table}"
+        );
+        results.push((
+            read_json(&out.join("exp1/trials.json")),
+            read_json(&summary),
+        ));
+    }
+    assert_eq!(results[0], results[1]);
+    let exp1 = &results[0].1["exp1"];
+    for m in ["push", "voice", "combined"] {
+        assert!(exp1[m]["success_rate"].is_f64(), "{exp1}");
+        assert_eq!(
+            exp1[m]["interactions_histogram"].as_array().unwrap().len(),
+            5
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn exp3_writes_its_bars_as_png_and_svg_and_merges_the_summary() {
+    let dir = std::env::temp_dir().join(format!("hint-exp-plots-{}", std::process::id()));
+    let summary = dir.join("summary.json");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(&summary, r#"{"exp1": {"kept": true}}"#).unwrap();
+    run(&[
+        "exp3",
+        "--trials",
+        "2",
+        "--filter",
+        "particles=400",
+        "--out",
+        dir.to_str().unwrap(),
+        "--summary-json",
+        summary.to_str().unwrap(),
+    ]);
+    for ext in ["png", "svg"] {
+        let p = dir.join("exp3").join(format!("mean_interactions.{ext}"));
+        assert!(
+            std::fs::metadata(&p)
+                .map(|m| m.len() > 1000)
+                .unwrap_or(false),
+            "{}",
+            p.display()
+        );
+    }
+    let s = read_json(&summary);
+    assert_eq!(s["exp1"]["kept"], true, "other keys survive: {s}");
+    for prior in ["uniform", "helpful", "adversarial"] {
+        assert!(s["exp3"][prior].get("mean_interactions").is_some(), "{s}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
