@@ -2,7 +2,9 @@
 //! (no hint-bus: no header stamping, no validation, no wake-up events),
 //! busy-polling, buffer 1, a payload the size of a Pose. Reported like
 //! iceoryx2's publish-subscribe benchmark: total time / (2 · iterations),
-//! the mean one-way latency. This is the floor hint-bus adds its cost to.
+//! the mean one-way latency, plus the round trip's percentiles (a mean
+//! hides the preemptions of a loaded 2-core machine). This is the floor
+//! hint-bus adds its cost to.
 
 use anyhow::{anyhow, Result};
 use hint_bus::{Bus, BusConfig};
@@ -32,14 +34,17 @@ pub fn run(iterations: u64) -> Result<()> {
         let b2a = make("raw/b2a")?;
         let ready = Barrier::new(3);
         let mut elapsed = None;
+        let mut round_trips = Vec::with_capacity(iterations as usize);
         std::thread::scope(|s| {
             s.spawn(|| {
                 let tx = a2b.publisher_builder().create().unwrap();
                 let rx = b2a.subscriber_builder().create().unwrap();
                 ready.wait();
                 for i in 0..iterations {
+                    let sent = Instant::now();
                     tx.send_copy([i; 15]).unwrap();
                     while rx.receive().unwrap().is_none() {}
+                    round_trips.push(sent.elapsed().as_nanos() as u64);
                 }
             });
             s.spawn(|| {
@@ -65,6 +70,10 @@ pub fn run(iterations: u64) -> Result<()> {
             "raw iceoryx2 (2 threads, busy-poll, 120 B): {iterations} round trips in {:.3} s, mean one-way latency {:.0} ns",
             total.as_secs_f64(),
             total.as_nanos() as f64 / (2.0 * iterations as f64)
+        );
+        println!(
+            "raw iceoryx2: round trip {}",
+            crate::stats::summarize(round_trips)
         );
     }
     let left = Bus::sweep(&domain)?;
