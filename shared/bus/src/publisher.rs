@@ -68,6 +68,9 @@ impl<T: Message> TopicPublisher<T> {
         header.seq = self.next_seq.get();
         header.publisher_id = self.publisher_id;
         header.stamp_ns = monotonic_ns();
+        if T::IS_SOURCE && header.source_stamp_ns == 0 {
+            header.source_stamp_ns = header.stamp_ns;
+        }
         let publish_err = |e: &dyn std::fmt::Debug| BusError::Publish {
             topic: self.topic,
             cause: format!("{e:?}"),

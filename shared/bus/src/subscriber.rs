@@ -31,6 +31,7 @@ pub struct TopicSubscriber<T: Message> {
     subscriber: Subscriber<Ipc, T, ()>,
     listener: Listener<Ipc>,
     invalid_dropped: Cell<u64>,
+    sequence: std::cell::RefCell<SequenceTracker>,
 }
 
 impl<T: Message> TopicSubscriber<T> {
@@ -59,6 +60,7 @@ impl<T: Message> TopicSubscriber<T> {
             subscriber,
             listener,
             invalid_dropped: Cell::new(0),
+            sequence: Default::default(),
         })
     }
 
@@ -102,7 +104,14 @@ impl<T: Message> TopicSubscriber<T> {
             let Some(msg) = self.receive_unchecked()? else {
                 return Ok(None);
             };
-            match msg.validate() {
+            let checked = if msg.header().stamp_ns == 0 {
+                // Every message sent through hint-bus is stamped: this one
+                // came from elsewhere or was corrupted.
+                Err(hint_msgs::InvalidMessage::Unstamped)
+            } else {
+                msg.validate()
+            };
+            match checked {
                 Ok(()) => return Ok(Some(msg)),
                 Err(cause) => {
                     let n = self.invalid_dropped.get() + 1;
@@ -120,13 +129,25 @@ impl<T: Message> TopicSubscriber<T> {
     /// The next message as it arrived, valid or not: for recorders and
     /// monitors that must see everything.
     pub fn receive_unchecked(&self) -> Result<Option<T>, BusError> {
-        self.subscriber
+        let msg = self
+            .subscriber
             .receive()
             .map(|sample| sample.map(|s| *s.payload()))
             .map_err(|e| BusError::Receive {
                 topic: self.topic,
                 cause: format!("{e:?}"),
-            })
+            })?;
+        if let Some(m) = &msg {
+            self.sequence.borrow_mut().observe(m.header());
+        }
+        Ok(msg)
+    }
+
+    /// Messages lost so far (sequence gaps, per publisher): overwritten in a
+    /// full buffer (safe overflow) or sent while this subscriber was not yet
+    /// connected to that publisher. A service logs it; it never blocks anyone.
+    pub fn lost(&self) -> u64 {
+        self.sequence.borrow().lost
     }
 
     /// Drains the queue and returns the newest valid message: for consumers
@@ -194,3 +215,28 @@ impl<T: Message> FileDescriptorBased for TopicSubscriber<T> {
 }
 
 impl<T: Message> SynchronousMultiplexing for TopicSubscriber<T> {}
+
+/// Per-publisher sequence numbers, to count what safe overflow dropped.
+#[derive(Default)]
+struct SequenceTracker {
+    next_expected: std::collections::HashMap<u64, u64>,
+    lost: u64,
+}
+
+/// Publishers remembered per subscriber; a restarted service gets a new id,
+/// so old ids are forgotten beyond this many.
+const MAX_TRACKED_PUBLISHERS: usize = 64;
+
+impl SequenceTracker {
+    fn observe(&mut self, header: &hint_msgs::Header) {
+        if let Some(&expected) = self.next_expected.get(&header.publisher_id) {
+            if header.seq > expected {
+                self.lost += header.seq - expected;
+            }
+        } else if self.next_expected.len() >= MAX_TRACKED_PUBLISHERS {
+            self.next_expected.clear();
+        }
+        self.next_expected
+            .insert(header.publisher_id, header.seq.saturating_add(1));
+    }
+}

@@ -177,3 +177,45 @@ fn publishers_starting_together_after_their_predecessors_were_killed_all_open() 
     }
     assert_no_leftovers(&domain);
 }
+
+#[test]
+fn a_subscriber_that_falls_behind_loses_the_oldest_and_counts_them() {
+    let domain = private_domain("overflow");
+    {
+        let bus = bus(&domain, "slow-reader");
+        let poses = bus.publisher(&topics::POSE).unwrap();
+        let slow = bus.subscriber(&topics::POSE).unwrap();
+        let mut unstamped = testing::pose();
+        unstamped.header.source_stamp_ns = 0;
+        // The first message makes the publisher known (a late joiner's first
+        // sequence number is not a gap).
+        poses.publish(unstamped).unwrap();
+        let first = slow.receive().unwrap().unwrap();
+        // A pose is a latency chain's origin: left at 0, its source stamp is its own stamp.
+        assert_eq!(first.header.source_stamp_ns, first.header.stamp_ns);
+
+        let buffer = topics::POSE.qos.subscriber_buffer as u64;
+        let extra = 10;
+        let mut last = None;
+        for _ in 0..buffer + extra {
+            last = Some(poses.publish(unstamped).unwrap());
+        }
+        let mut seqs = Vec::new();
+        while let Some(p) = slow.receive().unwrap() {
+            seqs.push(p.header.seq);
+        }
+        assert_eq!(
+            seqs.len() as u64,
+            buffer,
+            "buffer did not hold exactly its size"
+        );
+        assert_eq!(
+            seqs.last(),
+            Some(&last.unwrap().header.seq),
+            "newest not kept"
+        );
+        assert_eq!(seqs[0], 1 + extra, "the oldest were not the ones dropped");
+        assert_eq!(slow.lost(), extra);
+    }
+    assert_no_leftovers(&domain);
+}

@@ -9,6 +9,11 @@ pub trait Message: ZeroCopySend + Copy + Debug + 'static {
     /// Short name for logs ("Pose").
     const KIND: &'static str;
 
+    /// This message starts a latency chain (a mocap sample): when the
+    /// service leaves `source_stamp_ns` at 0, `hint-bus` sets it to the
+    /// publish stamp, so every downstream message can carry it on.
+    const IS_SOURCE: bool = false;
+
     fn header(&self) -> &Header;
     fn header_mut(&mut self) -> &mut Header;
 

@@ -16,7 +16,8 @@ pub const MAX_SPEED_M_S: f64 = 20.0;
 #[repr(C)]
 #[type_name("hint.Pose.v1")]
 pub struct Pose {
-    /// `source_stamp_ns` equals `stamp_ns` here: a pose is its own origin.
+    /// A pose is its own origin: `source_stamp_ns` is the time the mocap
+    /// frame arrived (set by the source), or `stamp_ns` if left at 0.
     pub header: Header,
     /// Metres, world frame, z up.
     pub position: [f64; 3],
@@ -63,6 +64,7 @@ impl Pose {
 
 impl Message for Pose {
     impl_header_access!("Pose");
+    const IS_SOURCE: bool = true;
 
     fn validate(&self) -> Result<(), InvalidMessage> {
         let tracked = flag("pose valid flag", self.valid)?;
