@@ -41,6 +41,8 @@ pub struct TopicEvents {
     pub publisher_died: bool,
     /// The wait returned because of the timeout, not an event.
     pub timed_out: bool,
+    /// A signal (SIGTERM, SIGINT) cut the wait short: check `Bus::stop_requested`.
+    pub interrupted: bool,
 }
 
 impl TopicEvents {

@@ -72,12 +72,24 @@ impl<T: Message> TopicSubscriber<T> {
         if !events.is_empty() || self.has_samples()? {
             return Ok(events);
         }
-        self.listener
+        match self
+            .listener
             .timed_wait(|e| events.record(e.id, e.count), timeout)
-            .map_err(|e| BusError::Wait {
-                topic: self.topic,
-                cause: format!("{e:?}"),
-            })?;
+        {
+            Ok(_) => {}
+            // SIGTERM/SIGINT cut the wait short: not a failure, the loop's
+            // `bus.stop_requested()` ends the service cleanly.
+            Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => {
+                events.interrupted = true;
+                return Ok(events);
+            }
+            Err(e) => {
+                return Err(BusError::Wait {
+                    topic: self.topic,
+                    cause: format!("{e:?}"),
+                })
+            }
+        }
         events.timed_out = events.is_empty();
         Ok(events)
     }

@@ -121,7 +121,9 @@ fn a_service_stopped_with_sigterm_leaves_nothing_in_shared_memory() {
     let domain = private_domain("sigterm");
     let mut subscriber = Fixture::start(&domain, "hang-subscriber");
     let mut publisher = Fixture::start(&domain, "publish-poses");
-    for f in [&mut subscriber, &mut publisher] {
+    // Blocked in a 10 s wait: the signal must cut it short, not fail it.
+    let mut waiter = Fixture::start(&domain, "wait-estimates");
+    for f in [&mut subscriber, &mut publisher, &mut waiter] {
         // SAFETY: plain kill(2) on our own child.
         assert_eq!(unsafe { libc::kill(f.child.id() as i32, libc::SIGTERM) }, 0);
         assert_eq!(

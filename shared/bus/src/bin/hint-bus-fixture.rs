@@ -43,6 +43,16 @@ fn run(role: &str) -> Result<i32, BusError> {
             }
             Ok(0)
         }
+        "wait-estimates" => {
+            // Blocks in long waits: how fast does it notice SIGTERM?
+            let estimates = bus.subscriber(&topics::ESTIMATE)?;
+            say("ready");
+            while !bus.stop_requested() {
+                let events = estimates.wait(Duration::from_secs(10))?;
+                say(&format!("woke {events:?}"));
+            }
+            Ok(0)
+        }
         "publish-poses" => {
             let poses = bus.publisher(&topics::POSE)?;
             say("ready");
