@@ -1,0 +1,65 @@
+//! The first creator of a service fixes its QoS: a mismatch fails at once, clearly.
+
+mod support;
+
+use hint_bus::BusError;
+use hint_msgs::{topics, Pose};
+use iceoryx2::prelude::ServiceName;
+use support::*;
+
+#[test]
+fn a_topic_created_with_a_smaller_qos_elsewhere_fails_at_once_with_the_reason() {
+    let domain = private_domain("qos");
+    {
+        let bus = bus(&domain, "another-build");
+        // A tool that did not go through hint-bus created the pose service
+        // with iceoryx2's defaults (fewer slots, smaller buffer).
+        let name: ServiceName = topics::POSE.name.try_into().unwrap();
+        let _foreign = bus
+            .node()
+            .service_builder(&name)
+            .publish_subscribe::<Pose>()
+            .subscriber_max_buffer_size(2)
+            .max_subscribers(2)
+            .create()
+            .unwrap();
+        let err = match bus.subscriber(&topics::POSE) {
+            Ok(_) => panic!("opened a service whose QoS cannot hold ours"),
+            Err(e) => e,
+        };
+        match &err {
+            BusError::OpenService {
+                topic,
+                attempts,
+                cause,
+                ..
+            } => {
+                assert_eq!(*topic, "hint/mocap/pose");
+                assert_eq!(*attempts, 1, "a permanent mismatch was retried");
+                assert!(cause.contains("another QoS"), "{cause}");
+            }
+            other => panic!("unexpected error {other}"),
+        }
+    }
+    assert_no_leftovers(&domain);
+}
+
+#[test]
+fn a_topic_created_with_another_payload_type_is_refused() {
+    let domain = private_domain("type");
+    {
+        let bus = bus(&domain, "another-build");
+        let name: ServiceName = topics::ESTIMATE.name.try_into().unwrap();
+        let _foreign = bus
+            .node()
+            .service_builder(&name)
+            .publish_subscribe::<u64>()
+            .create()
+            .unwrap();
+        assert!(matches!(
+            bus.publisher(&topics::ESTIMATE),
+            Err(BusError::OpenService { attempts: 1, .. })
+        ));
+    }
+    assert_no_leftovers(&domain);
+}
