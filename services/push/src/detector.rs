@@ -41,7 +41,7 @@ impl Default for DetectorConfig {
             mocap_hz: 120.0,
             step_hz: 10.0,
             cooldown_s: 1.5,
-            controller_tau_s: 0.8,
+            controller_tau_s: 0.6,
             lost_timeout_s: 0.25,
         }
     }

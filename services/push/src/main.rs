@@ -69,7 +69,7 @@ fn main() -> Result<()> {
     );
     loop {
         // iceoryx2 turns SIGTERM/SIGINT into a request; honour it between waits.
-        if bus.node().wait(Duration::ZERO).is_err() {
+        if bus.stop_requested() {
             info!("hint-push: stopping");
             return Ok(());
         }
