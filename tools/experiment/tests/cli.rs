@@ -98,3 +98,39 @@ fn exp3_writes_its_bars_as_png_and_svg_and_merges_the_summary() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn exp2_draws_its_scene_and_reports_success_and_collisions() {
+    let dir = std::env::temp_dir().join(format!("hint-exp-scene-{}", std::process::id()));
+    let summary = dir.join("summary.json");
+    let table = run(&[
+        "exp2",
+        "--trials",
+        "3",
+        "--jobs",
+        "2",
+        "--filter",
+        "particles=400",
+        "--out",
+        dir.to_str().unwrap(),
+        "--summary-json",
+        summary.to_str().unwrap(),
+    ]);
+    assert!(table.contains("touched the obstacle"), "{table}");
+    let png = dir.join("exp2/scene.png");
+    assert!(std::fs::metadata(&png)
+        .map(|m| m.len() > 10_000)
+        .unwrap_or(false));
+    let s = read_json(&summary);
+    for key in ["success_rate", "collision_rate"] {
+        let v = s["exp2"][key].as_f64().unwrap_or(-1.0);
+        assert!((0.0..=1.0).contains(&v), "{key}: {s}");
+    }
+    let trials = read_json(&dir.join("exp2/trials.json"));
+    let first = &trials[0];
+    assert!(
+        !first["trajectory"].as_array().unwrap().is_empty(),
+        "exp2 records the path"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
