@@ -140,9 +140,9 @@ def time_request(n, k, samples, repeats):
         fn()  # warm-up
         times = []
         for _ in range(repeats):
-            t0 = time.perf_counter()
+            t0 = time.thread_time()
             fn()
-            times.append(time.perf_counter() - t0)
+            times.append(time.thread_time() - t0)
         return float(np.median(times))
 
     return {

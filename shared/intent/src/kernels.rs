@@ -108,15 +108,24 @@ fn add_push_cosines_generic(
     }
 }
 
-/// 1/√x to ~1e-14 relative, for x in [1e-12, 1e36]. An f64 square root and
-/// division cost four times the f32 ones on the CPUs HINT runs on; this seeds
-/// from the f32 pair (both correctly rounded, so identical on every CPU) and
-/// takes one Newton step in f64. Out of range the result is garbage, and the
-/// caller discards it (below) or never produces it (evidence is bounded).
+/// 1/√x to ~1e-14 relative, for x in [1e-12, 1e36]. f64 square roots and
+/// divisions are slow on the CPUs HINT runs on (Zen-class: one every several
+/// cycles per lane); the f32 pair is twice as wide, and both are correctly
+/// rounded, so seeding from them and taking one Newton step in f64 gives the
+/// same bits on every CPU. Out of range the result is garbage, and the caller
+/// discards it (below 1e-12) or never produces it (evidence is bounded).
 #[inline(always)]
-fn inv_sqrt(x: f64) -> f64 {
+pub(crate) fn inv_sqrt(x: f64) -> f64 {
     let y = (1.0f32 / (x as f32).sqrt()) as f64;
     y * (1.5 - 0.5 * x * y * y)
+}
+
+/// 1/x to ~1e-14 relative for |x| in [1e-30, 1e30], the same way: the f32
+/// quotient, then one Newton step in f64.
+#[inline(always)]
+pub(crate) fn recip(x: f64) -> f64 {
+    let y = (1.0f32 / x as f32) as f64;
+    y * (2.0 - x * y)
 }
 
 /// Σₜ cos(ẋₜ, A(xₜ − g)) for a single matrix (the committed estimate).
@@ -270,6 +279,19 @@ mod tests {
         while x < 1e36 {
             let exact = 1.0 / x.sqrt();
             worst = worst.max((inv_sqrt(x) - exact).abs() / exact);
+            x *= 1.0137;
+        }
+        assert!(worst < 1e-13, "worst relative error {worst}");
+    }
+
+    #[test]
+    fn recip_is_accurate_over_the_range_it_serves() {
+        let mut worst = 0.0f64;
+        let mut x: f64 = 1e-30;
+        while x < 1e30 {
+            for v in [x, -x] {
+                worst = worst.max((recip(v) - 1.0 / v).abs() * v.abs());
+            }
             x *= 1.0137;
         }
         assert!(worst < 1e-13, "worst relative error {worst}");

@@ -1,8 +1,13 @@
 //! `hint-filter-bench`: one push increment (12 samples: 120 Hz mocap, 10 Hz
 //! filter steps) and one directional step, at several particle counts, timed
 //! in Rust and in the NumPy baseline (`numpy_baseline.py`) in the same run.
+//!
+//! Both sides are timed by the CPU time of their own thread, not the wall
+//! clock, so other work on the machine (a build, a second benchmark) does
+//! not count against either; the median of many repeats is reported.
 
 mod alloc_count;
+mod cpu_clock;
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
@@ -13,7 +18,6 @@ use nalgebra::Vector2;
 use std::io::{BufRead, BufReader, Write};
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
-use std::time::Instant;
 
 #[derive(Parser)]
 #[command(version, about)]
@@ -93,9 +97,9 @@ fn time_rust(n: usize, k: usize, repeats: usize) -> Result<Timing> {
     let mut frozen = filter.clone();
     let mut push_frozen = Vec::with_capacity(repeats);
     for _ in 0..repeats.min(50) {
-        let t = Instant::now();
+        let t = cpu_clock::ThreadTime::now();
         frozen.push(&inc)?;
-        push_frozen.push(t.elapsed().as_secs_f64());
+        push_frozen.push(t.elapsed_s());
         frozen = filter.clone();
     }
     // One push first, so ς < 1 and the process model runs in every timed step.
@@ -108,13 +112,13 @@ fn time_rust(n: usize, k: usize, repeats: usize) -> Result<Timing> {
     let mut allocations = 0;
     for _ in 0..repeats {
         let a = alloc_count::allocations();
-        let t = Instant::now();
+        let t = cpu_clock::ThreadTime::now();
         filter.push(&inc)?;
-        push.push(t.elapsed().as_secs_f64());
+        push.push(t.elapsed_s());
         let b = alloc_count::allocations();
-        let t = Instant::now();
+        let t = cpu_clock::ThreadTime::now();
         filter.direction(&hint)?;
-        dir.push(t.elapsed().as_secs_f64());
+        dir.push(t.elapsed_s());
         allocations += (b - a) + (alloc_count::allocations() - b);
     }
     Ok(Timing {
