@@ -53,6 +53,50 @@ pub fn sin_cos_half_turn(x: f64) -> (f64, f64) {
     (cos_u, -sin_u)
 }
 
+const SIN_SERIES_F32: [f32; 7] = {
+    let c = trig_series::<7>(1);
+    let mut out = [0.0f32; 7];
+    let mut i = 0;
+    while i < 7 {
+        out[i] = c[i] as f32;
+        i += 1;
+    }
+    out
+};
+const COS_SERIES_F32: [f32; 8] = {
+    let c = trig_series::<8>(0);
+    let mut out = [0.0f32; 8];
+    let mut i = 0;
+    while i < 8 {
+        out[i] = c[i] as f32;
+        i += 1;
+    }
+    out
+};
+
+#[inline(always)]
+fn horner_f32<const N: usize>(z: f32, c: [f32; N]) -> f32 {
+    let mut acc = c[N - 1];
+    let mut i = N - 1;
+    while i > 0 {
+        i -= 1;
+        acc = acc * z + c[i];
+    }
+    acc
+}
+
+/// (sin x, cos x) in f32 for x in [0, π], to ~1e-7 (the series to u¹³, u¹⁴):
+/// for the push loop's f32 matrices.
+#[inline(always)]
+pub fn sin_cos_half_turn_f32(x: f32) -> (f32, f32) {
+    let u = x - std::f32::consts::FRAC_PI_2;
+    let u2 = u * u;
+    (
+        horner_f32(u2, COS_SERIES_F32),
+        -(u * horner_f32(u2, SIN_SERIES_F32)),
+    )
+}
+
 /// e^x for x ≤ 0 (log-weights after subtracting their maximum); 0 below −708.
 #[inline(always)]
 pub fn exp_nonpositive(x: f64) -> f64 {
@@ -99,6 +143,19 @@ mod tests {
             worst = worst.max((s - x.sin()).abs()).max((c - x.cos()).abs());
         }
         assert!(worst < 1e-13, "worst error {worst}");
+    }
+
+    #[test]
+    fn f32_sin_cos_matches_std_on_the_half_turn() {
+        let mut worst = 0.0f64;
+        for i in 0..=100_000 {
+            let x = PI * i as f64 / 100_000.0;
+            let (s, c) = sin_cos_half_turn_f32(x as f32);
+            worst = worst
+                .max((s as f64 - x.sin()).abs())
+                .max((c as f64 - x.cos()).abs());
+        }
+        assert!(worst < 5e-7, "worst error {worst}");
     }
 
     #[test]

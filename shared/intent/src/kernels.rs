@@ -3,7 +3,6 @@
 //! has it, for AVX2. No fused multiply-add is used, so both give the same bits.
 
 use crate::fastmath::exp_nonpositive;
-use crate::shape::entries_from_trig;
 
 /// Speeds below this (m/s) give no direction: the sample contributes 0.
 pub const MIN_SPEED: f64 = 1e-6;
@@ -37,15 +36,26 @@ pub struct PushSample {
     pub inv_speed: f64,
 }
 
-/// The LDS matrices of a contiguous run of particles, row-major, one slice per entry.
+/// The LDS matrices of a contiguous run of particles, row-major, one slice
+/// per entry, in f32: the push loop's working precision (see there).
 pub struct Matrices<'a> {
-    pub a11: &'a [f64],
-    pub a12: &'a [f64],
-    pub a21: &'a [f64],
-    pub a22: &'a [f64],
+    pub a11: &'a [f32],
+    pub a12: &'a [f32],
+    pub a21: &'a [f32],
+    pub a22: &'a [f32],
 }
 
 /// cos_sum[n] += Σₜ cos(ẋₜ, Aₙ(xₜ − g)) for particles that all share goal `g`.
+///
+/// The cosines are computed in f32, eight lanes per AVX2 instruction instead
+/// of four: three times faster on the Zen-class CPUs HINT runs on, where f64
+/// square roots and divisions are slow. Each cosine is then good to ~1e-6
+/// (a few 1e-6 for the stiffest shapes, r = r_min with eigenvectors at
+/// min_sep), so an increment's log-likelihood ((κ_p/N_τ)·Σ cos, ~0.2 for 12
+/// samples) is good to ~1e-6 — far below anything a push can tell apart. The sums over
+/// samples and everything downstream stay f64; ς uses the exact f64 path.
+/// IEEE f32 arithmetic, square root and division are correctly rounded and no
+/// fused multiply-add is used, so every CPU gives the same bits.
 pub fn add_push_cosines(m: &Matrices, goal: [f64; 2], samples: &[PushSample], cos_sum: &mut [f64]) {
     dispatch!(
         add_push_cosines_generic,
@@ -74,50 +84,63 @@ fn add_push_cosines_generic(
     // Blocks of particles small enough to stay in L1 while every sample visits
     // them: one pass over the particle arrays instead of one per sample.
     const BLOCK: usize = 256;
+    const MIN_SPEED_SQ: f32 = (MIN_SPEED * MIN_SPEED) as f32;
     let n = cos_sum.len();
     let (a11, a12, a21, a22) = (&m.a11[..n], &m.a12[..n], &m.a21[..n], &m.a22[..n]);
+    let mut acc = [0.0f32; BLOCK];
     let mut start = 0;
     while start < n {
         let end = (start + BLOCK).min(n);
+        let len = end - start;
         let (a11, a12, a21, a22) = (
             &a11[start..end],
             &a12[start..end],
             &a21[start..end],
             &a22[start..end],
         );
-        let out = &mut cos_sum[start..end];
+        let acc = &mut acc[..len];
+        acc.fill(0.0);
         for s in samples {
             if s.inv_speed == 0.0 {
                 continue;
             }
-            let dx = s.x - goal[0];
-            let dy = s.y - goal[1];
-            for i in 0..out.len() {
+            let dx = (s.x - goal[0]) as f32;
+            let dy = (s.y - goal[1]) as f32;
+            // The observed direction as a unit vector.
+            let ux = (s.vx * s.inv_speed) as f32;
+            let uy = (s.vy * s.inv_speed) as f32;
+            for i in 0..len {
                 let px = a11[i] * dx + a12[i] * dy;
                 let py = a21[i] * dx + a22[i] * dy;
                 let pp = px * px + py * py;
-                let cos = (px * s.vx + py * s.vy) * s.inv_speed * inv_sqrt(pp);
-                out[i] += if pp >= MIN_SPEED * MIN_SPEED {
-                    cos
-                } else {
-                    0.0
-                };
+                let cos = (px * ux + py * uy) / pp.sqrt();
+                acc[i] += if pp >= MIN_SPEED_SQ { cos } else { 0.0 };
             }
+        }
+        for (out, &a) in cos_sum[start..end].iter_mut().zip(acc.iter()) {
+            *out += a as f64;
         }
         start = end;
     }
 }
 
-/// 1/√x to ~1e-14 relative, for x in [1e-12, 1e36]. f64 square roots and
-/// divisions are slow on the CPUs HINT runs on (Zen-class: one every several
-/// cycles per lane); the f32 pair is twice as wide, and both are correctly
-/// rounded, so seeding from them and taking one Newton step in f64 gives the
-/// same bits on every CPU. Out of range the result is garbage, and the caller
-/// discards it (below 1e-12) or never produces it (evidence is bounded).
-#[inline(always)]
-pub(crate) fn inv_sqrt(x: f64) -> f64 {
-    let y = (1.0f32 / (x as f32).sqrt()) as f64;
-    y * (1.5 - 0.5 * x * y * y)
+/// Σₜ cos(ẋₜ, A(xₜ − g)) for a single matrix (the committed estimate), in f64.
+pub fn push_cosine_single(a: [f64; 4], goal: [f64; 2], samples: &[PushSample]) -> f64 {
+    samples
+        .iter()
+        .filter(|s| s.inv_speed != 0.0)
+        .map(|s| {
+            let (dx, dy) = (s.x - goal[0], s.y - goal[1]);
+            let px = a[0] * dx + a[1] * dy;
+            let py = a[2] * dx + a[3] * dy;
+            let speed = px.hypot(py);
+            if speed >= MIN_SPEED {
+                (px * s.vx + py * s.vy) * s.inv_speed / speed
+            } else {
+                0.0
+            }
+        })
+        .sum()
 }
 
 /// 1/x to ~1e-14 relative for |x| in [1e-30, 1e30], the same way: the f32
@@ -126,19 +149,6 @@ pub(crate) fn inv_sqrt(x: f64) -> f64 {
 pub(crate) fn recip(x: f64) -> f64 {
     let y = (1.0f32 / x as f32) as f64;
     y * (2.0 - x * y)
-}
-
-/// Σₜ cos(ẋₜ, A(xₜ − g)) for a single matrix (the committed estimate).
-pub fn push_cosine_single(a: [f64; 4], goal: [f64; 2], samples: &[PushSample]) -> f64 {
-    let mut out = [0.0];
-    let m = Matrices {
-        a11: &[a[0]],
-        a12: &[a[1]],
-        a21: &[a[2]],
-        a22: &[a[3]],
-    };
-    add_push_cosines_generic(&m, goal, samples, &mut out);
-    out[0]
 }
 
 /// weights[i] = exp(log_w[i] − max).
@@ -193,7 +203,7 @@ pub fn max(xs: &[f64]) -> f64 {
 }
 
 /// Recompute A for every particle from its shape.
-pub fn lds_matrices(theta1: &[f64], theta2: &[f64], r: &[f64], a: [&mut [f64]; 4]) {
+pub fn lds_matrices(theta1: &[f64], theta2: &[f64], r: &[f64], a: [&mut [f32]; 4]) {
     dispatch!(
         lds_matrices_generic,
         lds_matrices_avx2(theta1, theta2, r, a)
@@ -202,24 +212,26 @@ pub fn lds_matrices(theta1: &[f64], theta2: &[f64], r: &[f64], a: [&mut [f64]; 4
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn lds_matrices_avx2(theta1: &[f64], theta2: &[f64], r: &[f64], a: [&mut [f64]; 4]) {
+unsafe fn lds_matrices_avx2(theta1: &[f64], theta2: &[f64], r: &[f64], a: [&mut [f32]; 4]) {
     lds_matrices_generic(theta1, theta2, r, a)
 }
 
 #[inline(always)]
-fn lds_matrices_generic(theta1: &[f64], theta2: &[f64], r: &[f64], a: [&mut [f64]; 4]) {
+fn lds_matrices_generic(theta1: &[f64], theta2: &[f64], r: &[f64], a: [&mut [f32]; 4]) {
+    // In f32 throughout: the matrices are stored in f32 for the push loop.
     let n = theta1.len();
     let [a11, a12, a21, a22] = a;
     let (a11, a12, a21, a22) = (&mut a11[..n], &mut a12[..n], &mut a21[..n], &mut a22[..n]);
     let (theta2, r) = (&theta2[..n], &r[..n]);
     for i in 0..n {
-        let (s1, c1) = crate::fastmath::sin_cos_half_turn(theta1[i]);
-        let (s2, c2) = crate::fastmath::sin_cos_half_turn(theta2[i]);
-        let e = entries_from_trig(s1, c1, s2, c2, r[i]);
-        a11[i] = e[0];
-        a12[i] = e[1];
-        a21[i] = e[2];
-        a22[i] = e[3];
+        let (s1, c1) = crate::fastmath::sin_cos_half_turn_f32(theta1[i] as f32);
+        let (s2, c2) = crate::fastmath::sin_cos_half_turn_f32(theta2[i] as f32);
+        let inv_r = 1.0 / r[i] as f32;
+        let inv_det = 1.0 / (c1 * s2 - s1 * c2);
+        a11[i] = (c2 * s1 * inv_r - c1 * s2) * inv_det;
+        a12[i] = c1 * c2 * (1.0 - inv_r) * inv_det;
+        a21[i] = s1 * s2 * (inv_r - 1.0) * inv_det;
+        a22[i] = (s1 * c2 - s2 * c1 * inv_r) * inv_det;
     }
 }
 
@@ -271,18 +283,6 @@ fn random_walk_generic(shape: [&mut [f64]; 3], steps: [&[f64]; 3], r_min: f64, m
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn inv_sqrt_is_accurate_over_the_range_it_serves() {
-        let mut worst = 0.0f64;
-        let mut x: f64 = 1e-12;
-        while x < 1e36 {
-            let exact = 1.0 / x.sqrt();
-            worst = worst.max((inv_sqrt(x) - exact).abs() / exact);
-            x *= 1.0137;
-        }
-        assert!(worst < 1e-13, "worst relative error {worst}");
-    }
 
     #[test]
     fn recip_is_accurate_over_the_range_it_serves() {

@@ -25,10 +25,10 @@ pub(crate) struct Fields {
 /// step never does).
 #[derive(Debug, Clone, Default)]
 struct MatrixCache {
-    a11: Vec<f64>,
-    a12: Vec<f64>,
-    a21: Vec<f64>,
-    a22: Vec<f64>,
+    a11: Vec<f32>,
+    a12: Vec<f32>,
+    a21: Vec<f32>,
+    a22: Vec<f32>,
     current: bool,
 }
 
