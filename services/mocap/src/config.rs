@@ -1,0 +1,163 @@
+//! `hint-mocap`'s TOML: the knobs a lab turns.
+
+use crate::axes::UpAxis;
+use serde::Deserialize;
+use std::net::Ipv4Addr;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StreamMode {
+    /// Motive sends every frame once to a group (Motive's default).
+    #[default]
+    Multicast,
+    /// Motive sends frames to each client; the client must keep it alive.
+    Unicast,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MocapConfig {
+    /// Motive's address; absent: find it by a discovery broadcast.
+    pub server_address: Option<Ipv4Addr>,
+    /// The interface to use (and to join the multicast group on).
+    pub local_address: Ipv4Addr,
+    pub command_port: u16,
+    /// Where multicast frames arrive; 0 picks a free port (unicast only).
+    pub data_port: u16,
+    pub multicast_group: Ipv4Addr,
+    pub mode: StreamMode,
+    /// The tracked body by its Motive name (resolved from the model definitions)...
+    pub rigid_body: Option<String>,
+    /// ...or by its streaming id.
+    pub rigid_body_id: Option<i32>,
+    pub up_axis: UpAxis,
+    /// Warn while the measured frame rate is outside [min, max] Hz.
+    pub rate_band_hz: [f64; 2],
+    /// Frames in the velocity line fit (delay (N−1)/2 frames; see `velocity`).
+    pub velocity_window: usize,
+    /// No frame for this long: publish the pose as lost (ms).
+    pub stale_after_ms: f64,
+    /// More missing frame numbers than this restart the velocity fit.
+    pub max_gap_frames: u32,
+    /// Unicast keep-alive period (ms).
+    pub keepalive_ms: u64,
+    /// Resend the connect (or discovery) when unanswered this long (ms).
+    pub connect_retry_ms: u64,
+}
+
+impl Default for MocapConfig {
+    fn default() -> Self {
+        Self {
+            server_address: None,
+            local_address: Ipv4Addr::UNSPECIFIED,
+            command_port: 1510,
+            data_port: 1511,
+            multicast_group: Ipv4Addr::new(239, 255, 42, 99),
+            mode: StreamMode::Multicast,
+            rigid_body: None,
+            rigid_body_id: None,
+            up_axis: UpAxis::Y,
+            rate_band_hz: [100.0, 140.0],
+            velocity_window: 7,
+            stale_after_ms: 50.0,
+            max_gap_frames: 5,
+            keepalive_ms: 1000,
+            connect_retry_ms: 1000,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    #[error("set exactly one of `rigid_body` (a Motive name) or `rigid_body_id`")]
+    NoBody,
+    #[error("`{field}` = {value} is out of range: expected {expected}")]
+    OutOfRange {
+        field: &'static str,
+        value: String,
+        expected: &'static str,
+    },
+}
+
+impl MocapConfig {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.rigid_body.is_some() == self.rigid_body_id.is_some() {
+            return Err(ConfigError::NoBody);
+        }
+        let bad = |field, value: String, expected| {
+            Err(ConfigError::OutOfRange {
+                field,
+                value,
+                expected,
+            })
+        };
+        let [lo, hi] = self.rate_band_hz;
+        if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo < hi) {
+            return bad(
+                "rate_band_hz",
+                format!("{:?}", self.rate_band_hz),
+                "0 < min < max",
+            );
+        }
+        if !(2..=61).contains(&self.velocity_window) {
+            return bad(
+                "velocity_window",
+                self.velocity_window.to_string(),
+                "2..=61 frames",
+            );
+        }
+        if !(self.stale_after_ms.is_finite() && self.stale_after_ms >= 5.0) {
+            return bad("stale_after_ms", self.stale_after_ms.to_string(), ">= 5 ms");
+        }
+        if self.keepalive_ms == 0 || self.connect_retry_ms == 0 {
+            return bad("keepalive_ms/connect_retry_ms", "0".into(), "> 0 ms");
+        }
+        if !self.multicast_group.is_multicast() && self.mode == StreamMode::Multicast {
+            return bad(
+                "multicast_group",
+                self.multicast_group.to_string(),
+                "a 224.0.0.0/4 address",
+            );
+        }
+        if self.mode == StreamMode::Multicast && self.data_port == 0 {
+            return bad(
+                "data_port",
+                "0".into(),
+                "Motive's data port (1511) in multicast mode",
+            );
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_lab_config_parses_and_a_typo_is_named() {
+        let text = r#"
+            server_address = "192.168.0.106"
+            mode = "unicast"
+            rigid_body = "SBlimp"
+            up_axis = "y"
+            rate_band_hz = [110.0, 130.0]
+        "#;
+        let c: MocapConfig = hint_runtime::parse_toml(text).unwrap();
+        c.validate().unwrap();
+        assert_eq!(c.mode, StreamMode::Unicast);
+        let e = hint_runtime::parse_toml::<MocapConfig>("rigid_bdy = \"x\"").unwrap_err();
+        assert!(e.contains("rigid_bdy"), "{e}");
+    }
+
+    #[test]
+    fn a_body_must_be_named_once() {
+        assert_eq!(MocapConfig::default().validate(), Err(ConfigError::NoBody));
+        let both = MocapConfig {
+            rigid_body: Some("a".into()),
+            rigid_body_id: Some(1),
+            ..MocapConfig::default()
+        };
+        assert_eq!(both.validate(), Err(ConfigError::NoBody));
+    }
+}

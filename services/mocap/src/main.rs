@@ -1,0 +1,121 @@
+//! `hint-mocap`: OptiTrack Motive (NatNet) → `hint/mocap/pose`.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use hint_bus::{Bus, BusConfig};
+use hint_mocap::config::{MocapConfig, StreamMode};
+use hint_mocap::natnet::{self, Version};
+use hint_mocap::session::Session;
+use hint_mocap::sockets::NatNetSockets;
+use hint_msgs::{monotonic_ns, topics};
+use std::path::PathBuf;
+use std::sync::mpsc::RecvTimeoutError;
+use std::time::{Duration, Instant};
+use tracing::info;
+
+/// Streams the tracked rigid body's pose from OptiTrack Motive (NatNet 3.x/4.x)
+/// to `hint/mocap/pose`, in our z-up world with an estimated velocity.
+///
+/// The config (TOML) sets: server_address (Motive; omit to discover it),
+/// local_address, command_port (1510), data_port (1511), multicast_group
+/// (239.255.42.99), mode ("multicast" | "unicast"), rigid_body (a Motive name)
+/// or rigid_body_id, up_axis ("y" = Motive's default | "z"), rate_band_hz
+/// ([100, 140]), velocity_window (7 frames), stale_after_ms (50),
+/// max_gap_frames (5), keepalive_ms (1000), connect_retry_ms (1000).
+#[derive(Parser, Debug)]
+#[command(version, about, long_about)]
+struct Args {
+    #[command(subcommand)]
+    command: Option<Cmd>,
+    /// Config file (TOML, see above). Required to run.
+    #[arg(long, global = true)]
+    config: Option<PathBuf>,
+    /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
+    #[arg(long, global = true)]
+    domain: Option<String>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Connect to Motive and publish poses (the default).
+    Run,
+    /// Decode one NatNet packet file (a UDP payload) and print it.
+    Decode {
+        file: PathBuf,
+        /// The server's NatNet version, for frames and model definitions.
+        #[arg(long, default_value = "3.0")]
+        natnet: Version,
+    },
+}
+
+fn main() -> Result<()> {
+    hint_runtime::init_logging();
+    let args = Args::parse();
+    if let Some(Cmd::Decode { file, natnet }) = &args.command {
+        let bytes = std::fs::read(file).with_context(|| format!("reading {}", file.display()))?;
+        let message = natnet::decode(&bytes, *natnet).context("decoding")?;
+        println!("{message:#?}");
+        return Ok(());
+    }
+    let path = args
+        .config
+        .context("--config is required (server address, rigid body, up axis; see --help)")?;
+    let cfg: MocapConfig = hint_runtime::load_toml(&path)?;
+    cfg.validate()
+        .with_context(|| format!("in {}", path.display()))?;
+    info!(config = ?cfg, "hint-mocap: configured");
+
+    let bus = Bus::open(&BusConfig::new("hint-mocap", args.domain.as_deref()))
+        .context("opening the bus")?;
+    let poses = bus.publisher(&topics::POSE)?;
+    let sockets = NatNetSockets::open(&cfg)?;
+    info!(domain = bus.domain().name(), command_socket = ?sockets.local_command_addr(),
+        mode = ?cfg.mode, server = ?cfg.server_address, "hint-mocap: connecting");
+    let unicast = cfg.mode == StreamMode::Unicast;
+    let server = cfg
+        .server_address
+        .map(|ip| std::net::SocketAddr::from((ip, cfg.command_port)));
+    let mut session = Session::new(cfg, Instant::now());
+    // Timers run at least this often; a datagram wakes the loop at once.
+    let tick = Duration::from_millis(5);
+    let mut next_tick = Instant::now();
+    loop {
+        if bus.stop_requested() {
+            break;
+        }
+        let step = match sockets
+            .received
+            .recv_timeout(next_tick.saturating_duration_since(Instant::now()))
+        {
+            Ok(d) => session.on_datagram(&d, Instant::now()),
+            Err(RecvTimeoutError::Timeout) => {
+                next_tick = Instant::now() + tick;
+                session.on_tick(Instant::now(), monotonic_ns())
+            }
+            Err(RecvTimeoutError::Disconnected) => {
+                anyhow::bail!("the NatNet socket readers stopped")
+            }
+        };
+        for (bytes, to) in &step.send {
+            if let Err(e) = sockets.send(bytes, *to) {
+                tracing::debug!(%to, error = %e, "NatNet send failed");
+            }
+        }
+        for pose in step.poses {
+            poses.publish(pose)?;
+        }
+        bus.maintain();
+    }
+    let s = &session.tracker.stats;
+    info!(
+        frames = s.frames,
+        dropped = s.dropped,
+        lost = s.lost,
+        malformed = session.counters.malformed,
+        "hint-mocap: stopping"
+    );
+    if let (true, Some(server)) = (unicast, server) {
+        let _ = sockets.send(&natnet::request::disconnect(), server);
+    }
+    Ok(())
+}

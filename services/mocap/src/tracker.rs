@@ -1,0 +1,187 @@
+//! From NatNet frames to poses of the one tracked body: selection, axes,
+//! velocity, tracking loss, frame gaps and drop counting. Pure: frames in,
+//! poses out; the sockets live in `session`.
+
+use crate::axes::{heading, orientation_to_world, position_to_world, UpAxis};
+use crate::natnet::frame::FrameOfData;
+use crate::velocity::LineFitVelocity;
+use hint_msgs::Pose;
+use tracing::{info, warn};
+
+/// What happened to one frame, for the service's counters and logs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrameVerdict {
+    /// The body was tracked: a valid pose.
+    Tracked,
+    /// In the frame but not tracked (valid bit clear, or not finite).
+    Lost,
+    /// The selected body is not in this frame at all.
+    Missing,
+    /// Not newer than the last frame: a duplicate or reordered datagram,
+    /// dropped without a pose.
+    Stale,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct TrackStats {
+    pub frames: u64,
+    /// Frames the frame numbers say never arrived.
+    pub dropped: u64,
+    pub stale: u64,
+    pub lost: u64,
+}
+
+#[derive(Debug, Clone)]
+pub struct PoseTracker {
+    up: UpAxis,
+    body_id: Option<i32>,
+    /// A jump of more than this many missing frames restarts the velocity fit.
+    max_gap_frames: u32,
+    clock_hz: Option<u64>,
+    velocity: LineFitVelocity,
+    last_frame: Option<i32>,
+    tracked: bool,
+    pub stats: TrackStats,
+}
+
+impl PoseTracker {
+    pub fn new(up: UpAxis, velocity_window: usize, max_gap_frames: u32) -> Self {
+        Self {
+            up,
+            body_id: None,
+            max_gap_frames,
+            clock_hz: None,
+            velocity: LineFitVelocity::new(velocity_window),
+            last_frame: None,
+            tracked: false,
+            stats: TrackStats::default(),
+        }
+    }
+
+    pub fn body_id(&self) -> Option<i32> {
+        self.body_id
+    }
+
+    pub fn set_body_id(&mut self, id: i32) {
+        if self.body_id != Some(id) {
+            self.body_id = Some(id);
+            self.velocity.reset();
+        }
+    }
+
+    /// The server's camera clock (SERVERINFO), for latency and timestamps.
+    pub fn set_clock_hz(&mut self, hz: Option<u64>) {
+        self.clock_hz = hz.filter(|&f| f > 0);
+    }
+
+    fn ticks_to_ns(&self, ticks: u64) -> u64 {
+        match self.clock_hz {
+            Some(hz) => (u128::from(ticks) * 1_000_000_000 / u128::from(hz)) as u64,
+            None => 0,
+        }
+    }
+
+    /// The frame's time in seconds: the camera mid-exposure clock when the
+    /// server has one (NatNet 3+), else Motive's software timestamp.
+    fn frame_time_s(&self, frame: &FrameOfData) -> f64 {
+        match (frame.camera, self.clock_hz) {
+            (Some(c), Some(hz)) => c.mid_exposure as f64 / hz as f64,
+            _ => frame.timestamp,
+        }
+    }
+
+    /// The pose for one frame (`None` for a stale datagram), stamped with
+    /// its arrival time on our monotonic clock.
+    pub fn on_frame(
+        &mut self,
+        frame: &FrameOfData,
+        arrival_ns: u64,
+    ) -> (Option<Pose>, FrameVerdict) {
+        if let Some(last) = self.last_frame {
+            let step = i64::from(frame.frame_number) - i64::from(last);
+            if step <= 0 {
+                self.stats.stale += 1;
+                return (None, FrameVerdict::Stale);
+            }
+            let missing = (step - 1) as u64;
+            if missing > 0 {
+                self.stats.dropped += missing;
+                if missing > u64::from(self.max_gap_frames) {
+                    self.velocity.reset();
+                }
+            }
+        }
+        self.last_frame = Some(frame.frame_number);
+        self.stats.frames += 1;
+
+        let mut pose = Pose::lost();
+        pose.header.source_stamp_ns = arrival_ns;
+        pose.mocap_frame_id = u64::from(frame.frame_number as u32);
+        if let Some(c) = frame.camera {
+            pose.mocap_latency_ns = self.ticks_to_ns(c.system_latency_ticks());
+            pose.mocap_exposure_ns = self.ticks_to_ns(c.mid_exposure);
+        }
+        let Some(id) = self.body_id else {
+            return (Some(pose), FrameVerdict::Missing);
+        };
+        pose.rigid_body_id = id;
+        let verdict = match frame.rigid_body(id) {
+            None => FrameVerdict::Missing,
+            Some(rb) => {
+                let finite = rb
+                    .position
+                    .iter()
+                    .chain(&rb.orientation)
+                    .all(|v| v.is_finite());
+                if rb.tracking_valid() && finite {
+                    let p = position_to_world(self.up, rb.position);
+                    let q = orientation_to_world(self.up, rb.orientation);
+                    pose.velocity = self.velocity.push(self.frame_time_s(frame), p);
+                    pose.position = p;
+                    pose.heading = heading(q);
+                    pose.valid = 1;
+                    FrameVerdict::Tracked
+                } else {
+                    FrameVerdict::Lost
+                }
+            }
+        };
+        self.note(verdict, frame.frame_number);
+        (Some(pose), verdict)
+    }
+
+    /// No frame for too long: an untracked pose, so nobody steers on the
+    /// last good one; the velocity fit restarts.
+    pub fn on_silence(&mut self, now_ns: u64) -> Pose {
+        self.velocity.reset();
+        if self.tracked {
+            warn!("no mocap frames: publishing the pose as lost");
+        }
+        self.tracked = false;
+        let mut pose = Pose::lost();
+        pose.header.source_stamp_ns = now_ns;
+        pose.rigid_body_id = self.body_id.unwrap_or(0);
+        pose
+    }
+
+    fn note(&mut self, verdict: FrameVerdict, frame: i32) {
+        let tracked = verdict == FrameVerdict::Tracked;
+        if !tracked {
+            self.velocity.reset();
+            self.stats.lost += 1;
+        }
+        if tracked != self.tracked {
+            if tracked {
+                info!(frame, body = self.body_id, "rigid body tracked");
+            } else {
+                warn!(
+                    frame,
+                    body = self.body_id,
+                    ?verdict,
+                    "rigid body lost: publishing untracked poses"
+                );
+            }
+            self.tracked = tracked;
+        }
+    }
+}
