@@ -127,6 +127,16 @@ fn main() -> Result<()> {
         if bus.node().wait(next_tick - now).is_err() {
             break;
         }
+        // A publisher found dead (by anyone's dead-node cleanup) is a dead
+        // upstream: drop its last value now rather than wait for it to go stale.
+        if poses.take_events()?.publisher_died {
+            warn!("the pose source died");
+            inputs.pose = None;
+        }
+        if estimates.take_events()?.publisher_died {
+            warn!("the filter died");
+            inputs.intent = None;
+        }
         if let Some(p) = poses.latest()? {
             inputs.pose = Some(PoseInput {
                 stamp_ns: p.header.stamp_ns,
