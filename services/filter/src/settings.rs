@@ -32,10 +32,7 @@ pub struct Resolved {
 impl FilterSettings {
     pub fn resolve(&self) -> Result<Resolved> {
         let scene = load_scene(&self.scene)?;
-        let mut config = match &self.config {
-            Some(path) => hint_runtime::load_toml::<FilterConfig>(path)?,
-            None => FilterConfig::default(),
-        };
+        let mut config: FilterConfig = hint_runtime::load_toml_or_default(self.config.as_deref())?;
         for kv in &self.overrides {
             let (key, value) = kv
                 .split_once('=')

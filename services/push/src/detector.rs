@@ -47,17 +47,12 @@ impl Default for DetectorConfig {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("push detector: `{field}` = {value} is out of range: expected {expected}")]
-pub struct ConfigError {
-    pub field: &'static str,
-    pub value: f64,
-    pub expected: &'static str,
-}
+/// A detector parameter out of range (names the field).
+pub type ConfigError = hint_runtime::OutOfRange;
 
 impl DetectorConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let checks: [(&'static str, f64, bool, &'static str); 8] = [
+        hint_runtime::check_ranges(&[
             (
                 "threshold_m_s",
                 self.threshold_m_s,
@@ -96,16 +91,7 @@ impl DetectorConfig {
                 self.lost_timeout_s > 0.0,
                 "> 0",
             ),
-        ];
-        for (field, value, ok, expected) in checks {
-            if !(value.is_finite() && ok) {
-                return Err(ConfigError {
-                    field,
-                    value,
-                    expected,
-                });
-            }
-        }
+        ])?;
         if self.window_len() < self.onset_samples {
             return Err(ConfigError {
                 field: "window_s",

@@ -47,10 +47,7 @@ fn phase_code(p: Phase) -> PushPhase {
 fn main() -> Result<()> {
     hint_runtime::init_logging();
     let args = Args::parse();
-    let cfg: FileConfig = match &args.config {
-        Some(p) => hint_runtime::load_toml(p)?,
-        None => FileConfig::default(),
-    };
+    let cfg: FileConfig = hint_runtime::load_toml_or_default(args.config.as_deref())?;
     let mut det = PushDetector::new(cfg.detector.clone())?;
     info!(config = ?cfg.detector, window_len = det.window_len(), "hint-push: configured");
     let bus = Bus::open(&BusConfig::new("hint-push", args.domain.as_deref()))

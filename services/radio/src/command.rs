@@ -49,17 +49,12 @@ impl Default for ControlConfig {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("radio control: `{field}` = {value} is out of range: expected {expected}")]
-pub struct ControlConfigError {
-    pub field: &'static str,
-    pub value: f64,
-    pub expected: &'static str,
-}
+/// A control parameter out of range (names the field).
+pub type ControlConfigError = hint_runtime::OutOfRange;
 
 impl ControlConfig {
     pub fn validate(&self) -> Result<(), ControlConfigError> {
-        let checks: [(&'static str, f64, bool, &'static str); 6] = [
+        hint_runtime::check_ranges(&[
             (
                 "rate_hz",
                 self.rate_hz,
@@ -91,16 +86,7 @@ impl ControlConfig {
                 self.max_yaw_rate_deg_s >= 0.0,
                 ">= 0",
             ),
-        ];
-        for (field, value, ok, expected) in checks {
-            if !(value.is_finite() && ok) {
-                return Err(ControlConfigError {
-                    field,
-                    value,
-                    expected,
-                });
-            }
-        }
+        ])?;
         Ok(())
     }
 }

@@ -28,6 +28,41 @@ pub fn load_toml<T: DeserializeOwned>(path: &Path) -> Result<T, ConfigError> {
     })
 }
 
+/// `load_toml(path)` when a path is given, else `T::default()`: a config
+/// file is optional for every service.
+pub fn load_toml_or_default<T: DeserializeOwned + Default>(
+    path: Option<&Path>,
+) -> Result<T, ConfigError> {
+    path.map_or_else(|| Ok(T::default()), load_toml)
+}
+
+/// A configuration value outside the range it must be in.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("`{field}` = {value} is out of range: expected {expected}")]
+pub struct OutOfRange {
+    pub field: &'static str,
+    pub value: f64,
+    pub expected: &'static str,
+}
+
+/// One range rule: field name, its value, whether it is acceptable, and the
+/// range said in words for the error.
+pub type RangeRule = (&'static str, f64, bool, &'static str);
+
+/// The first rule that fails (a non-finite value always fails).
+pub fn check_ranges(rules: &[RangeRule]) -> Result<(), OutOfRange> {
+    for &(field, value, ok, expected) in rules {
+        if !(value.is_finite() && ok) {
+            return Err(OutOfRange {
+                field,
+                value,
+                expected,
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Parse TOML text; the error is toml's own message.
 pub fn parse_toml<T: DeserializeOwned>(text: &str) -> Result<T, String> {
     toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())
@@ -54,6 +89,15 @@ mod tests {
     #[allow(dead_code)]
     struct Cfg {
         rate_hz: f64,
+    }
+
+    #[test]
+    fn the_first_failing_range_rule_is_named() {
+        assert_eq!(check_ranges(&[("a", 1.0, true, "any")]), Ok(()));
+        let e = check_ranges(&[("a", 1.0, true, "any"), ("b", f64::NAN, true, "> 0")]).unwrap_err();
+        assert_eq!(e.field, "b");
+        let e = check_ranges(&[("rate_hz", 5.0, false, ">= 20")]).unwrap_err();
+        assert!(e.to_string().contains("rate_hz"), "{e}");
     }
 
     #[test]

@@ -60,10 +60,7 @@ fn main() -> Result<()> {
     let file: SceneFile = hint_runtime::load_toml(&args.scene)?;
     let lab =
         LabScene::from_file(&file).with_context(|| format!("scene {}", args.scene.display()))?;
-    let sim: SimConfig = match &args.config {
-        Some(p) => hint_runtime::load_toml(p)?,
-        None => SimConfig::default(),
-    };
+    let sim: SimConfig = hint_runtime::load_toml_or_default(args.config.as_deref())?;
     sim.validate().context("sim parameters")?;
     let mut targets = Vec::new();
     for name in &args.targets {
