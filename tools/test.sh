@@ -4,5 +4,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
-cargo build --workspace --bins --locked
-cargo nextest run --workspace --locked --no-fail-fast
+cargo build --workspace --bins
+cargo nextest run --workspace --no-fail-fast
