@@ -51,3 +51,8 @@ fi
 # Fonts for hint-experiment's plots: plotters renders text in pure Rust
 # (ab_glyph) from DejaVu Sans, so no freetype or fontconfig is needed.
 apt_install fonts-dejavu-core
+
+# supervisord for the simulated lab (tools/run-lab.sh) and the lab fault
+# tests (tests/lab_*.rs), from PyPI. They run it as `python3 -m
+# supervisor.supervisord`, so no PATH or pyenv shim is assumed.
+pip_install supervisor "supervisor==4.3.0"

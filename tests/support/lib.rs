@@ -3,6 +3,8 @@
 //! The binaries are built by `cargo build --workspace --bins` (the README's test
 //! command does that first); tests find them next to their own executable.
 
+pub mod lab;
+
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};

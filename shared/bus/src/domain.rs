@@ -6,6 +6,9 @@ use std::path::{Path, PathBuf};
 /// Environment variable that picks the domain; it wins over the config file
 /// so a test or a second deployment can move a whole process tree aside.
 pub const DOMAIN_ENV: &str = "HINT_DOMAIN";
+/// Environment variable naming an iceoryx2 TOML (the lab's `deploy/iceoryx2.toml`)
+/// for every process the supervisor starts; iceoryx2's defaults without it.
+pub const ICEORYX2_CONFIG_ENV: &str = "HINT_ICEORYX2_CONFIG";
 /// The domain when neither the environment nor the config names one.
 pub const DEFAULT_DOMAIN: &str = "lab";
 /// Keeps the iceoryx2 prefix (and so every file name) short and portable.
@@ -75,6 +78,7 @@ pub struct BusConfig {
     /// open two domains in one process).
     pub env_overrides_domain: bool,
     /// An iceoryx2 TOML (e.g. `deploy/iceoryx2.toml`); iceoryx2's defaults when `None`.
+    /// [`BusConfig::new`] takes it from `HINT_ICEORYX2_CONFIG`.
     /// Its `prefix` is replaced by the domain's.
     pub iceoryx2_config: Option<PathBuf>,
 }
@@ -85,7 +89,9 @@ impl BusConfig {
             node_name: node_name.to_string(),
             domain: domain.map(str::to_string),
             env_overrides_domain: true,
-            iceoryx2_config: None,
+            iceoryx2_config: std::env::var_os(ICEORYX2_CONFIG_ENV)
+                .filter(|p| !p.is_empty())
+                .map(PathBuf::from),
         }
     }
 

@@ -41,7 +41,7 @@ mod subscriber;
 pub mod testing;
 
 pub use bus::{Bus, NodeSummary, CLEANUP_PERIOD};
-pub use domain::{stale_files, BusConfig, Domain, DEFAULT_DOMAIN, DOMAIN_ENV};
+pub use domain::{stale_files, BusConfig, Domain, DEFAULT_DOMAIN, DOMAIN_ENV, ICEORYX2_CONFIG_ENV};
 pub use error::BusError;
 pub use events::TopicEvents;
 pub use publisher::TopicPublisher;

@@ -1,0 +1,127 @@
+#!/usr/bin/env bash
+# The simulated lab, end to end: sets up what is missing, builds the release
+# binaries, runs every service plus hint-sim and hint-participant under
+# supervisord (deploy/supervisord/sim-lab.conf) in a fresh run directory and
+# a domain of its own, prints each trial's outcome, then stops everything and
+# checks that nothing of the domain is left in shared memory.
+#
+#   bash tools/run-lab.sh [--targets window,shelf,door,desk] [--seed N] [--keep]
+#
+#   --targets   the goals the participant sends the blimp to, in turn
+#   --seed      the participant's and the mocap noise's seed
+#   --keep      keep the run directory (logs, trials.json) even on success
+#
+# Exit code: 0 if every trial reached its target and nothing was left behind.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+repo=$(pwd)
+
+targets=window,shelf,door,desk
+seed=1
+keep=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --targets) targets=$2; shift 2 ;;
+    --seed) seed=$2; shift 2 ;;
+    --keep) keep=1; shift ;;
+    *) echo "run-lab.sh: unknown option $1" >&2; exit 2 ;;
+  esac
+done
+
+say() { echo "run-lab: $*" >&2; }
+
+bash tools/setup.sh
+say "building the release binaries"
+cargo build --workspace --bins --release --locked
+target_dir=$(cargo metadata --format-version 1 --no-deps --locked |
+  python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
+bin_dir="$target_dir/release"
+
+started=$(date +%s.%N)
+run_dir=$(mktemp -d "${TMPDIR:-/tmp}/hint-lab.XXXXXX")
+mkdir -p "$run_dir/log" "$run_dir/state"
+domain="lab-$(basename "$run_dir" | tr -c 'A-Za-z0-9\n' '-')"
+domain=${domain%-}
+
+export HINT_RUN_DIR=$run_dir HINT_DOMAIN=$domain HINT_BIN_DIR=$bin_dir
+export HINT_TARGETS=$targets HINT_SEED=$seed HINT_PARTICIPANT_AUTOSTART=true
+conf=$repo/deploy/supervisord/sim-lab.conf
+ctl() { python3 -m supervisor.supervisorctl -c "$conf" "$@"; }
+
+say "run directory $run_dir, domain $domain"
+python3 -m supervisor.supervisord -n -c "$conf" &
+supervisord_pid=$!
+
+stopped=0
+stop_lab() {
+  [ "$stopped" -eq 1 ] && return 0
+  stopped=1
+  ctl shutdown >/dev/null 2>&1 || kill -TERM "$supervisord_pid" 2>/dev/null || true
+  wait "$supervisord_pid" 2>/dev/null || true
+}
+trap 'stop_lab; "$bin_dir/hint-bus" sweep "$domain" >/dev/null 2>&1 || true' EXIT
+trap 'say "interrupted"; exit 130' INT TERM
+
+# The participant runs its trials and exits; print each outcome as it comes.
+n_targets=$(tr ',' '\n' <<<"$targets" | grep -c .)
+deadline=$(( $(date +%s) + 100 * n_targets + 30 ))
+printed=0
+log=$run_dir/log/participant.log
+print_new_outcomes() {
+  [ -f "$log" ] || return 0
+  local lines
+  lines=$(grep -E '^(trial [0-9]+:|[0-9]+ of [0-9]+ trials)' "$log" || true)
+  local n
+  n=$(printf '%s' "$lines" | grep -c . || true)
+  if [ "$n" -gt "$printed" ]; then
+    printf '%s\n' "$lines" | tail -n +"$((printed + 1))"
+    printed=$n
+  fi
+}
+while :; do
+  sleep 0.5
+  print_new_outcomes
+  state=$(ctl status participant 2>/dev/null | awk '{print $2}' || true)
+  case "$state" in
+    EXITED|FATAL|STOPPED|BACKOFF) break ;;
+  esac
+  if [ "$(date +%s)" -gt "$deadline" ]; then
+    say "the participant did not finish in time"
+    break
+  fi
+done
+print_new_outcomes
+
+# Which services had to be restarted while the lab ran (supervisord's log).
+restarts=$(grep -cE "exited: (sim|filter|push|radio) " "$run_dir/log/supervisord.log" || true)
+
+stop_lab
+left=$("$bin_dir/hint-bus" sweep "$domain" 2>/dev/null || true)
+elapsed=$(python3 -c "import time; print(f'{time.time() - $started:.1f}')")
+
+ok=1
+if [ ! -f "$run_dir/trials.json" ]; then
+  say "no trial outcomes (see $run_dir/log/)"
+  ok=0
+else
+  read -r reached total < <(python3 -c '
+import json, sys
+t = json.load(open(sys.argv[1]))
+print(sum(1 for x in t if x["reached"]), len(t))' "$run_dir/trials.json")
+  [ "$reached" -eq "$total" ] && [ "$total" -eq "$n_targets" ] || ok=0
+fi
+[ "$restarts" -eq 0 ] || say "warning: $restarts service restart(s) during the run (see log/supervisord.log)"
+if [ -n "$left" ]; then
+  say "stale shared memory left for domain $domain:"
+  echo "$left" >&2
+  ok=0
+else
+  say "stopped cleanly; no shared memory left for domain $domain"
+fi
+say "lab ran ${elapsed} s (after the build)"
+if [ "$ok" -eq 1 ] && [ "$keep" -eq 0 ]; then
+  rm -rf "$run_dir"
+else
+  say "logs kept in $run_dir/log"
+fi
+[ "$ok" -eq 1 ]
