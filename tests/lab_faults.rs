@@ -29,14 +29,20 @@ fn streaming_towards_a_goal(lab: &Lab) -> bool {
     })
 }
 
-/// The pids of every service but `killed`, and of the participant.
+/// The pids of every service but `killed`.
 fn others(lab: &Lab, killed: &str) -> Vec<(&'static str, Option<i32>)> {
     SERVICES
         .iter()
-        .chain(["participant"].iter())
         .filter(|s| **s != killed)
         .map(|s| (*s, lab.pid(s)))
         .collect()
+}
+
+/// How often supervisord has started `program` in this lab.
+fn spawns(lab: &Lab, program: &str) -> usize {
+    lab.log("supervisord")
+        .matches(&format!("spawned: '{program}'"))
+        .count()
 }
 
 fn assert_trial_reached(lab: &Lab, target: &str) {
@@ -78,15 +84,20 @@ fn kill_mid_trial(
     );
     assert_eq!(others(&lab, program), before, "something else restarted");
     assert_trial_reached(&lab, target);
-    let after: Vec<_> = others(&lab, program)
-        .into_iter()
-        .filter(|(s, _)| *s != "participant")
-        .collect();
-    let before: Vec<_> = before
-        .into_iter()
-        .filter(|(s, _)| *s != "participant")
-        .collect();
-    assert_eq!(after, before, "something else restarted later in the trial");
+    assert_eq!(
+        others(&lab, program),
+        before,
+        "something else restarted later in the trial"
+    );
+    for p in SERVICES.iter().chain(["participant"].iter()) {
+        let expected = if *p == program { 2 } else { 1 };
+        assert_eq!(
+            spawns(&lab, p),
+            expected,
+            "supervisord started {p} {} times",
+            spawns(&lab, p)
+        );
+    }
     assert_eq!(lab.pid(program), Some(new), "{program} restarted twice");
     (lab, killed_at)
 }
