@@ -143,14 +143,6 @@ pub fn push_cosine_single(a: [f64; 4], goal: [f64; 2], samples: &[PushSample]) -
         .sum()
 }
 
-/// 1/x to ~1e-14 relative for |x| in [1e-30, 1e30], the same way: the f32
-/// quotient, then one Newton step in f64.
-#[inline(always)]
-pub(crate) fn recip(x: f64) -> f64 {
-    let y = (1.0f32 / x as f32) as f64;
-    y * (2.0 - x * y)
-}
-
 /// weights[i] = exp(log_w[i] − max).
 pub fn exp_shifted(log_w: &[f64], max: f64, weights: &mut [f64]) {
     dispatch!(exp_shifted_generic, exp_shifted_avx2(log_w, max, weights))
@@ -285,15 +277,44 @@ mod tests {
     use super::*;
 
     #[test]
-    fn recip_is_accurate_over_the_range_it_serves() {
-        let mut worst = 0.0f64;
-        let mut x: f64 = 1e-30;
-        while x < 1e30 {
-            for v in [x, -x] {
-                worst = worst.max((recip(v) - 1.0 / v).abs() * v.abs());
-            }
-            x *= 1.0137;
-        }
-        assert!(worst < 1e-13, "worst relative error {worst}");
+    fn the_avx2_and_baseline_push_loops_give_the_same_bits() {
+        let n = 777;
+        let f = |i: usize, k: f32| ((i as f32 * 0.37 + k).sin() * 3.0) - 1.0;
+        let (a11, a12, a21, a22): (Vec<f32>, Vec<f32>, Vec<f32>, Vec<f32>) = (
+            (0..n).map(|i| f(i, 0.1)).collect(),
+            (0..n).map(|i| f(i, 0.2)).collect(),
+            (0..n).map(|i| f(i, 0.3)).collect(),
+            (0..n).map(|i| f(i, 0.4)).collect(),
+        );
+        let m = Matrices {
+            a11: &a11,
+            a12: &a12,
+            a21: &a21,
+            a22: &a22,
+        };
+        let samples: Vec<PushSample> = (0..12)
+            .map(|t| PushSample {
+                x: 0.02 * t as f64,
+                y: -0.01 * t as f64,
+                vx: 0.3,
+                vy: 0.1,
+                inv_speed: 1.0 / 0.1f64.hypot(0.3),
+            })
+            .collect();
+        let mut dispatched = vec![0.5; n];
+        let mut baseline = vec![0.5; n];
+        add_push_cosines(&m, [1.0, 2.0], &samples, &mut dispatched);
+        add_push_cosines_generic(&m, [1.0, 2.0], &samples, &mut baseline);
+        assert_eq!(dispatched, baseline);
+        let mut a = vec![0.0f32; n];
+        let mut b = vec![0.0f32; n];
+        let (mut c, mut d, mut e) = (a.clone(), a.clone(), a.clone());
+        let (mut g, mut h, mut k) = (a.clone(), a.clone(), a.clone());
+        let t1: Vec<f64> = (0..n).map(|i| (i as f64 * 0.004) % 3.1).collect();
+        let t2: Vec<f64> = (0..n).map(|i| (i as f64 * 0.007 + 1.0) % 3.1).collect();
+        let r: Vec<f64> = (0..n).map(|i| 0.1 + (i % 9) as f64 * 0.1).collect();
+        lds_matrices(&t1, &t2, &r, [&mut a, &mut b, &mut c, &mut d]);
+        lds_matrices_generic(&t1, &t2, &r, [&mut e, &mut g, &mut h, &mut k]);
+        assert_eq!((a, b, c, d), (e, g, h, k));
     }
 }

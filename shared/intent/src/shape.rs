@@ -77,8 +77,8 @@ pub fn lds_entries(theta1: f64, theta2: f64, r: f64) -> MatrixEntries {
 #[inline(always)]
 pub(crate) fn entries_from_trig(s1: f64, c1: f64, s2: f64, c2: f64, r: f64) -> MatrixEntries {
     // r ≥ r_min > 0 and |det| = |sin(ϑ₂ − ϑ₁)| ≥ sin(min_sep) > 0.
-    let inv_r = crate::kernels::recip(r);
-    let inv_det = crate::kernels::recip(c1 * s2 - s1 * c2);
+    let inv_r = 1.0 / r;
+    let inv_det = 1.0 / (c1 * s2 - s1 * c2);
     [
         (c2 * s1 * inv_r - c1 * s2) * inv_det,
         c1 * c2 * (1.0 - inv_r) * inv_det,
