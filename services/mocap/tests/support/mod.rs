@@ -114,6 +114,9 @@ pub fn capture() -> Vec<Captured> {
     out
 }
 
+/// model id, marker id, occluded, pc solved, model solved, size, pos
+pub type PrintedMarker = (i32, i32, bool, bool, bool, f64, [f64; 3]);
+
 /// What the SDK's SampleClient printed for one frame (2 decimals).
 #[derive(Debug, Clone, Default)]
 pub struct PrintedFrame {
@@ -124,8 +127,7 @@ pub struct PrintedFrame {
     pub other_markers: Vec<[f64; 3]>,
     /// id, error, valid, [x y z qx qy qz qw]
     pub rigid_bodies: Vec<(i32, f64, bool, [f64; 7])>,
-    /// model id, marker id, occluded, pc solved, model solved, size, pos
-    pub labeled_markers: Vec<(i32, i32, bool, bool, bool, f64, [f64; 3])>,
+    pub labeled_markers: Vec<PrintedMarker>,
 }
 
 fn num_after(line: &str, key: &str) -> f64 {
