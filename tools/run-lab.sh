@@ -32,8 +32,10 @@ say() { echo "run-lab: $*" >&2; }
 
 bash tools/setup.sh
 say "building the release binaries"
-cargo build --workspace --bins --release --locked
-target_dir=$(cargo metadata --format-version 1 --no-deps --locked |
+# Only what the lab runs: the services, the world, the participant, hint-bus.
+cargo build --release --bins -p hint-sim-world -p hint-filter -p hint-push \
+  -p hint-radio -p hint-participant -p hint-bus
+target_dir=$(cargo metadata --format-version 1 --no-deps |
   python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
 bin_dir="$target_dir/release"
 
@@ -49,7 +51,7 @@ conf=$repo/deploy/supervisord/sim-lab.conf
 ctl() { python3 -m supervisor.supervisorctl -c "$conf" "$@"; }
 
 say "run directory $run_dir, domain $domain"
-python3 -m supervisor.supervisord -n -c "$conf" &
+python3 -m supervisor.supervisord -n -c "$conf" >"$run_dir/log/supervisord.out" 2>&1 &
 supervisord_pid=$!
 
 stopped=0
