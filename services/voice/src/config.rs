@@ -1,0 +1,194 @@
+//! The voice config (`deploy/lab/voice-*.toml`): which engine, its model,
+//! the vocabulary, the end-pointer and the confidence threshold.
+
+use crate::endpoint::EndpointConfig;
+use crate::vocab::Vocabulary;
+use serde::Deserialize;
+use std::path::PathBuf;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Engine {
+    Typed,
+    Pocketsphinx,
+    Vosk,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VoiceConfig {
+    pub engine: Engine,
+    /// The label on every hint and transcript ("pocketsphinx-en"); default
+    /// `<engine>-<language>`.
+    #[serde(default)]
+    pub decoder_id: Option<String>,
+    /// Transcripts below this confidence are logged and dropped.
+    #[serde(default = "default_min_confidence")]
+    pub min_confidence: f32,
+    /// Speech longer than this is no command (a sentence), whatever the
+    /// grammar made of it.
+    #[serde(default = "default_max_command_ms")]
+    pub max_command_ms: u64,
+    #[serde(default)]
+    pub endpoint: EndpointConfig,
+    #[serde(default = "Vocabulary::english")]
+    pub vocabulary: Vocabulary,
+    // Read only by the engines this build has.
+    #[allow(dead_code)]
+    #[serde(default)]
+    pub pocketsphinx: PocketsphinxConfig,
+    #[allow(dead_code)]
+    #[serde(default)]
+    pub vosk: VoskConfig,
+}
+
+fn default_max_command_ms() -> u64 {
+    1500
+}
+
+fn default_min_confidence() -> f32 {
+    0.5
+}
+
+impl VoiceConfig {
+    pub fn typed() -> Self {
+        Self {
+            engine: Engine::Typed,
+            decoder_id: None,
+            min_confidence: default_min_confidence(),
+            max_command_ms: default_max_command_ms(),
+            endpoint: EndpointConfig::default(),
+            vocabulary: Vocabulary::english(),
+            pocketsphinx: PocketsphinxConfig::default(),
+            vosk: VoskConfig::default(),
+        }
+    }
+
+    pub fn decoder_id(&self) -> String {
+        self.decoder_id.clone().unwrap_or_else(|| {
+            let engine = match self.engine {
+                Engine::Typed => "typed",
+                Engine::Pocketsphinx => "pocketsphinx",
+                Engine::Vosk => "vosk",
+            };
+            format!("{engine}-{}", self.vocabulary.language)
+        })
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        if !(0.0..=1.0).contains(&self.min_confidence) {
+            return Err(format!(
+                "min_confidence {} is not in [0, 1]",
+                self.min_confidence
+            ));
+        }
+        self.vocabulary.validate()
+    }
+}
+
+/// Out-of-grammar rejection: how the grammar's answer is checked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Rejection {
+    /// Trust the grammar (the engines force any speech onto a command).
+    None,
+    /// Decode again with the free vocabulary (PocketSphinx's n-gram model,
+    /// Vosk's full graph); the two must agree on the command.
+    FreeVocabulary,
+    /// PocketSphinx: a garbage path beside the commands in the grammar (a
+    /// loop of common words); what it wins is not a command.
+    Garbage,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PocketsphinxConfig {
+    /// Acoustic model folder (pocketsphinx-en-us).
+    pub hmm: PathBuf,
+    pub dict: PathBuf,
+    /// The free-vocabulary n-gram model for [`Rejection::FreeVocabulary`].
+    pub lm: PathBuf,
+    pub rejection: Rejection,
+    /// The words of the garbage path ([`Rejection::Garbage`]); each must be
+    /// in the dictionary and none a command word.
+    pub garbage: Vec<String>,
+    /// The garbage path's prior against the commands' (JSGF weight).
+    pub garbage_weight: f64,
+    /// More decoder options for the grammar pass, e.g. `{ "-wip" = "1e-4" }`.
+    pub args: std::collections::BTreeMap<String, String>,
+}
+
+/// Frequent English words, not tuned to any test sentence; none sounds
+/// like a command word.
+pub const ENGLISH_GARBAGE: &[&str] = &[
+    "the", "a", "is", "it", "to", "and", "of", "you", "that", "in", "we", "have", "this", "what",
+    "where", "when", "how", "please", "could", "would", "should", "will", "can", "my", "me", "i",
+    "on", "do", "be", "hello", "yes", "no", "okay", "thank", "good", "morning", "day", "time",
+    "think", "know", "want", "need", "make", "take", "see", "look", "come", "here", "there", "now",
+    "then", "very", "much", "some", "one", "two", "people", "water", "home", "work",
+];
+
+impl Default for PocketsphinxConfig {
+    fn default() -> Self {
+        let m = PathBuf::from("/usr/share/pocketsphinx/model/en-us");
+        Self {
+            hmm: m.join("en-us"),
+            dict: m.join("cmudict-en-us.dict"),
+            lm: m.join("en-us.lm.bin"),
+            rejection: Rejection::Garbage,
+            garbage_weight: 1e-4,
+            args: Default::default(),
+            garbage: ENGLISH_GARBAGE.iter().map(|w| w.to_string()).collect(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VoskConfig {
+    /// The model folder (has am/, graph/, conf/).
+    pub model: Option<PathBuf>,
+    pub rejection: Rejection,
+}
+
+impl Default for VoskConfig {
+    fn default() -> Self {
+        Self {
+            model: None,
+            rejection: Rejection::FreeVocabulary,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_voice_config_in_deploy_parses() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/lab");
+        let mut n = 0;
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let p = e.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().to_string();
+            if name.starts_with("voice") && name.ends_with(".toml") {
+                let c: VoiceConfig = hint_runtime::load_toml(&p).unwrap();
+                c.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+                n += 1;
+            }
+        }
+        assert!(n >= 3, "voice configs found: {n}");
+    }
+
+    #[test]
+    fn a_misspelt_key_is_named() {
+        let e = hint_runtime::parse_toml::<VoiceConfig>("engine = \"typed\"\nmin_confidense = 0.3")
+            .unwrap_err();
+        assert!(e.contains("min_confidense"), "{e}");
+    }
+
+    #[test]
+    fn the_default_label_is_engine_and_language() {
+        assert_eq!(VoiceConfig::typed().decoder_id(), "typed-en");
+    }
+}

@@ -1,0 +1,119 @@
+//! Decoders behind one trait: an utterance in, what was heard (text and a
+//! confidence) out. Each real engine is its own cargo feature, so a build
+//! without its C library still works; [`typed`] is the fake, for an
+//! operator at a keyboard and for tests.
+
+#[cfg(feature = "pocketsphinx")]
+pub mod pocketsphinx;
+pub mod typed;
+#[cfg(feature = "vosk")]
+pub mod vosk;
+
+use thiserror::Error;
+
+/// What one utterance is: 16 kHz mono audio, or a typed line.
+#[derive(Debug, Clone)]
+pub enum Utterance {
+    #[allow(dead_code)] // read by the audio engines (features)
+    Audio(Vec<i16>),
+    Text(String),
+}
+
+/// What the decoder heard.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Heard {
+    pub text: String,
+    /// In [0, 1]; compared with the config's `min_confidence`.
+    pub confidence: f32,
+    /// Why the decoder itself rejects it (out-of-grammar check), if it does.
+    pub rejected: Option<String>,
+    /// What the rejection measured, for logs and `--decode`.
+    pub note: Option<String>,
+}
+
+#[derive(Debug, Error)]
+pub enum DecodeError {
+    #[error("{decoder} cannot decode {what}")]
+    WrongInput {
+        decoder: &'static str,
+        what: &'static str,
+    },
+    #[error("{decoder}: {why}")]
+    Engine { decoder: &'static str, why: String },
+}
+
+pub trait Decoder {
+    /// The engine ("typed", "pocketsphinx", "vosk").
+    fn engine(&self) -> &'static str;
+    /// `Ok(None)`: nothing heard (an empty hypothesis).
+    fn decode(&mut self, utterance: &Utterance) -> Result<Option<Heard>, DecodeError>;
+}
+
+/// The decoder the config names; an engine this build lacks is an error
+/// that says which feature to build with.
+pub fn open(cfg: &crate::config::VoiceConfig) -> anyhow::Result<Box<dyn Decoder>> {
+    use crate::config::Engine;
+    match cfg.engine {
+        Engine::Typed => Ok(Box::new(typed::TypedDecoder)),
+        #[cfg(feature = "pocketsphinx")]
+        Engine::Pocketsphinx => Ok(Box::new(pocketsphinx::PocketsphinxDecoder::new(
+            &cfg.pocketsphinx,
+            &cfg.vocabulary,
+        )?)),
+        #[cfg(feature = "vosk")]
+        Engine::Vosk => Ok(Box::new(vosk::VoskDecoder::new(
+            &cfg.vosk,
+            &cfg.vocabulary,
+        )?)),
+        #[allow(unreachable_patterns)]
+        other => anyhow::bail!(
+            "engine {other:?} is not in this build: build hint-voice with `--features {}`",
+            format!("{other:?}").to_lowercase()
+        ),
+    }
+}
+
+/// The out-of-grammar check shared by the engines: the free-vocabulary
+/// transcript must contain the grammar's command word and be short (a
+/// command, not a sentence that happens to hold "right"). `Some(why)` rejects.
+#[allow(dead_code)]
+pub(crate) fn free_vocabulary_disagrees(
+    vocabulary: &crate::vocab::Vocabulary,
+    grammar_text: &str,
+    free_text: &str,
+) -> Option<String> {
+    use crate::vocab::normalise;
+    let Ok(command) = vocabulary.classify(grammar_text) else {
+        return None; // the classifier drops it anyway
+    };
+    let free = normalise(free_text);
+    let words: Vec<&str> = free
+        .split_whitespace()
+        .filter(|w| !w.starts_with('[') && !w.starts_with('<'))
+        .collect();
+    let hears = words.iter().any(|w| vocabulary.classify(w) == Ok(command));
+    if !hears {
+        return Some(format!(
+            "free vocabulary heard {free_text:?}, not {}",
+            command.name()
+        ));
+    }
+    if words.len() > 3 {
+        return Some(format!("free vocabulary heard a sentence: {free_text:?}"));
+    }
+    None
+}
+
+/// The length check every engine gets: a command is a word or two, so
+/// speech longer than `max_ms` is a sentence, whatever the grammar forced
+/// it onto (measured: espeak's commands ≤ 1.3 s, its sentences ≥ 1.6 s).
+pub fn reject_long(heard: Option<Heard>, speech_ms: u64, max_ms: u64) -> Option<Heard> {
+    heard.map(|mut h| {
+        if h.rejected.is_none() && speech_ms > max_ms {
+            h.rejected = Some(format!(
+                "{speech_ms} ms of speech is longer than a command ({max_ms} ms)"
+            ));
+        }
+        h
+    })
+}

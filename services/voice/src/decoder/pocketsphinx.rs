@@ -1,0 +1,295 @@
+//! PocketSphinx 5-prealpha (Debian's libpocketsphinx3) by a hand-written
+//! FFI, checked against /usr/include/pocketsphinx/pocketsphinx.h,
+//! ps_search.h and sphinxbase's cmd_ln.h and logmath.h.
+//!
+//! Each utterance goes to a fresh grammar decoder (the live cepstral mean
+//! carries over between utterances otherwise); the next one is made right
+//! after an utterance, so the load is off the latency path.
+//!
+//! Out-of-grammar rejection (measured in services/voice/README_SECTION.md):
+//! `garbage` puts a loop of common English words beside the commands in
+//! the grammar, so a sentence decodes as garbage words, which the
+//! classifier drops; `free-vocabulary` decodes again with the en-us n-gram
+//! model and wants the same command word (it rejects espeak's commands too).
+
+use super::{DecodeError, Decoder, Heard, Utterance};
+use crate::config::{PocketsphinxConfig, Rejection};
+use crate::vocab::Vocabulary;
+use std::ffi::{c_char, CStr, CString};
+use std::path::Path;
+
+#[allow(non_camel_case_types)]
+mod ffi {
+    use std::ffi::{c_char, c_int};
+    #[repr(C)]
+    pub struct ps_decoder_t {
+        _p: [u8; 0],
+    }
+    #[repr(C)]
+    pub struct cmd_ln_t {
+        _p: [u8; 0],
+    }
+    #[repr(C)]
+    pub struct arg_t {
+        _p: [u8; 0],
+    }
+    #[repr(C)]
+    pub struct logmath_t {
+        _p: [u8; 0],
+    }
+    extern "C" {
+        pub fn ps_args() -> *const arg_t;
+        pub fn cmd_ln_parse_r(
+            inout: *mut cmd_ln_t,
+            defn: *const arg_t,
+            argc: i32,
+            argv: *mut *mut c_char,
+            strict: i32,
+        ) -> *mut cmd_ln_t;
+        pub fn cmd_ln_free_r(cmdln: *mut cmd_ln_t) -> c_int;
+        pub fn ps_init(config: *mut cmd_ln_t) -> *mut ps_decoder_t;
+        pub fn ps_free(ps: *mut ps_decoder_t) -> c_int;
+        pub fn ps_set_jsgf_string(
+            ps: *mut ps_decoder_t,
+            name: *const c_char,
+            jsgf: *const c_char,
+        ) -> c_int;
+        pub fn ps_set_search(ps: *mut ps_decoder_t, name: *const c_char) -> c_int;
+        pub fn ps_start_utt(ps: *mut ps_decoder_t) -> c_int;
+        pub fn ps_process_raw(
+            ps: *mut ps_decoder_t,
+            data: *const i16,
+            n_samples: usize,
+            no_search: c_int,
+            full_utt: c_int,
+        ) -> c_int;
+        pub fn ps_end_utt(ps: *mut ps_decoder_t) -> c_int;
+        pub fn ps_get_hyp(ps: *mut ps_decoder_t, out_best_score: *mut i32) -> *const c_char;
+        pub fn ps_get_prob(ps: *mut ps_decoder_t) -> i32;
+        pub fn ps_get_logmath(ps: *mut ps_decoder_t) -> *mut logmath_t;
+        pub fn logmath_exp(lmath: *mut logmath_t, logb_p: c_int) -> f64;
+    }
+}
+
+fn engine_err(why: impl Into<String>) -> DecodeError {
+    DecodeError::Engine {
+        decoder: "pocketsphinx",
+        why: why.into(),
+    }
+}
+
+struct PsResult {
+    text: String,
+    posterior: f64,
+}
+
+/// One ps_decoder_t and the config it owns.
+struct Ps {
+    ps: *mut ffi::ps_decoder_t,
+    config: *mut ffi::cmd_ln_t,
+}
+
+impl Ps {
+    fn new(args: &[(&str, &str)]) -> Result<Self, DecodeError> {
+        let owned: Vec<CString> = args
+            .iter()
+            .flat_map(|(k, v)| [CString::new(*k).unwrap(), CString::new(*v).unwrap()])
+            .collect();
+        let mut argv: Vec<*mut c_char> = owned.iter().map(|s| s.as_ptr() as *mut c_char).collect();
+        // SAFETY: argv holds argc valid C strings that outlive the call
+        // (cmd_ln_parse_r copies them); ps_args() is a static table.
+        let config = unsafe {
+            ffi::cmd_ln_parse_r(
+                std::ptr::null_mut(),
+                ffi::ps_args(),
+                argv.len() as i32,
+                argv.as_mut_ptr(),
+                1,
+            )
+        };
+        if config.is_null() {
+            return Err(engine_err(format!("bad arguments {args:?}")));
+        }
+        // SAFETY: config is a valid cmd_ln_t; ps_init retains it.
+        let ps = unsafe { ffi::ps_init(config) };
+        if ps.is_null() {
+            unsafe { ffi::cmd_ln_free_r(config) };
+            return Err(engine_err(format!(
+                "ps_init failed for {args:?} (model files missing?)"
+            )));
+        }
+        Ok(Self { ps, config })
+    }
+
+    fn set_grammar(&mut self, jsgf: &str) -> Result<(), DecodeError> {
+        let name = CString::new("grammar").unwrap();
+        let g = CString::new(jsgf).map_err(|e| engine_err(e.to_string()))?;
+        // SAFETY: self.ps is live; both strings are NUL-terminated.
+        unsafe {
+            if ffi::ps_set_jsgf_string(self.ps, name.as_ptr(), g.as_ptr()) < 0 {
+                return Err(engine_err(format!(
+                    "the grammar was refused (a word not in the dictionary?):\n{jsgf}"
+                )));
+            }
+            if ffi::ps_set_search(self.ps, name.as_ptr()) < 0 {
+                return Err(engine_err("ps_set_search(grammar) failed"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The whole utterance at once.
+    fn decode(&mut self, samples: &[i16]) -> Result<PsResult, DecodeError> {
+        // SAFETY: self.ps is live; samples is a valid slice for the call.
+        unsafe {
+            if ffi::ps_start_utt(self.ps) < 0 {
+                return Err(engine_err("ps_start_utt failed"));
+            }
+            if ffi::ps_process_raw(self.ps, samples.as_ptr(), samples.len(), 0, 1) < 0 {
+                return Err(engine_err("ps_process_raw failed"));
+            }
+            if ffi::ps_end_utt(self.ps) < 0 {
+                return Err(engine_err("ps_end_utt failed"));
+            }
+            let mut score = 0i32;
+            let hyp = ffi::ps_get_hyp(self.ps, &mut score);
+            let text = if hyp.is_null() {
+                String::new()
+            } else {
+                CStr::from_ptr(hyp).to_string_lossy().into_owned()
+            };
+            let prob = ffi::ps_get_prob(self.ps);
+            let posterior = ffi::logmath_exp(ffi::ps_get_logmath(self.ps), prob);
+            Ok(PsResult { text, posterior })
+        }
+    }
+}
+
+impl Drop for Ps {
+    fn drop(&mut self) {
+        // SAFETY: both were made by Ps::new and are freed once.
+        unsafe {
+            ffi::ps_free(self.ps);
+            ffi::cmd_ln_free_r(self.config);
+        }
+    }
+}
+
+// The decoder is only ever used from one thread at a time.
+unsafe impl Send for Ps {}
+
+pub struct PocketsphinxDecoder {
+    hmm: String,
+    dict: String,
+    jsgf: String,
+    vocabulary: Vocabulary,
+    next: Option<Ps>,
+    free: Option<Ps>,
+    rejection: Rejection,
+    extra_args: Vec<String>,
+}
+
+fn path_str(p: &Path) -> Result<String, DecodeError> {
+    if !p.exists() {
+        return Err(engine_err(format!(
+            "{} does not exist (apt-get install pocketsphinx-en-us)",
+            p.display()
+        )));
+    }
+    Ok(p.to_string_lossy().into_owned())
+}
+
+impl PocketsphinxDecoder {
+    pub fn new(cfg: &PocketsphinxConfig, vocabulary: &Vocabulary) -> Result<Self, DecodeError> {
+        let hmm = path_str(&cfg.hmm)?;
+        let dict = path_str(&cfg.dict)?;
+        let free = match cfg.rejection {
+            Rejection::FreeVocabulary => Some(Ps::new(&[
+                ("-hmm", &hmm),
+                ("-dict", &dict),
+                ("-lm", &path_str(&cfg.lm)?),
+                ("-logfn", "/dev/null"),
+            ])?),
+            Rejection::Garbage | Rejection::None => None,
+        };
+        let mut d = Self {
+            hmm,
+            dict,
+            jsgf: match cfg.rejection {
+                Rejection::Garbage => {
+                    vocabulary.jsgf_with_garbage(&cfg.garbage, cfg.garbage_weight)
+                }
+                _ => vocabulary.jsgf(),
+            },
+            vocabulary: vocabulary.clone(),
+            next: None,
+            free,
+            rejection: cfg.rejection,
+            extra_args: cfg
+                .args
+                .iter()
+                .flat_map(|(k, v)| [k.clone(), v.clone()])
+                .collect(),
+        };
+        d.next = Some(d.fresh()?);
+        Ok(d)
+    }
+
+    fn fresh(&self) -> Result<Ps, DecodeError> {
+        let mut args = vec![
+            ("-hmm", self.hmm.as_str()),
+            ("-dict", self.dict.as_str()),
+            ("-bestpath", "yes"),
+            ("-logfn", "/dev/null"),
+        ];
+        for pair in self.extra_args.chunks(2) {
+            args.push((pair[0].as_str(), pair[1].as_str()));
+        }
+        let mut ps = Ps::new(&args)?;
+        ps.set_grammar(&self.jsgf)?;
+        Ok(ps)
+    }
+}
+
+impl Decoder for PocketsphinxDecoder {
+    fn engine(&self) -> &'static str {
+        "pocketsphinx"
+    }
+
+    fn decode(&mut self, utterance: &Utterance) -> Result<Option<Heard>, DecodeError> {
+        let Utterance::Audio(samples) = utterance else {
+            return Err(DecodeError::WrongInput {
+                decoder: "pocketsphinx",
+                what: "text",
+            });
+        };
+        let mut ps = match self.next.take() {
+            Some(ps) => ps,
+            None => self.fresh()?,
+        };
+        let g = ps.decode(samples)?;
+        drop(ps);
+        let result = if g.text.trim().is_empty() {
+            None
+        } else {
+            let mut note = None;
+            let rejected = match (self.rejection, self.free.as_mut()) {
+                (Rejection::FreeVocabulary, Some(free)) => {
+                    let f = free.decode(samples)?;
+                    note = Some(format!("free vocabulary: {:?}", f.text));
+                    super::free_vocabulary_disagrees(&self.vocabulary, &g.text, &f.text)
+                }
+                _ => None,
+            };
+            Some(Heard {
+                text: g.text,
+                confidence: g.posterior.clamp(0.0, 1.0) as f32,
+                rejected,
+                note,
+            })
+        };
+        // The next utterance's fresh decoder, made now that this one is out.
+        self.next = Some(self.fresh()?);
+        Ok(result)
+    }
+}

@@ -1,0 +1,139 @@
+//! Vosk (Kaldi) through the `vosk` crate, libvosk.so from the PyPI wheel
+//! (tools/voice/fetch.sh; build.rs links it with an rpath).
+//!
+//! The grammar recognizer knows only the command phrases and `[unk]`, the
+//! model's garbage word: out-of-grammar speech comes out as `[unk]`, which
+//! the classifier drops. The confidence is the lowest word confidence.
+//! `free-vocabulary` rejection also decodes with the model's full graph and
+//! wants the same command word.
+
+use super::{DecodeError, Decoder, Heard, Utterance};
+use crate::audio::DECODER_RATE;
+use crate::config::{Rejection, VoskConfig};
+use crate::vocab::Vocabulary;
+use std::path::PathBuf;
+use vosk::{CompleteResult, Model, Recognizer};
+
+fn engine_err(why: impl Into<String>) -> DecodeError {
+    DecodeError::Engine {
+        decoder: "vosk",
+        why: why.into(),
+    }
+}
+
+/// A relative model path is under the voice cache (tools/voice/fetch.sh).
+pub fn resolve_model(path: &std::path::Path) -> PathBuf {
+    if path.is_absolute() {
+        return path.into();
+    }
+    let cache = std::env::var_os("HINT_VOICE_CACHE")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/hint-voice")))
+        .unwrap_or_else(|| PathBuf::from("/var/cache/hint-voice"));
+    cache.join(path)
+}
+
+pub struct VoskDecoder {
+    // The recognizers borrow nothing from the model at the Rust level, but
+    // libvosk reference-counts it: keep it alive as long as they are.
+    _model: Model,
+    grammar: Recognizer,
+    free: Option<Recognizer>,
+    vocabulary: Vocabulary,
+}
+
+// Used from one thread at a time.
+unsafe impl Send for VoskDecoder {}
+
+fn text_and_confidence(r: CompleteResult) -> (String, f32) {
+    match r.single() {
+        Some(s) => {
+            let conf = s.result.iter().map(|w| w.conf).fold(1.0f32, f32::min);
+            (
+                s.text.to_string(),
+                if s.result.is_empty() { 0.0 } else { conf },
+            )
+        }
+        None => (String::new(), 0.0),
+    }
+}
+
+impl VoskDecoder {
+    pub fn new(cfg: &VoskConfig, vocabulary: &Vocabulary) -> Result<Self, DecodeError> {
+        let path = cfg
+            .model
+            .as_deref()
+            .map(resolve_model)
+            .ok_or_else(|| engine_err("no [vosk] model folder in the config"))?;
+        if !path.join("am").exists() {
+            return Err(engine_err(format!(
+                "{} is no Vosk model (run tools/voice/fetch.sh)",
+                path.display()
+            )));
+        }
+        vosk::set_log_level(vosk::LogLevel::Error);
+        let model = Model::new(path.to_string_lossy())
+            .ok_or_else(|| engine_err(format!("loading {}", path.display())))?;
+        let mut phrases = vocabulary.phrases();
+        phrases.push("[unk]".into());
+        let mut grammar = Recognizer::new_with_grammar(&model, DECODER_RATE as f32, &phrases)
+            .ok_or_else(|| engine_err("making the grammar recognizer"))?;
+        grammar.set_words(true);
+        let free = match cfg.rejection {
+            Rejection::FreeVocabulary => {
+                let mut r = Recognizer::new(&model, DECODER_RATE as f32)
+                    .ok_or_else(|| engine_err("making the free recognizer"))?;
+                r.set_words(true);
+                Some(r)
+            }
+            _ => None,
+        };
+        Ok(Self {
+            _model: model,
+            grammar,
+            free,
+            vocabulary: vocabulary.clone(),
+        })
+    }
+}
+
+impl Decoder for VoskDecoder {
+    fn engine(&self) -> &'static str {
+        "vosk"
+    }
+
+    fn decode(&mut self, utterance: &Utterance) -> Result<Option<Heard>, DecodeError> {
+        let Utterance::Audio(samples) = utterance else {
+            return Err(DecodeError::WrongInput {
+                decoder: "vosk",
+                what: "text",
+            });
+        };
+        self.grammar
+            .accept_waveform(samples)
+            .map_err(|e| engine_err(e.to_string()))?;
+        // final_result also resets the recognizer: the next utterance starts fresh.
+        let (text, confidence) = text_and_confidence(self.grammar.final_result());
+        if text.trim().is_empty() {
+            return Ok(None);
+        }
+        let (rejected, note) = match self.free.as_mut() {
+            Some(free) => {
+                free.accept_waveform(samples)
+                    .map_err(|e| engine_err(e.to_string()))?;
+                let (free_text, _) = text_and_confidence(free.final_result());
+                (
+                    super::free_vocabulary_disagrees(&self.vocabulary, &text, &free_text),
+                    Some(format!("free vocabulary: {free_text:?}")),
+                )
+            }
+            None => (None, None),
+        };
+        Ok(Some(Heard {
+            text,
+            confidence,
+            rejected,
+            note,
+        }))
+    }
+}
