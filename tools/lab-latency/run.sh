@@ -46,6 +46,12 @@ echo "Floor, same run (hint-bus-bench ping-pong, 2 processes, blocking waits, wh
 echo
 "$bin/hint-bus-bench" ping-pong --iterations 5000 --warmup 500 | sed 's/^/    /'
 echo
+echo "The same ping-pong at the lab's pace (a ping every 8.3 ms, as poses come), same run:"
+echo
+echo "| hop | n | p50 µs | p99 µs | max µs | what it includes |"
+echo "|---|---|---|---|---|---|"
+"$bin/hint-lab-latency" floor --iterations 1000 --period-ms 8.3
+echo
 # Idle: the participant has finished (wait for it), nothing is pushed or said.
 for _ in $(seq 1 240); do
   case "$(ctl status participant | awk '{print $2}')" in EXITED|FATAL|STOPPED) break ;; esac

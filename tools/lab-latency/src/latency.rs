@@ -28,7 +28,6 @@ struct Samples {
     hint_ipc: Vec<u64>,
     setpoint_ipc: Vec<u64>,
     estimate_ipc: Vec<u64>,
-    injected: HashSet<u64>,
 }
 
 /// Receives everything waiting on `sub`; `ipc` gets publish → receive of
@@ -64,7 +63,14 @@ pub fn measure(domain: Option<&str>, plan: &Plan) -> Result<()> {
     let hints = bus.subscriber(&topics::DIRECTIONAL_HINT)?;
     let setpoints = bus.subscriber(&topics::SETPOINT)?;
     let estimates = bus.subscriber(&topics::ESTIMATE)?;
-    let injector = bus.publisher(&topics::DIRECTIONAL_HINT)?;
+    let injected = std::sync::Arc::new(std::sync::Mutex::new(HashSet::new()));
+    let injector = {
+        let injected = injected.clone();
+        let domain = bus.domain().clone();
+        let period = plan.hint_period;
+        let (count, wait) = (plan.inject_hints, Duration::from_secs_f64(plan.seconds));
+        std::thread::spawn(move || inject_hints(&domain, wait, count, period, &injected))
+    };
     let waitset = bus.waitset()?;
     let _guards = [
         poses.attach_to(&waitset)?,
@@ -73,19 +79,16 @@ pub fn measure(domain: Option<&str>, plan: &Plan) -> Result<()> {
         estimates.attach_to(&waitset)?,
     ];
     let mut s = Samples::default();
-    let mut last_pose: Option<Pose> = None;
     let start = Instant::now();
     let inject_from = Duration::from_secs_f64(plan.seconds);
-    let end = inject_from + plan.hint_period * (plan.inject_hints + 2);
-    let mut sent = 0u32;
-    let mut next_hint = inject_from;
+    let end = inject_from + plan.hint_period * (plan.inject_hints + 5);
     while start.elapsed() < end && !bus.stop_requested() {
         let mut failure = None;
         waitset
             .wait_and_process_once_with_timeout(
                 |_| {
                     let r = (|| -> Result<()> {
-                        drain(&poses, &mut s.pose_ipc, |p| last_pose = Some(*p))?;
+                        drain(&poses, &mut s.pose_ipc, |_| {})?;
                         drain(&hints, &mut s.hint_ipc, |_| {})?;
                         let mut totals = Vec::new();
                         drain(&setpoints, &mut s.setpoint_ipc, |sp| {
@@ -98,10 +101,11 @@ pub fn measure(domain: Option<&str>, plan: &Plan) -> Result<()> {
                         drain(&estimates, &mut s.estimate_ipc, |e| {
                             steps.push((e.evidence_kind(), e.header.stamp_ns, e.evidence_stamp_ns))
                         })?;
+                        let injected = injected.lock().unwrap();
                         for (kind, stamp, evidence) in steps {
                             let d = stamp.saturating_sub(evidence);
                             match kind {
-                                Ok(EvidenceKind::Hint) if s.injected.contains(&evidence) => {
+                                Ok(EvidenceKind::Hint) if injected.contains(&evidence) => {
                                     s.injected_hint_to_estimate.push(d)
                                 }
                                 Ok(EvidenceKind::Hint) => s.hint_to_estimate.push(d),
@@ -123,17 +127,48 @@ pub fn measure(domain: Option<&str>, plan: &Plan) -> Result<()> {
         if let Some(e) = failure {
             return Err(e);
         }
-        if sent < plan.inject_hints && start.elapsed() >= next_hint {
-            if let Some(p) = last_pose {
-                let stamp = inject(&injector, &p, sent)?;
-                s.injected.insert(stamp);
-                sent += 1;
-            }
-            next_hint += plan.hint_period;
-        }
         bus.maintain();
     }
+    injector
+        .join()
+        .map_err(|_| anyhow::anyhow!("the hint injector panicked"))??;
     report(s, plan);
+    Ok(())
+}
+
+/// After `wait`, publishes `count` typed hints, one per `period`, from a
+/// node of its own (so the measuring loop is woken by a real notification).
+fn inject_hints(
+    domain: &hint_bus::Domain,
+    wait: Duration,
+    count: u32,
+    period: Duration,
+    injected: &std::sync::Mutex<HashSet<u64>>,
+) -> Result<()> {
+    let bus = Bus::open(&BusConfig::with_fixed_domain(
+        "hint-lab-latency-injector",
+        domain,
+    ))?;
+    let poses = bus.subscriber(&topics::POSE)?;
+    let hints = bus.publisher(&topics::DIRECTIONAL_HINT)?;
+    std::thread::sleep(wait);
+    let mut sent = 0;
+    let mut next = Instant::now();
+    while sent < count && !bus.stop_requested() {
+        poses.wait(Duration::from_millis(20))?;
+        let pose = poses.latest()?;
+        if Instant::now() < next {
+            continue;
+        }
+        if let Some(p) = pose {
+            let stamp = inject(&hints, &p, sent)?;
+            injected.lock().unwrap().insert(stamp);
+            sent += 1;
+            next += period;
+        }
+    }
+    // Stay until the last step's estimate has come back.
+    std::thread::sleep(Duration::from_millis(500));
     Ok(())
 }
 

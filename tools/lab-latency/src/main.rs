@@ -3,6 +3,7 @@
 //! and the bus floor beside it). Not a test: figures go to BENCHMARKS.md.
 
 mod cpu;
+mod floor;
 mod latency;
 mod stats;
 
@@ -35,6 +36,16 @@ enum Command {
         #[arg(long, default_value_t = 200)]
         hint_period_ms: u64,
     },
+    /// The bus's ping-pong floor at the lab's pace (a ping every period).
+    Floor {
+        #[arg(long, default_value_t = 1000)]
+        iterations: usize,
+        #[arg(long, default_value_t = 8.3)]
+        period_ms: f64,
+    },
+    /// Internal: the echoing side of `floor`.
+    #[command(hide = true)]
+    Pong,
     /// CPU use of the given processes over a while: NAME=PID ...
     Cpu {
         #[arg(long, default_value_t = 10.0)]
@@ -60,6 +71,11 @@ fn main() -> Result<()> {
                 hint_period: Duration::from_millis(hint_period_ms),
             },
         ),
+        Command::Floor {
+            iterations,
+            period_ms,
+        } => floor::ping(iterations, Duration::from_secs_f64(period_ms / 1e3)),
+        Command::Pong => floor::pong(cli.domain.as_deref()),
         Command::Cpu { seconds, procs } => {
             let procs = procs
                 .iter()
