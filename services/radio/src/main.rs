@@ -88,10 +88,7 @@ fn send_estop(bus: &Bus, reset: bool, reason: &str) -> Result<()> {
 fn main() -> Result<()> {
     hint_runtime::init_logging();
     let args = Args::parse();
-    let file: FileConfig = match &args.config {
-        Some(p) => hint_runtime::load_toml(p)?,
-        None => FileConfig::default(),
-    };
+    let file: FileConfig = hint_runtime::load_toml_or_default(args.config.as_deref())?;
     let bus = Bus::open(&BusConfig::new("hint-radio", args.domain.as_deref()))
         .context("opening the bus")?;
     if let Some(Cmd::Estop { reset, reason }) = &args.command {
