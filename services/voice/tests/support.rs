@@ -1,0 +1,149 @@
+//! Helpers for hint-voice's binary tests: the built binaries, the clips,
+//! a private bus domain, children killed on drop.
+
+#![allow(dead_code)]
+
+use hint_bus::{Bus, Domain};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+pub fn voice_bin() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_hint-voice"))
+}
+
+/// Another workspace binary, next to hint-voice (`cargo build --workspace --bins`).
+pub fn workspace_bin(name: &str) -> PathBuf {
+    if let Some(dir) = std::env::var_os("HINT_BIN_DIR") {
+        return PathBuf::from(dir).join(name);
+    }
+    let p = voice_bin().parent().unwrap().join(name);
+    assert!(
+        p.exists(),
+        "{} not built: run `cargo build --workspace --bins` first",
+        p.display()
+    );
+    p
+}
+
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .unwrap()
+}
+
+/// The espeak-ng clips, made once per target dir by tools/voice/clips.sh.
+pub fn clips() -> PathBuf {
+    let out = voice_bin().parent().unwrap().join("voice-clips");
+    let status = Command::new("bash")
+        .arg(repo_root().join("tools/voice/clips.sh"))
+        .arg(&out)
+        .stdout(Stdio::null())
+        .status()
+        .expect("running tools/voice/clips.sh");
+    assert!(status.success(), "tools/voice/clips.sh failed");
+    out
+}
+
+pub fn wavs(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "wav"))
+        .collect();
+    v.sort();
+    v
+}
+
+/// A domain of this test alone, swept when dropped.
+pub struct TestDomain(pub Domain);
+
+impl TestDomain {
+    pub fn new(tag: &str) -> Self {
+        let name = format!("v{tag}{}", std::process::id());
+        Self(Domain::new(&name).unwrap())
+    }
+    pub fn name(&self) -> &str {
+        self.0.name()
+    }
+}
+
+impl Drop for TestDomain {
+    fn drop(&mut self) {
+        let _ = Bus::sweep(&self.0);
+    }
+}
+
+/// A child process killed (SIGTERM, then SIGKILL) when dropped.
+pub struct Proc(pub Child);
+
+impl Proc {
+    pub fn spawn(cmd: &mut Command) -> Self {
+        Self(cmd.spawn().expect("spawning a binary under test"))
+    }
+    pub fn terminate(&mut self) {
+        unsafe { libc::kill(self.0.id() as i32, libc::SIGTERM) };
+    }
+    pub fn wait_exit(&mut self, secs: u64) -> Option<std::process::ExitStatus> {
+        let until = std::time::Instant::now() + std::time::Duration::from_secs(secs);
+        while std::time::Instant::now() < until {
+            if let Ok(Some(s)) = self.0.try_wait() {
+                return Some(s);
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        None
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if let Ok(None) = self.0.try_wait() {
+            self.terminate();
+            if self.wait_exit(3).is_none() {
+                let _ = self.0.kill();
+                let _ = self.0.wait();
+            }
+        }
+    }
+}
+
+/// One JSON line of `hint-voice --decode`.
+#[derive(Debug, serde::Deserialize)]
+pub struct Decoded {
+    pub file: PathBuf,
+    pub text: Option<String>,
+    pub command: Option<String>,
+    pub why: Option<String>,
+    pub decode_ms: Option<f64>,
+}
+
+/// Decode files offline with a config; one result per file (its first utterance
+/// with a command, else its first).
+pub fn decode(config: &Path, files: &[PathBuf]) -> Vec<Decoded> {
+    let out = Command::new(voice_bin())
+        .arg("--config")
+        .arg(config)
+        .arg("--decode")
+        .args(files)
+        .stderr(Stdio::inherit())
+        .output()
+        .expect("hint-voice --decode");
+    assert!(out.status.success());
+    let mut by_file: Vec<Decoded> = Vec::new();
+    for line in String::from_utf8(out.stdout).unwrap().lines() {
+        let d: Decoded = serde_json::from_str(line).unwrap();
+        match by_file.iter_mut().find(|e| e.file == d.file) {
+            Some(e) if e.command.is_none() && d.command.is_some() => *e = d,
+            Some(_) => {}
+            None => by_file.push(d),
+        }
+    }
+    by_file
+}
+
+/// The command a clip's name says it holds (`right__...wav`), if any.
+pub fn expected(file: &Path) -> Option<String> {
+    let name = file.file_name()?.to_str()?;
+    name.split_once("__").map(|(c, _)| c.to_string())
+}
