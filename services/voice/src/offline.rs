@@ -33,6 +33,7 @@ pub fn decode_files(decoder: &mut dyn Decoder, cfg: &VoiceConfig, files: &[PathB
                 cfg.max_command_ms,
             );
             let decode_ms = t.elapsed().as_secs_f64() * 1e3;
+            decoder.prepare()?;
             let (command, why) = match &heard {
                 None => (None, Some("nothing heard".to_string())),
                 Some(h) if h.rejected.is_some() => (None, h.rejected.clone()),

@@ -47,6 +47,11 @@ pub trait Decoder {
     fn engine(&self) -> &'static str;
     /// `Ok(None)`: nothing heard (an empty hypothesis).
     fn decode(&mut self, utterance: &Utterance) -> Result<Option<Heard>, DecodeError>;
+    /// Called once the utterance's hint is out: slow per-utterance set-up
+    /// (PocketSphinx's fresh decoder) goes here, off the latency path.
+    fn prepare(&mut self) -> Result<(), DecodeError> {
+        Ok(())
+    }
 }
 
 /// The decoder the config names; an engine this build lacks is an error

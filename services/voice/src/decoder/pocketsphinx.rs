@@ -256,6 +256,14 @@ impl Decoder for PocketsphinxDecoder {
         "pocketsphinx"
     }
 
+    /// The next utterance's fresh decoder, made once this one's hint is out.
+    fn prepare(&mut self) -> Result<(), DecodeError> {
+        if self.next.is_none() {
+            self.next = Some(self.fresh()?);
+        }
+        Ok(())
+    }
+
     fn decode(&mut self, utterance: &Utterance) -> Result<Option<Heard>, DecodeError> {
         let Utterance::Audio(samples) = utterance else {
             return Err(DecodeError::WrongInput {
@@ -288,8 +296,6 @@ impl Decoder for PocketsphinxDecoder {
                 note,
             })
         };
-        // The next utterance's fresh decoder, made now that this one is out.
-        self.next = Some(self.fresh()?);
         Ok(result)
     }
 }
