@@ -12,7 +12,8 @@
 //! and exits. The standby then publishes the held hints whose speech ended
 //! after that moment and is active from then on. If the old one dies
 //! without a hand-over, the standby takes over from the last transcript it
-//! saw from it.
+//! saw from it; a standby alone on the bus (no other transcript publisher
+//! after 2 s) is active at once.
 
 use crate::decoder::Heard;
 use crate::vocab::{Command, Vocabulary};
@@ -28,6 +29,8 @@ use tracing::{debug, info, warn};
 pub const HANDOVER_TEXT: &str = "<handover>";
 /// Held hints older than this are forgotten (no active process took them).
 const HOLD_NS: u64 = 30_000_000_000;
+/// How long a standby waits before it counts the other voice processes.
+const ALONE_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
 
 /// An utterance's place in time (monotonic ns).
 #[derive(Debug, Clone, Copy)]
@@ -56,6 +59,7 @@ pub struct VoicePublisher {
     last_pose: Option<Pose>,
     held: VecDeque<(u64, DirectionalHint)>,
     last_other_stamp: u64,
+    opened: std::time::Instant,
     pub published_hints: u64,
 }
 
@@ -83,6 +87,7 @@ impl VoicePublisher {
             last_pose: None,
             held: VecDeque::new(),
             last_other_stamp: 0,
+            opened: std::time::Instant::now(),
             published_hints: 0,
         })
     }
@@ -111,6 +116,15 @@ impl VoicePublisher {
         }
         if self.role == Role::Standby && events.publisher_died {
             warn!("a voice process died without a hand-over; taking over from its last transcript");
+            self.take_over(self.last_other_stamp)?;
+        }
+        // A standby with no other voice process on the bus (it was restarted
+        // after its swap, or started alone) would hold hints for ever.
+        if self.role == Role::Standby
+            && self.opened.elapsed() > ALONE_GRACE
+            && self.others.publisher_count() <= 1
+        {
+            warn!("standby, but no other voice process is on the bus: active");
             self.take_over(self.last_other_stamp)?;
         }
         Ok(())

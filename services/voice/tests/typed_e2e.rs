@@ -93,3 +93,40 @@ fn a_typed_go_right_is_a_hint_to_the_right_with_the_pose_and_a_stop_is_an_estop(
         .expect("hint-voice exits at EOF")
         .success());
 }
+
+#[test]
+fn a_standby_alone_on_the_bus_becomes_active() {
+    let domain = TestDomain::new("alone");
+    let bus = Bus::open(&BusConfig::with_fixed_domain("test", &domain.0)).unwrap();
+    let hints = bus.subscriber(&topics::DIRECTIONAL_HINT).unwrap();
+    let poses = bus.publisher(&topics::POSE).unwrap();
+    let mut voice = Proc::spawn(
+        Command::new(voice_bin())
+            .args([
+                "--config",
+                "deploy/lab/voice-typed.toml",
+                "--typed",
+                "--standby",
+            ])
+            .current_dir(repo_root())
+            .env("HINT_DOMAIN", domain.name())
+            .stdin(Stdio::piped()),
+    );
+    let started = Instant::now();
+    let mut got = None;
+    let mut said = false;
+    while started.elapsed() < Duration::from_secs(15) && got.is_none() {
+        poses
+            .publish(Pose::tracked([0.0; 3], [0.0; 3], 0.0))
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+        if !said && started.elapsed() > Duration::from_secs(4) {
+            let stdin = voice.0.stdin.as_mut().unwrap();
+            writeln!(stdin, "left").unwrap();
+            stdin.flush().unwrap();
+            said = true;
+        }
+        got = hints.receive().unwrap();
+    }
+    assert_eq!(got.expect("the lone standby hints").direction, [0.0, -1.0]);
+}
