@@ -13,13 +13,17 @@ pub enum Verdict {
     Drop(&'static str),
 }
 
+/// A push as the detector that published it names it: push ids restart
+/// when `hint-push` restarts, its publisher id does not repeat.
+type PushKey = (u64, u64);
+
 /// Remembers what was applied, to refuse repeats.
 #[derive(Debug, Default)]
 pub struct EvidenceGate {
     /// The push being received and the index of its next sample.
-    push: Option<(u64, u32)>,
-    /// Pushes whose last increment was applied.
-    finished_push: Option<u64>,
+    push: Option<(PushKey, u32)>,
+    /// The push whose last increment was applied.
+    finished_push: Option<PushKey>,
     hints: VecDeque<(u64, u64)>,
 }
 
@@ -97,6 +101,19 @@ mod tests {
             Verdict::Drop(_)
         ));
         assert_eq!(g.increment(&inc(2, 0, 12, false)), Verdict::Apply);
+    }
+
+    #[test]
+    fn a_restarted_detector_reusing_push_ids_is_heard() {
+        let mut g = EvidenceGate::default();
+        let mut first = inc(1, 0, 12, true);
+        first.header.publisher_id = 7;
+        assert_eq!(g.increment(&first), Verdict::Apply);
+        assert!(matches!(g.increment(&first), Verdict::Drop(_)));
+        // hint-push restarted: push ids start at 1 again, under a new publisher id.
+        let mut again = inc(1, 0, 12, false);
+        again.header.publisher_id = 8;
+        assert_eq!(g.increment(&again), Verdict::Apply);
     }
 
     #[test]
