@@ -29,22 +29,23 @@ pub struct EvidenceGate {
 
 impl EvidenceGate {
     pub fn increment(&mut self, m: &PushIncrement) -> Verdict {
-        if self.finished_push == Some(m.push_id) {
+        let key = (m.header.publisher_id, m.push_id);
+        if self.finished_push == Some(key) {
             return Verdict::Drop("its push already ended");
         }
         match self.push {
-            Some((id, next)) if id == m.push_id && m.first_index < next => {
+            Some((k, next)) if k == key && m.first_index < next => {
                 return Verdict::Drop("samples already applied");
             }
-            Some((id, next)) if id == m.push_id && m.first_index > next => {
+            Some((k, next)) if k == key && m.first_index > next => {
                 tracing::warn!(
-                    push = id,
+                    push = m.push_id,
                     expected = next,
                     got = m.first_index,
                     "push increments missing (a restart or a drop); applying what arrived"
                 );
             }
-            _ if m.first_index > 0 && self.push.map(|p| p.0) != Some(m.push_id) => {
+            _ if m.first_index > 0 && self.push.map(|p| p.0) != Some(key) => {
                 tracing::info!(
                     push = m.push_id,
                     first = m.first_index,
@@ -56,9 +57,9 @@ impl EvidenceGate {
         let next = m.first_index + m.count;
         if m.is_last() {
             self.push = None;
-            self.finished_push = Some(m.push_id);
+            self.finished_push = Some(key);
         } else {
-            self.push = Some((m.push_id, next));
+            self.push = Some((key, next));
         }
         Verdict::Apply
     }
