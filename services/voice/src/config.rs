@@ -14,10 +14,27 @@ pub enum Engine {
     Vosk,
 }
 
+/// Where the audio comes from when the command line names no input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InputKind {
+    /// Lines of text on stdin.
+    Typed,
+    /// The default microphone (a build with `--features mic`).
+    Mic,
+    /// Raw mono s16le on stdin at `raw_rate_hz`.
+    Stdin,
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VoiceConfig {
     pub engine: Engine,
+    /// The input when no --typed/--wav/--raw-rate/--mic is given.
+    #[serde(default)]
+    pub input: Option<InputKind>,
+    #[serde(default = "default_raw_rate")]
+    pub raw_rate_hz: u32,
     /// The label on every hint and transcript ("pocketsphinx-en"); default
     /// `<engine>-<language>`.
     #[serde(default)]
@@ -42,6 +59,10 @@ pub struct VoiceConfig {
     pub vosk: VoskConfig,
 }
 
+fn default_raw_rate() -> u32 {
+    16_000
+}
+
 fn default_max_command_ms() -> u64 {
     1500
 }
@@ -54,6 +75,8 @@ impl VoiceConfig {
     pub fn typed() -> Self {
         Self {
             engine: Engine::Typed,
+            input: None,
+            raw_rate_hz: default_raw_rate(),
             decoder_id: None,
             min_confidence: default_min_confidence(),
             max_command_ms: default_max_command_ms(),

@@ -72,7 +72,20 @@ enum Input {
     End,
 }
 
-fn spawn_input(args: &Args, engine: Engine) -> Result<(mpsc::Receiver<(Input, u64)>, String)> {
+fn spawn_input(
+    args: &mut Args,
+    cfg: &VoiceConfig,
+) -> Result<(mpsc::Receiver<(Input, u64)>, String)> {
+    let named = args.typed || !args.wav.is_empty() || args.raw_rate.is_some() || args.mic;
+    if !named {
+        match cfg.input {
+            Some(config::InputKind::Typed) => args.typed = true,
+            Some(config::InputKind::Mic) => args.mic = true,
+            Some(config::InputKind::Stdin) => args.raw_rate = Some(cfg.raw_rate_hz),
+            None => {}
+        }
+    }
+    let engine = cfg.engine;
     let (tx, rx) = mpsc::sync_channel::<(Input, u64)>(1024);
     let send =
         move |tx: &mpsc::SyncSender<(Input, u64)>, i: Input| tx.send((i, monotonic_ns())).is_ok();
@@ -172,7 +185,7 @@ fn on_segment(
 
 fn main() -> Result<()> {
     hint_runtime::init_logging();
-    let args = Args::parse();
+    let mut args = Args::parse();
     let mut cfg = match &args.config {
         Some(p) => hint_runtime::load_toml::<VoiceConfig>(p)?,
         None => VoiceConfig::typed(),
@@ -197,7 +210,7 @@ fn main() -> Result<()> {
 
     let bus = Bus::open(&BusConfig::new("hint-voice", args.domain.as_deref()))
         .context("opening the bus")?;
-    let (rx, input) = spawn_input(&args, cfg.engine)?;
+    let (rx, input) = spawn_input(&mut args, &cfg)?;
     let typed_input = input.starts_with("typed");
     let source = if typed_input {
         HintSource::Typed
