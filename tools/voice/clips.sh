@@ -11,9 +11,17 @@ mkdir -p "$out/en" "$out/ko" "$out/oog-en" "$out/oog-ko"
 command -v espeak-ng >/dev/null || { echo "clips.sh: espeak-ng missing (tools/setup.sh installs it)" >&2; exit 1; }
 command -v sox >/dev/null || { echo "clips.sh: sox missing (tools/setup.sh installs it)" >&2; exit 1; }
 
+# Each clip is written under a temporary name and renamed: tests run in
+# parallel processes that all call this script, and none may read a clip
+# another is still writing. Noise is seeded (sox -R): the same clip every run.
 say() { # say FILE VOICE SPEED PITCH TEXT...
   local f="$1" v="$2" s="$3" p="$4"; shift 4
-  [ -s "$f" ] || espeak-ng -v "$v" -s "$s" -p "$p" -w "$f" "$*"
+  [ -s "$f" ] && return 0
+  espeak-ng -v "$v" -s "$s" -p "$p" -w "$f.$$.tmp" "$*" && mv -f "$f.$$.tmp" "$f"
+}
+noise() { # noise FILE KIND VOLUME
+  [ -s "$1" ] && return 0
+  sox -R -n -r 16000 -b 16 -c 1 -t wav "$1.$$.tmp" synth 1.2 "$2" vol "$3" && mv -f "$1.$$.tmp" "$1"
 }
 
 # English commands: 5 phrases x 4 voice/speed/pitch variants.
@@ -58,7 +66,7 @@ say "$out/oog-en/korean2.wav" ko 150 50 "오늘 날씨가 좋네요"
 say "$out/oog-ko/korean1.wav" ko 150 50 "안녕하세요 만나서 반갑습니다"
 say "$out/oog-ko/korean2.wav" ko 150 50 "저는 학교에 갑니다"
 for d in oog-en oog-ko; do
-  [ -s "$out/$d/whitenoise.wav" ] || sox -n -r 16000 -b 16 -c 1 "$out/$d/whitenoise.wav" synth 1.2 whitenoise vol 0.3
-  [ -s "$out/$d/brownnoise.wav" ] || sox -n -r 16000 -b 16 -c 1 "$out/$d/brownnoise.wav" synth 1.2 brownnoise vol 0.5
+  noise "$out/$d/whitenoise.wav" whitenoise 0.3
+  noise "$out/$d/brownnoise.wav" brownnoise 0.5
 done
 echo "$out"
