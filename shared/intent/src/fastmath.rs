@@ -53,26 +53,19 @@ pub fn sin_cos_half_turn(x: f64) -> (f64, f64) {
     (cos_u, -sin_u)
 }
 
-const SIN_SERIES_F32: [f32; 7] = {
-    let c = trig_series::<7>(1);
-    let mut out = [0.0f32; 7];
+/// The same coefficients rounded to f32.
+const fn to_f32<const N: usize>(c: [f64; N]) -> [f32; N] {
+    let mut out = [0.0f32; N];
     let mut i = 0;
-    while i < 7 {
+    while i < N {
         out[i] = c[i] as f32;
         i += 1;
     }
     out
-};
-const COS_SERIES_F32: [f32; 8] = {
-    let c = trig_series::<8>(0);
-    let mut out = [0.0f32; 8];
-    let mut i = 0;
-    while i < 8 {
-        out[i] = c[i] as f32;
-        i += 1;
-    }
-    out
-};
+}
+
+const SIN_SERIES_F32: [f32; 7] = to_f32(trig_series::<7>(1));
+const COS_SERIES_F32: [f32; 8] = to_f32(trig_series::<8>(0));
 
 #[inline(always)]
 fn horner_f32<const N: usize>(z: f32, c: [f32; N]) -> f32 {
