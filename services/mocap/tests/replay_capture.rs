@@ -245,4 +245,8 @@ fn the_captured_session_comes_out_whole_in_order_at_its_rate_with_the_printed_po
     );
     assert_eq!(status.code(), Some(0), "clean stop on SIGTERM");
     assert_eq!(motive.disconnects, 1, "says goodbye");
+    // Leave nothing of this test's domain in shared memory.
+    drop(poses);
+    drop(bus);
+    Bus::sweep(&domain).unwrap();
 }
