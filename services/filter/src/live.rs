@@ -4,7 +4,7 @@
 
 use crate::checkpoint::CheckpointFile;
 use crate::evidence::{EvidenceGate, Verdict};
-use crate::settings::FilterSettings;
+use crate::settings::{FilterSettings, Resolved};
 use anyhow::{Context, Result};
 use hint_bus::iceoryx2::prelude::CallbackProgression;
 use hint_bus::iceoryx2::waitset::WaitSetRunResult;
@@ -198,8 +198,7 @@ fn drain_hints(live: &mut Live, sub: &TopicSubscriber<hint_msgs::DirectionalHint
 
 /// Start from the checkpoint if it was made for this scene and these
 /// parameters, else from the prior.
-fn start_filter(args: &RunArgs, file: &CheckpointFile) -> Result<IntentFilter> {
-    let r = args.filter.resolve()?;
+fn start_filter(args: &RunArgs, r: Resolved, file: &CheckpointFile) -> Result<IntentFilter> {
     if !args.fresh {
         match file.read() {
             Ok(Some(c)) => match IntentFilter::restore(r.scene.clone(), r.params, c) {
@@ -232,7 +231,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     info!(scene = %args.filter.scene.display(), goals = resolved.scene.len(), seed = args.filter.seed,
         config = ?resolved.config, checkpoint = %args.checkpoint.display(), "hint-filter run: configured");
     let checkpoint = CheckpointFile::new(args.checkpoint.clone())?;
-    let filter = start_filter(&args, &checkpoint)?;
+    let filter = start_filter(&args, resolved, &checkpoint)?;
     let bus = Bus::open(&BusConfig::new("hint-filter", args.domain.as_deref()))
         .context("opening the bus")?;
     let increments = bus.subscriber(&topics::PUSH_INCREMENT)?;

@@ -5,7 +5,7 @@ use crate::cli::Common;
 use crate::conditions::{ConditionName, EXP1_MAX_CUES};
 use crate::lab::{ensure_dir, Lab, EXP1_SCENE};
 use crate::metrics::{success_figures, SuccessFigures};
-use crate::output::{merge_summary, write_json, TrialEntry};
+use crate::output::{merge_summary, write_trials};
 use crate::paper::{self, opt2, opt_pct, pct};
 use crate::plots::{self, BarChart};
 use crate::runner::run_all;
@@ -32,19 +32,7 @@ pub fn run(args: &Common) -> Result<()> {
         figures.push((name, success_figures(&records, EXP1_MAX_CUES)));
         all.push((cond.label(), records));
     }
-    let entries: Vec<_> = all
-        .iter()
-        .flat_map(|(c, rs)| {
-            rs.iter()
-                .enumerate()
-                .map(move |(index, record)| TrialEntry {
-                    condition: c,
-                    index,
-                    record,
-                })
-        })
-        .collect();
-    write_json(&out.join("trials.json"), &entries)?;
+    write_trials(&out.join("trials.json"), &all)?;
     print_table(&lab, &figures, trials, seed);
 
     if let Some(path) = &args.summary_json {

@@ -7,7 +7,7 @@ use crate::cli::Common;
 use crate::conditions::ConditionName;
 use crate::lab::{ensure_dir, Lab, EXP2_SCENE};
 use crate::metrics::{inferred_lds, mean, median, ratio, InferredLds};
-use crate::output::{merge_summary, write_json, TrialEntry};
+use crate::output::{merge_summary, write_json, write_trials};
 use crate::paper::{opt2, pct};
 use crate::plots::{self, BarChart, SceneFigure};
 use crate::runner::run_all;
@@ -70,16 +70,9 @@ pub fn run(args: &Common) -> Result<()> {
             lds.len(),
         ),
     };
-    let entries: Vec<_> = records
-        .iter()
-        .enumerate()
-        .map(|(index, record)| TrialEntry {
-            condition: cond.label(),
-            index,
-            record,
-        })
-        .collect();
-    write_json(&out.join("trials.json"), &entries)?;
+    let all = [(cond.label(), records)];
+    write_trials(&out.join("trials.json"), &all)?;
+    let records = &all[0].1;
     write_json(&out.join("inferred_lds.json"), &lds)?;
     print_table(&figures, &records, seed);
 

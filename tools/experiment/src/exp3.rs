@@ -4,7 +4,7 @@ use crate::cli::Common;
 use crate::conditions::{ConditionName, PriorKind, EXP1_MAX_CUES, EXP3_MAX_CUES};
 use crate::lab::{ensure_dir, Lab, EXP3_SCENE};
 use crate::metrics::{success_figures, SuccessFigures};
-use crate::output::{merge_summary, write_json, TrialEntry};
+use crate::output::{merge_summary, write_trials};
 use crate::paper::{self, opt2, pct};
 use crate::plots::{self, BarChart};
 use crate::runner::run_all;
@@ -39,19 +39,7 @@ pub fn run(args: &Common) -> Result<()> {
         figures.push((kind, f, within5));
         all.push((cond.label(), records));
     }
-    let entries: Vec<_> = all
-        .iter()
-        .flat_map(|(c, rs)| {
-            rs.iter()
-                .enumerate()
-                .map(move |(index, record)| TrialEntry {
-                    condition: c,
-                    index,
-                    record,
-                })
-        })
-        .collect();
-    write_json(&out.join("trials.json"), &entries)?;
+    write_trials(&out.join("trials.json"), &all)?;
 
     println!(
         "\nExperiment 3: combined condition, {} goals, n = {trials} per prior, seed {seed}; up to {EXP3_MAX_CUES} cues",

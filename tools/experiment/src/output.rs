@@ -14,6 +14,24 @@ pub struct TrialEntry<'a, T: Serialize> {
     pub record: &'a T,
 }
 
+/// `trials.json`: every trial of every condition, labelled and numbered.
+pub fn write_trials<T: Serialize>(path: &Path, conditions: &[(&str, Vec<T>)]) -> Result<()> {
+    let entries: Vec<_> = conditions
+        .iter()
+        .flat_map(|(condition, records)| {
+            records
+                .iter()
+                .enumerate()
+                .map(move |(index, record)| TrialEntry {
+                    condition,
+                    index,
+                    record,
+                })
+        })
+        .collect();
+    write_json(path, &entries)
+}
+
 pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
     let text = serde_json::to_string_pretty(value).context("serialising")?;
     std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
