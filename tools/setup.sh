@@ -64,3 +64,11 @@ pip_install supervisor "supervisor==4.3.0"
 # crate's default features use both engines, so these come before the build.
 apt_install libpocketsphinx-dev libsphinxbase-dev pocketsphinx-en-us espeak-ng sox
 bash tools/voice/fetch.sh >/dev/null
+
+# Per-area steps (gesture models, recorder readers, ...): each file in
+# tools/setup.d is one area's idempotent installer, run in name order.
+for step in tools/setup.d/*.sh; do
+  [ -e "$step" ] || continue
+  log "running $step"
+  bash "$step"
+done
