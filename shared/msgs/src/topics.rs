@@ -176,6 +176,27 @@ pub const ALL_NAMES: [&str; 9] = [
     SIM_IMPULSE.name,
 ];
 
+/// One action per topic, whatever its message type: a tool that records,
+/// replays, times or shows every topic implements this once, and
+/// [`visit_all`] hands it each typed topic in turn (so no tool keeps its own
+/// list, and a new topic reaches every tool).
+pub trait TopicVisitor {
+    fn visit<T: crate::Message>(&mut self, topic: &'static Topic<T>);
+}
+
+/// Calls `visitor.visit` for every topic, in [`ALL_NAMES`] order.
+pub fn visit_all<V: TopicVisitor>(visitor: &mut V) {
+    visitor.visit(&POSE);
+    visitor.visit(&PUSH_INCREMENT);
+    visitor.visit(&PUSH_STATE);
+    visitor.visit(&DIRECTIONAL_HINT);
+    visitor.visit(&TRANSCRIPT);
+    visitor.visit(&ESTIMATE);
+    visitor.visit(&SETPOINT);
+    visitor.visit(&ESTOP);
+    visitor.visit(&SIM_IMPULSE);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -208,6 +229,21 @@ mod tests {
         names.sort();
         names.dedup();
         assert_eq!(names.len(), ALL_NAMES.len(), "two topics share a name");
+    }
+
+    #[test]
+    fn visit_all_visits_every_topic_once_in_order() {
+        struct Names(Vec<(&'static str, &'static str)>);
+        impl TopicVisitor for Names {
+            fn visit<T: Message>(&mut self, topic: &'static Topic<T>) {
+                self.0.push((topic.name, T::KIND));
+            }
+        }
+        let mut names = Names(Vec::new());
+        visit_all(&mut names);
+        let visited: Vec<&str> = names.0.iter().map(|(n, _)| *n).collect();
+        assert_eq!(visited, ALL_NAMES);
+        assert_eq!(names.0[0].1, "Pose");
     }
 
     #[test]
