@@ -11,6 +11,7 @@ pub const MAX_GOALS: usize = 16;
 
 /// One intent: a goal and the LDS ẋ = A(x − x*) that leads there.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[repr(C)]
 #[type_name("hint.Intent.v1")]
 pub struct Intent {
@@ -25,6 +26,7 @@ pub struct Intent {
     pub r: f64,
     /// Index of the goal in the scene.
     pub goal: u32,
+    #[cfg_attr(feature = "serde", serde(skip))]
     _reserved: [u8; 4],
 }
 
@@ -93,6 +95,7 @@ const POSTERIOR_SUM_TOLERANCE: f64 = 1e-6;
 
 /// `hint-filter`'s belief after an evidence step.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[repr(C)]
 #[type_name("hint.Estimate.v2")]
 pub struct Estimate {
@@ -117,6 +120,7 @@ pub struct Estimate {
     pub goal_count: u32,
     /// An [`EvidenceKind`] code.
     pub evidence_kind: u8,
+    #[cfg_attr(feature = "serde", serde(skip))]
     _reserved: [u8; 3],
 }
 

@@ -9,6 +9,7 @@ pub const REASON_CAPACITY: usize = 96;
 
 /// Engage (or reset) the emergency stop.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[repr(C)]
 #[type_name("hint.EStop.v1")]
 pub struct EStop {
@@ -19,6 +20,7 @@ pub struct EStop {
     pub reason: FixedText<REASON_CAPACITY>,
     /// 1: stop and refuse setpoints; 0: reset.
     pub engaged: u8,
+    #[cfg_attr(feature = "serde", serde(skip))]
     _reserved: [u8; 7],
 }
 

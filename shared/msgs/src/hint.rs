@@ -31,6 +31,7 @@ impl HintSource {
 /// A direction in the command frame ((1,0) forward, (0,1) right) with the
 /// robot's pose when the person gave it.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[repr(C)]
 #[type_name("hint.DirectionalHint.v1")]
 pub struct DirectionalHint {
@@ -52,6 +53,7 @@ pub struct DirectionalHint {
     pub confidence: f32,
     /// A [`HintSource`] code.
     pub source: u8,
+    #[cfg_attr(feature = "serde", serde(skip))]
     _reserved: [u8; 3],
 }
 const _: () = assert!(core::mem::size_of::<DirectionalHint>() == 32 + 8 + 16 + 16 + 8 + 40 + 8);

@@ -8,6 +8,7 @@ use iceoryx2::prelude::ZeroCopySend;
 /// `hint-participant` shoves the simulated blimp: `hint-sim` adds `delta_v`
 /// to its velocity at once. (A real lab has a real hand instead.)
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[repr(C)]
 #[type_name("hint.Impulse.v1")]
 pub struct Impulse {

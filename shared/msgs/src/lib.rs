@@ -23,6 +23,8 @@ mod message;
 mod pose;
 mod push;
 mod qos;
+#[cfg(feature = "serde")]
+mod serde_array;
 mod setpoint;
 mod text;
 pub mod topics;

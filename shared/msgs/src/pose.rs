@@ -13,6 +13,7 @@ pub const MAX_SPEED_M_S: f64 = 20.0;
 
 /// Position and velocity in the z-up world frame, with the mocap frame it came from.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[repr(C)]
 #[type_name("hint.Pose.v1")]
 pub struct Pose {
@@ -37,6 +38,7 @@ pub struct Pose {
     /// 1: tracked; 0: tracking lost, position and velocity must not be used
     /// (a lost body is published as such, never as the last good pose).
     pub valid: u8,
+    #[cfg_attr(feature = "serde", serde(skip))]
     _reserved: [u8; 3],
 }
 const _: () = assert!(core::mem::size_of::<Pose>() == 32 + 48 + 8 + 24 + 8);

@@ -11,6 +11,7 @@ pub const MAX_PUSH_SAMPLES: usize = 64;
 
 /// One mocap sample of a push window, in the filter's plane (world x, y).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[repr(C)]
 #[type_name("hint.PushSample.v1")]
 pub struct PushSample {
@@ -22,6 +23,7 @@ pub struct PushSample {
 
 /// The push window's samples since the previous filter step.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[repr(C)]
 #[type_name("hint.PushIncrement.v1")]
 pub struct PushIncrement {
@@ -37,7 +39,9 @@ pub struct PushIncrement {
     pub count: u32,
     /// 1: this increment ends the push (the filter commits after it).
     pub last: u8,
+    #[cfg_attr(feature = "serde", serde(skip))]
     _reserved: [u8; 3],
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_array"))]
     pub samples: [PushSample; MAX_PUSH_SAMPLES],
 }
 const _: () = assert!(core::mem::size_of::<PushIncrement>() == 32 + 8 + 16 + 40 * 64);
@@ -173,6 +177,7 @@ impl PushPhase {
 
 /// `hint-push`'s state, published on every change and at a low steady rate.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[repr(C)]
 #[type_name("hint.PushState.v1")]
 pub struct PushState {
@@ -185,6 +190,7 @@ pub struct PushState {
     pub samples_seen: u32,
     /// A [`PushPhase`] code.
     pub phase: u8,
+    #[cfg_attr(feature = "serde", serde(skip))]
     _reserved: [u8; 7],
 }
 const _: () = assert!(core::mem::size_of::<PushState>() == 32 + 8 + 8 + 8);

@@ -39,6 +39,7 @@ impl SetpointMode {
 
 /// A velocity command in the world frame.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[repr(C)]
 #[type_name("hint.Setpoint.v1")]
 pub struct Setpoint {
@@ -52,6 +53,7 @@ pub struct Setpoint {
     pub estimate_seq: u64,
     /// A [`SetpointMode`] code.
     pub mode: u8,
+    #[cfg_attr(feature = "serde", serde(skip))]
     _reserved: [u8; 7],
 }
 

@@ -86,6 +86,30 @@ impl<const N: usize> fmt::Debug for FixedText<N> {
     }
 }
 
+/// As a JSON string; text corrupted in transit is written lossily (it is
+/// for people and files, never read back as the original bytes).
+#[cfg(feature = "serde")]
+impl<const N: usize> serde::Serialize for FixedText<N> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        match self.as_str() {
+            Ok(s) => serializer.serialize_str(s),
+            Err(_) => {
+                let len = (self.len as usize).min(N);
+                serializer.serialize_str(&String::from_utf8_lossy(&self.bytes[..len]))
+            }
+        }
+    }
+}
+
+/// From a string that fits; a longer one is refused, as by [`FixedText::new`].
+#[cfg(feature = "serde")]
+impl<'de, const N: usize> serde::Deserialize<'de> for FixedText<N> {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let text = <std::borrow::Cow<'de, str>>::deserialize(deserializer)?;
+        Self::new("text", &text).map_err(serde::de::Error::custom)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

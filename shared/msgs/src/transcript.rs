@@ -10,6 +10,7 @@ use iceoryx2::prelude::ZeroCopySend;
 pub const TRANSCRIPT_CAPACITY: usize = 256;
 
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[repr(C)]
 #[type_name("hint.Transcript.v1")]
 pub struct Transcript {
@@ -22,6 +23,7 @@ pub struct Transcript {
     pub confidence: f32,
     /// 1 if this transcript produced a hint, 0 if it was dropped (unknown word, low confidence).
     pub produced_hint: u8,
+    #[cfg_attr(feature = "serde", serde(skip))]
     _reserved: [u8; 3],
 }
 
