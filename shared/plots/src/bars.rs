@@ -1,7 +1,6 @@
 //! Grouped bar charts, with the paper's value as a black bar where it has one.
 
-use super::{category_label, de, Figure, FONT, PALETTE};
-use anyhow::Result;
+use crate::{Result, category_label, de, Figure, FONT, PALETTE};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

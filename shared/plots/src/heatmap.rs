@@ -1,7 +1,6 @@
 //! A heat map over a two-parameter grid, each cell annotated.
 
-use super::{category_label, de, Figure, FONT};
-use anyhow::Result;
+use crate::{Result, category_label, de, Figure, FONT};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

@@ -1,4 +1,6 @@
-//! Plots, each drawn once for PNG and once for SVG through the same code.
+//! HINT's figures, each drawn once for PNG and once for SVG through the same
+//! code: the experiments' charts (`hint-experiment`) and the scene
+//! (`hint-experiment`'s Experiment 2 figure, `hint-monitor --snapshot`).
 
 mod bars;
 mod heatmap;
@@ -8,7 +10,6 @@ pub use bars::{ticks_integer, ticks_percent, ticks_plain, ticks_probability, Bar
 pub use heatmap::HeatMap;
 pub use scene::SceneFigure;
 
-use anyhow::{anyhow, bail, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -22,6 +23,22 @@ const FONT_CANDIDATES: [&str; 2] = [
 ];
 
 pub const FONT: &str = "sans-serif";
+
+/// What can go wrong making a figure.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum PlotError {
+    #[error("{0}")]
+    Font(String),
+    /// A backend failed (its error types differ per backend: their text is kept).
+    #[error("drawing: {0}")]
+    Draw(String),
+    #[error("{path}: a figure is written as .png or .svg, by the file's extension")]
+    Extension { path: String },
+    #[error("{path} was not written")]
+    NotWritten { path: String },
+}
+
+pub type Result<T, E = PlotError> = std::result::Result<T, E>;
 
 /// Series colours, colour-blind safe (Okabe–Ito).
 pub const PALETTE: [RGBColor; 6] = [
@@ -40,7 +57,7 @@ pub fn register_font() -> Result<()> {
         let path = font_path().ok_or_else(|| {
             format!(
                 "no plot font found (looked for $HINT_PLOT_FONT and {}); run tools/setup.sh, \
-                 which installs fonts-dejavu-core, or pass --no-plots",
+                 which installs fonts-dejavu-core (hint-experiment: or pass --no-plots)",
                 FONT_CANDIDATES.join(", ")
             )
         })?;
@@ -51,7 +68,7 @@ pub fn register_font() -> Result<()> {
             .map_err(|_| format!("{} is not a font plotters can read", path.display()))
     })
     .clone()
-    .map_err(anyhow::Error::msg)
+    .map_err(PlotError::Font)
 }
 
 fn font_path() -> Option<PathBuf> {
@@ -70,33 +87,47 @@ pub trait Figure {
 }
 
 /// Drawing errors carry the backend's error type; keep their text.
-pub fn de<E: std::fmt::Debug>(e: E) -> anyhow::Error {
-    anyhow!("drawing: {e:?}")
+pub fn de<E: std::fmt::Debug>(e: E) -> PlotError {
+    PlotError::Draw(format!("{e:?}"))
 }
 
 /// Write `stem`.png and `stem`.svg.
 pub fn save(fig: &impl Figure, stem: &Path, size: (u32, u32)) -> Result<()> {
-    register_font()?;
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
-    {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
-        root.fill(&WHITE).map_err(de)?;
-        fig.draw(&root)
-            .with_context(|| format!("drawing {}", png.display()))?;
-        root.present().map_err(de)?;
-    }
-    {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
-        root.fill(&WHITE).map_err(de)?;
-        fig.draw(&root)
-            .with_context(|| format!("drawing {}", svg.display()))?;
-        root.present().map_err(de)?;
-    }
-    if !png.exists() {
-        bail!("{} was not written", png.display());
-    }
+    save_as(fig, &png, size)?;
+    save_as(fig, &svg, size)?;
     tracing::info!(png = %png.display(), svg = %svg.display(), "plotted");
+    Ok(())
+}
+
+/// Write one file, PNG or SVG by its extension.
+pub fn save_as(fig: &impl Figure, path: &Path, size: (u32, u32)) -> Result<()> {
+    register_font()?;
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("png") => {
+            let root = BitMapBackend::new(path, size).into_drawing_area();
+            root.fill(&WHITE).map_err(de)?;
+            fig.draw(&root)?;
+            root.present().map_err(de)?;
+        }
+        Some("svg") => {
+            let root = SVGBackend::new(path, size).into_drawing_area();
+            root.fill(&WHITE).map_err(de)?;
+            fig.draw(&root)?;
+            root.present().map_err(de)?;
+        }
+        _ => {
+            return Err(PlotError::Extension {
+                path: path.display().to_string(),
+            })
+        }
+    }
+    if !path.exists() {
+        return Err(PlotError::NotWritten {
+            path: path.display().to_string(),
+        });
+    }
     Ok(())
 }
 

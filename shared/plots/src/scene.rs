@@ -1,10 +1,9 @@
-//! The Experiment 2 figure (like the paper's Figure 1): goals, obstacle, the
-//! vector field of the committed LDS, the executed trajectory, and the goal
-//! posterior after each cue.
+//! The scene as the paper's Figure 1 draws it: goals, obstacles, the vector
+//! field of the committed LDS, the executed trajectory (and the blimp where it
+//! is now), and the goal posterior as bars. Experiment 2's figure and the
+//! monitor's snapshot.
 
-use super::{de, BarChart, Figure, FONT, PALETTE};
-use anyhow::Result;
-use hint_intent::Shape;
+use crate::{Result, de, BarChart, Figure, FONT, PALETTE};
 use nalgebra::Vector2;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -12,13 +11,16 @@ use plotters::prelude::*;
 pub struct SceneFigure {
     pub title: String,
     pub goals: Vec<(String, [f64; 2])>,
-    pub target: usize,
+    /// The goal drawn in the highlight colour (the trial's target, the committed goal).
+    pub highlight: Option<usize>,
     pub obstacles: Vec<([f64; 2], f64)>,
     pub start: [f64; 2],
-    /// The committed LDS drawn as a field, with its goal.
-    pub field: Option<(Shape, [f64; 2])>,
+    /// The committed LDS ẋ = A(x − x*) drawn as a field: A row-major, and x*.
+    pub field: Option<([f64; 4], [f64; 2])>,
     /// The trial shown.
     pub trajectory: Vec<[f64; 2]>,
+    /// The blimp now: position and heading ψ (rad, CCW from +x).
+    pub blimp: Option<([f64; 2], f64)>,
     /// Every other trial's path, faint.
     pub others: Vec<Vec<[f64; 2]>>,
     /// Where each cue took effect, labelled.
@@ -57,8 +59,8 @@ impl SceneFigure {
             .draw()
             .map_err(de)?;
 
-        if let Some((shape, goal)) = &self.field {
-            let a = shape.matrix();
+        if let Some((a, goal)) = &self.field {
+            let a = nalgebra::Matrix2::new(a[0], a[1], a[2], a[3]);
             let g = Vector2::new(goal[0], goal[1]);
             let step = 0.35;
             let mut arrows = Vec::new();
@@ -101,13 +103,15 @@ impl SceneFigure {
                 .map_err(de)?;
         }
         let faint = BLACK.mix(0.12);
-        chart
-            .draw_series(self.others.iter().map(|t| {
-                PathElement::new(t.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>(), faint)
-            }))
-            .map_err(de)?
-            .label("other trials")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], faint));
+        if !self.others.is_empty() {
+            chart
+                .draw_series(self.others.iter().map(|t| {
+                    PathElement::new(t.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>(), faint)
+                }))
+                .map_err(de)?
+                .label("other trials")
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], faint));
+        }
         let shown = PALETTE[5];
         chart
             .draw_series(std::iter::once(PathElement::new(
@@ -123,7 +127,7 @@ impl SceneFigure {
                 PathElement::new(vec![(x, y), (x + 14, y)], shown.stroke_width(3))
             });
         for (i, (name, p)) in self.goals.iter().enumerate() {
-            let color = if i == self.target {
+            let color = if Some(i) == self.highlight {
                 PALETTE[2]
             } else {
                 PALETTE[0]
@@ -150,6 +154,26 @@ impl SceneFigure {
                 BLACK.filled(),
             )))
             .map_err(de)?;
+        if let Some((p, heading)) = self.blimp {
+            let p = Vector2::new(p[0], p[1]);
+            let nose = Vector2::new(heading.cos(), heading.sin()) * 0.3;
+            let blimp = PALETTE[3];
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    (p.x, p.y),
+                    9,
+                    blimp.filled(),
+                )))
+                .map_err(de)?
+                .label("blimp (heading)")
+                .legend(move |(x, y)| Circle::new((x + 7, y), 5, blimp.filled()));
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    arrow(p, nose),
+                    blimp.stroke_width(3),
+                )))
+                .map_err(de)?;
+        }
         for (label, p) in &self.cue_marks {
             chart
                 .draw_series(std::iter::once(Circle::new(

@@ -168,8 +168,8 @@ fn plot(out: &std::path::Path, lab: &Lab, target: usize, records: &[TrialRecord]
         .rev()
         .find_map(|c| Some((c.committed_shape?.shape(), c.committed_goal?)))
         .map(|(s, g)| {
-            let p = lab.scene.position(g);
-            (s, [p.x, p.y])
+            let (a, p) = (s.matrix(), lab.scene.position(g));
+            ([a[(0, 0)], a[(0, 1)], a[(1, 0)], a[(1, 1)]], [p.x, p.y])
         });
     let path = |t: &TrialRecord| {
         t.trajectory
@@ -185,7 +185,7 @@ fn plot(out: &std::path::Path, lab: &Lab, target: usize, records: &[TrialRecord]
             .iter()
             .map(|g| (g.name.clone(), [g.position.x, g.position.y]))
             .collect(),
-        target,
+        highlight: Some(target),
         obstacles: lab
             .obstacles
             .iter()
@@ -194,6 +194,7 @@ fn plot(out: &std::path::Path, lab: &Lab, target: usize, records: &[TrialRecord]
         start: [lab.start_position.x, lab.start_position.y],
         field,
         trajectory: path(r),
+        blimp: None,
         others: records
             .iter()
             .enumerate()
@@ -212,5 +213,5 @@ fn plot(out: &std::path::Path, lab: &Lab, target: usize, records: &[TrialRecord]
         bounds: (-1.0, 5.5, -3.2, 3.2),
         posterior,
     };
-    plots::save(&fig, &out.join("scene"), (1300, 800))
+    Ok(plots::save(&fig, &out.join("scene"), (1300, 800))?)
 }

@@ -11,7 +11,8 @@ mod lab;
 mod metrics;
 mod output;
 mod paper;
-mod plots;
+/// The figures live in `hint-plots` (shared with `hint-monitor --snapshot`).
+use hint_plots as plots;
 mod runner;
 mod sweep;
 
