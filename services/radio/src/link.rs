@@ -1,16 +1,25 @@
 //! Where the radio's commands go. Every link sits behind one trait; the
-//! binary picks one by config.
+//! binary picks one by config (`link = "sim" | "crazyflie"`).
 
 use crate::command::Command;
+use hint_msgs::Pose;
 
-/// A connection to the blimp.
+/// A connection to the blimp. Every call returns at once: a link that talks
+/// to hardware does so on its own thread, so the 50 Hz loop never blocks.
 pub trait SetpointLink {
     /// A short name for logs.
     fn name(&self) -> &'static str;
     /// Send this tick's command (a coasting command has no velocity).
     fn send(&mut self, command: &Command) -> anyhow::Result<()>;
-    /// Stop the blimp for good (shutdown or e-stop).
-    fn stop(&mut self) -> anyhow::Result<()>;
+    /// A new tracked mocap pose, for a link whose robot estimates its own
+    /// state from it (called at the mocap rate, not the tick rate).
+    fn forward_pose(&mut self, _pose: &Pose) -> anyhow::Result<()> {
+        Ok(())
+    }
+    /// The e-stop was engaged (stop the blimp, refuse setpoints) or released.
+    fn estop(&mut self, engaged: bool) -> anyhow::Result<()>;
+    /// Stop the blimp for good and close the link (the service is leaving).
+    fn shutdown(&mut self) -> anyhow::Result<()>;
 }
 
 /// The simulated lab: `hint-sim` consumes the setpoint topic the radio
@@ -26,7 +35,11 @@ impl SetpointLink for SimLink {
         Ok(())
     }
 
-    fn stop(&mut self) -> anyhow::Result<()> {
+    fn estop(&mut self, _engaged: bool) -> anyhow::Result<()> {
+        Ok(())
+    }
+
+    fn shutdown(&mut self) -> anyhow::Result<()> {
         Ok(())
     }
 }

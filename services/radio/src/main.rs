@@ -1,16 +1,14 @@
 //! `hint-radio`: at a fixed rate, fly the committed intent ẋ = A(x − x*),
 //! yield to pushes, and zero the velocity when an input goes stale.
 
-mod command;
-mod link;
-
 use anyhow::{Context, Result};
-use clap::{Parser, Subcommand, ValueEnum};
-use command::{decide, ControlConfig, Inputs, IntentInput, PoseInput, Reason, ReasonLog};
+use clap::{Parser, Subcommand};
 use hint_bus::{Bus, BusConfig};
-use hint_msgs::{monotonic_ns, topics, EStop, PushPhase, Setpoint, SetpointMode};
-use link::{SetpointLink, SimLink};
-use serde::Deserialize;
+use hint_msgs::{monotonic_ns, topics, EStop, Pose, PushPhase, Setpoint, SetpointMode};
+use hint_radio::command::{decide, Inputs, IntentInput, PoseInput, Reason, ReasonLog};
+use hint_radio::config::{LinkKind, RadioConfig};
+use hint_radio::crazyflie::CrazyflieLink;
+use hint_radio::link::{SetpointLink, SimLink};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use tracing::{info, warn};
@@ -21,7 +19,7 @@ use tracing::{info, warn};
 struct Args {
     #[command(subcommand)]
     command: Option<Cmd>,
-    /// Config file (TOML: `link`, `[control]`); defaults apply without one.
+    /// Config file (TOML: `link`, `[control]`, `[crazyflie]`); defaults apply without one.
     #[arg(long, global = true)]
     config: Option<PathBuf>,
     /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
@@ -45,21 +43,13 @@ enum Cmd {
     },
 }
 
-#[derive(Debug, Clone, Copy, Default, Deserialize, ValueEnum, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-enum LinkKind {
-    /// The simulated lab (`hint-sim` reads the setpoint topic).
-    #[default]
-    Sim,
-}
-
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FileConfig {
-    #[serde(default)]
-    link: LinkKind,
-    #[serde(default)]
-    control: ControlConfig,
+fn pose_input(p: &Pose) -> PoseInput {
+    PoseInput {
+        stamp_ns: p.header.stamp_ns,
+        position: [p.position[0], p.position[1]],
+        heading: p.heading,
+        tracked: p.is_tracked(),
+    }
 }
 
 fn mode_of(reason: Reason) -> SetpointMode {
@@ -88,18 +78,19 @@ fn send_estop(bus: &Bus, reset: bool, reason: &str) -> Result<()> {
 fn main() -> Result<()> {
     hint_runtime::init_logging();
     let args = Args::parse();
-    let file: FileConfig = hint_runtime::load_toml_or_default(args.config.as_deref())?;
+    let file: RadioConfig = hint_runtime::load_toml_or_default(args.config.as_deref())?;
     let bus = Bus::open(&BusConfig::new("hint-radio", args.domain.as_deref()))
         .context("opening the bus")?;
     if let Some(Cmd::Estop { reset, reason }) = &args.command {
         return send_estop(&bus, *reset, reason);
     }
-    file.control.validate()?;
-    let cfg = file.control;
-    info!(link = ?file.link, control = ?cfg, "hint-radio: configured");
+    file.validate()?;
+    info!(link = ?file.link, control = ?file.control, crazyflie = ?file.crazyflie, "hint-radio: configured");
     let mut link: Box<dyn SetpointLink> = match file.link {
         LinkKind::Sim => Box::new(SimLink),
+        LinkKind::Crazyflie => Box::new(CrazyflieLink::start(file.crazyflie())?),
     };
+    let cfg = file.control;
     let poses = bus.subscriber(&topics::POSE)?;
     let estimates = bus.subscriber(&topics::ESTIMATE)?;
     let push_states = bus.subscriber(&topics::PUSH_STATE)?;
@@ -114,33 +105,38 @@ fn main() -> Result<()> {
         link = link.name(),
         "hint-radio: streaming"
     );
-    loop {
+    'ticks: loop {
         next_tick += period;
-        let now = Instant::now();
-        if next_tick < now {
-            next_tick = now; // fell behind: don't burst to catch up
+        if next_tick < Instant::now() {
+            next_tick = Instant::now(); // fell behind: don't burst to catch up
         }
-        // Sleeps without spinning and returns Err on SIGTERM/SIGINT.
-        if bus.node().wait(next_tick - now).is_err() {
-            break;
-        }
-        // A publisher found dead (by anyone's dead-node cleanup) is a dead
-        // upstream: drop its last value now rather than wait for it to go stale.
-        if poses.take_events()?.publisher_died {
-            warn!("the pose source died");
-            inputs.pose = None;
+        // Until the tick, forward each pose as it arrives (the link's robot
+        // may fuse them at the mocap rate). Blocks without spinning; a
+        // SIGTERM/SIGINT cuts the wait short.
+        loop {
+            let now = Instant::now();
+            if bus.stop_requested() {
+                break 'ticks;
+            }
+            if now >= next_tick {
+                break;
+            }
+            // A publisher found dead (by anyone's dead-node cleanup) is a dead
+            // upstream: drop its last value now rather than wait for it to go stale.
+            if poses.wait(next_tick - now)?.publisher_died {
+                warn!("the pose source died");
+                inputs.pose = None;
+            }
+            while let Some(p) = poses.receive()? {
+                inputs.pose = Some(pose_input(&p));
+                if let Err(e) = link.forward_pose(&p) {
+                    warn!(link = link.name(), error = %format!("{e:#}"), "link pose forward failed");
+                }
+            }
         }
         if estimates.take_events()?.publisher_died {
             warn!("the filter died");
             inputs.intent = None;
-        }
-        if let Some(p) = poses.latest()? {
-            inputs.pose = Some(PoseInput {
-                stamp_ns: p.header.stamp_ns,
-                position: [p.position[0], p.position[1]],
-                heading: p.heading,
-                tracked: p.is_tracked(),
-            });
         }
         if let Some(e) = estimates.latest()? {
             inputs.intent = Some(IntentInput {
@@ -162,8 +158,8 @@ fn main() -> Result<()> {
                     reason = e.reason.as_str().unwrap_or("?"),
                     "e-stop changed"
                 );
-                if e.is_engaged() {
-                    link.stop()?;
+                if let Err(err) = link.estop(e.is_engaged()) {
+                    warn!(link = link.name(), error = %format!("{err:#}"), "link e-stop failed");
                 }
             }
             inputs.estop = e.is_engaged();
@@ -193,6 +189,6 @@ fn main() -> Result<()> {
     info!("hint-radio: stopping; zero velocity, then stop");
     let stop = Setpoint::stop(SetpointMode::Watchdog);
     let _ = setpoints.publish(stop);
-    link.stop()?;
+    link.shutdown()?;
     Ok(())
 }

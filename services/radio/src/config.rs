@@ -1,0 +1,93 @@
+//! `hint-radio --config`: which link, the control law, the Crazyflie link.
+
+use crate::command::ControlConfig;
+use crate::crazyflie::{CrazyflieConfig, CrazyflieConfigError};
+use serde::Deserialize;
+
+#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum LinkKind {
+    /// The simulated lab (`hint-sim` reads the setpoint topic).
+    #[default]
+    Sim,
+    /// A Crazyflie by the `[crazyflie]` table's `uri` (radio://, usb://, udp://).
+    Crazyflie,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RadioConfig {
+    #[serde(default)]
+    pub link: LinkKind,
+    #[serde(default)]
+    pub control: ControlConfig,
+    /// Required for `link = "crazyflie"` (its `uri` at least).
+    pub crazyflie: Option<CrazyflieConfig>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RadioConfigError {
+    #[error("`link = \"crazyflie\"` needs a `[crazyflie]` table with its `uri`")]
+    NoCrazyflieTable,
+    #[error(transparent)]
+    Control(#[from] hint_runtime::OutOfRange),
+    #[error(transparent)]
+    Crazyflie(#[from] CrazyflieConfigError),
+}
+
+impl RadioConfig {
+    pub fn validate(&self) -> Result<(), RadioConfigError> {
+        self.control.validate()?;
+        match (self.link, &self.crazyflie) {
+            (LinkKind::Crazyflie, None) => Err(RadioConfigError::NoCrazyflieTable),
+            (_, Some(cf)) => Ok(cf.validate()?),
+            (LinkKind::Sim, None) => Ok(()),
+        }
+    }
+
+    /// The Crazyflie link's settings (defaults if the table is absent).
+    pub fn crazyflie(&self) -> &CrazyflieConfig {
+        static DEFAULT: std::sync::OnceLock<CrazyflieConfig> = std::sync::OnceLock::new();
+        self.crazyflie
+            .as_ref()
+            .unwrap_or_else(|| DEFAULT.get_or_init(CrazyflieConfig::default))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn deployed(path: &str) -> RadioConfig {
+        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/lab").join(path);
+        let text = std::fs::read_to_string(&file).unwrap();
+        let cfg: RadioConfig = hint_runtime::parse_toml(&text).unwrap();
+        cfg.validate().unwrap();
+        cfg
+    }
+
+    #[test]
+    fn the_deployed_configs_parse_and_pick_their_links() {
+        assert_eq!(deployed("radio.toml").link, LinkKind::Sim);
+        let real = deployed("real/radio.toml");
+        assert_eq!(real.link, LinkKind::Crazyflie);
+        assert_eq!(real.crazyflie().uri, "radio://0/80/2M/E7E7E7E7E7");
+        assert_eq!(real.crazyflie(), &CrazyflieConfig::default(), "the file states the defaults");
+    }
+
+    #[test]
+    fn a_bad_crazyflie_table_names_its_field() {
+        let missing: RadioConfig = hint_runtime::parse_toml("link = \"crazyflie\"").unwrap();
+        assert!(matches!(missing.validate(), Err(RadioConfigError::NoCrazyflieTable)));
+        let bad: RadioConfig =
+            hint_runtime::parse_toml("link = \"crazyflie\"\n[crazyflie]\nuri = \"udp://localhost\"").unwrap();
+        assert!(bad.validate().unwrap_err().to_string().contains("crazyflie.uri"));
+        let typo = hint_runtime::parse_toml::<RadioConfig>("[crazyflie]\nuri = \"usb://0\"\nlink_timout_ms = 5");
+        assert!(typo.unwrap_err().contains("link_timout_ms"));
+        let range: RadioConfig = hint_runtime::parse_toml(
+            "link = \"crazyflie\"\n[crazyflie]\nuri = \"usb://0\"\nreconnect_min_ms = 500\nreconnect_max_ms = 100",
+        )
+        .unwrap();
+        assert!(range.validate().unwrap_err().to_string().contains("reconnect_max_ms"));
+    }
+}

@@ -1,0 +1,124 @@
+//! Opening a Crazyflie: a [`Connector`] makes the link (radio, USB, UDP or
+//! the fake), then crazyflie-lib's `connect_from_link` runs its handshake.
+//! Both happen inside a task of their own, so a panic in the USB stack
+//! (crazyradio and rusb panic on machines without USB) becomes "no radio".
+
+use super::udp::UdpConnection;
+use async_trait::async_trait;
+use crazyflie_lib::{Crazyflie, NoTocCache};
+use crazyflie_link::{Connection, LinkContext};
+use std::sync::Arc;
+use std::time::Duration;
+
+#[derive(Debug, thiserror::Error)]
+pub enum ConnectError {
+    #[error("no radio: {0}")]
+    NoRadio(String),
+    #[error("could not open the link: {0}")]
+    Open(String),
+    #[error("the Crazyflie did not complete the connect handshake: {0}")]
+    Handshake(String),
+    #[error("no answer within {0:?} (is the Crazyflie on, in range, on this channel?)")]
+    Timeout(Duration),
+}
+
+/// Makes a fresh link to one Crazyflie, each time it is asked.
+#[async_trait]
+pub trait Connector: Send + Sync {
+    /// The URI, for logs.
+    fn describe(&self) -> String;
+    async fn open(&self) -> Result<Connection, ConnectError>;
+}
+
+/// A link by URI: `radio://…` and `usb://…` through crazyflie-link, `udp://host:port` our own.
+pub struct UriConnector {
+    uri: String,
+    /// Keeps the Crazyradio open across reconnects (made on first use).
+    context: tokio::sync::Mutex<Option<Arc<LinkContext>>>,
+}
+
+impl UriConnector {
+    pub fn new(uri: &str) -> Self {
+        Self {
+            uri: uri.to_string(),
+            context: tokio::sync::Mutex::new(None),
+        }
+    }
+}
+
+#[async_trait]
+impl Connector for UriConnector {
+    fn describe(&self) -> String {
+        self.uri.clone()
+    }
+
+    async fn open(&self) -> Result<Connection, ConnectError> {
+        if let Some(host_port) = self.uri.strip_prefix("udp://") {
+            let link = UdpConnection::open(host_port)
+                .await
+                .map_err(|e| ConnectError::Open(format!("{}: {e}", self.uri)))?;
+            return Ok(Connection::new(Box::new(link)));
+        }
+        let context = self
+            .context
+            .lock()
+            .await
+            .get_or_insert_with(|| Arc::new(LinkContext::new()))
+            .clone();
+        let uri = self.uri.clone();
+        let opened = tokio::spawn(async move { context.open_link(&uri).await }).await;
+        match opened {
+            Ok(Ok(link)) => Ok(link),
+            Ok(Err(crazyflie_link::Error::InvalidUri | crazyflie_link::Error::InvalidUriScheme)) => {
+                Err(ConnectError::Open(format!("{}: not a valid link URI", self.uri)))
+            }
+            Ok(Err(e)) => Err(ConnectError::NoRadio(format!("{}: {e}", self.uri))),
+            Err(join) => {
+                // The radio context may be half made: start afresh next time.
+                *self.context.lock().await = None;
+                Err(ConnectError::NoRadio(format!(
+                    "{}: the USB stack panicked ({})",
+                    self.uri,
+                    panic_message(join)
+                )))
+            }
+        }
+    }
+}
+
+fn panic_message(join: tokio::task::JoinError) -> String {
+    if !join.is_panic() {
+        return "cancelled".into();
+    }
+    let payload = join.into_panic();
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "no message".into())
+}
+
+/// Opens the link and connects, in a task of its own, within `timeout`.
+pub async fn connect(
+    connector: Arc<dyn Connector>,
+    timeout: Duration,
+) -> Result<Crazyflie, ConnectError> {
+    let attempt = tokio::spawn(async move {
+        let link = connector.open().await?;
+        Crazyflie::connect_from_link(link, NoTocCache)
+            .await
+            .map_err(|e| ConnectError::Handshake(e.to_string()))
+    });
+    let abort = attempt.abort_handle();
+    match tokio::time::timeout(timeout, attempt).await {
+        Ok(Ok(result)) => result,
+        Ok(Err(join)) => Err(ConnectError::NoRadio(format!(
+            "the link panicked while connecting ({})",
+            panic_message(join)
+        ))),
+        Err(_) => {
+            abort.abort();
+            Err(ConnectError::Timeout(timeout))
+        }
+    }
+}

@@ -1,0 +1,195 @@
+//! The real `hint-radio` binary on the bus, with `link = "crazyflie"` and the
+//! fake Crazyflie served on loopback `udp://`: a pose and estimate publisher
+//! stands in for mocap and the filter. It streams the LDS velocity at 50 Hz
+//! with the firmware's bytes, forwards every pose, obeys `hint-radio estop`,
+//! and on SIGTERM sends zero, then notify-setpoint-stop.
+
+use hint_bus::{Bus, BusConfig, Domain, DOMAIN_ENV};
+use hint_msgs::{topics, Estimate, EvidenceKind, Intent, Pose};
+use hint_radio::crazyflie::fake::{Event, FakeCrazyflie, Record, Uplink};
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Poses at 120 Hz (at the origin, facing +x) and a committed estimate
+/// (goal (1, 1), A = −I) at 10 Hz, until stopped.
+fn publish_world(domain: Domain, stop: Arc<AtomicBool>) -> std::thread::JoinHandle<()> {
+    std::thread::spawn(move || {
+        let bus = Bus::open(&BusConfig::with_fixed_domain("test-world", &domain)).unwrap();
+        let pose_pub = bus.publisher(&topics::POSE).unwrap();
+        let est_pub = bus.publisher(&topics::ESTIMATE).unwrap();
+        let intent = Intent::new(0, [1.0, 1.0], [-1.0, 0.0, 0.0, -1.0], 0.0, 1.5, 1.0);
+        let mut estimate =
+            Estimate::new(1, intent, intent, 1.0, &[1.0], EvidenceKind::Push, 1).unwrap();
+        estimate.commitments = 1;
+        let period = Duration::from_nanos(1_000_000_000 / 120);
+        let mut next = Instant::now();
+        let mut i = 0u64;
+        while !stop.load(Ordering::Relaxed) {
+            let mut pose = Pose::tracked([0.0, 0.0, 1.0], [0.0; 3], 0.0);
+            pose.mocap_frame_id = i;
+            pose_pub.publish(pose).unwrap();
+            if i % 12 == 0 {
+                est_pub.publish(estimate).unwrap();
+            }
+            i += 1;
+            next += period;
+            std::thread::sleep(next.saturating_duration_since(Instant::now()));
+        }
+    })
+}
+
+fn velocities_after(records: &[Record], from: Duration) -> Vec<(Duration, Vec<u8>, bool)> {
+    records
+        .iter()
+        .filter(|r| r.at >= from)
+        .filter_map(|r| match r.event {
+            Event::Received {
+                uplink: Uplink::VelocityWorld { .. },
+                raw,
+                accepted,
+            } => Some((r.at, raw.as_slice().to_vec(), accepted)),
+            _ => None,
+        })
+        .collect()
+}
+
+fn wait_for(what: &str, timeout: Duration, mut ok: impl FnMut() -> bool) {
+    let deadline = Instant::now() + timeout;
+    while !ok() {
+        assert!(Instant::now() < deadline, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn run_estop(domain: &Domain, reset: bool) {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hint-radio"));
+    cmd.arg("estop").env(DOMAIN_ENV, domain.name());
+    if reset {
+        cmd.arg("--reset");
+    }
+    assert!(cmd.status().unwrap().success(), "hint-radio estop (reset {reset})");
+}
+
+#[test]
+fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
+    let fake = FakeCrazyflie::new();
+    let addr = fake
+        .serve_udp_in_background("127.0.0.1:0".parse().unwrap())
+        .unwrap();
+    let domain = Domain::new(&format!("t{}_radio_udp", std::process::id())).unwrap();
+    let config = std::env::temp_dir().join(format!("hint-radio-udp-{}.toml", std::process::id()));
+    std::fs::write(
+        &config,
+        format!("link = \"crazyflie\"\n\n[crazyflie]\nuri = \"udp://{addr}\"\n"),
+    )
+    .unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    let world = publish_world(domain.clone(), stop.clone());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hint-radio"))
+        .args(["run", "--config"])
+        .arg(&config)
+        .env(DOMAIN_ENV, domain.name())
+        .env("RUST_LOG", "info")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starting hint-radio");
+    let log = Arc::new(Mutex::new(String::new()));
+    {
+        let log = log.clone();
+        let stderr = child.stderr.take().unwrap();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                eprintln!("hint-radio: {line}");
+                log.lock().unwrap().push_str(&(line + "\n"));
+            }
+        });
+    }
+
+    // Streaming: once connected, 50 Hz of the LDS velocity with the firmware's bytes.
+    wait_for("the connect handshake", Duration::from_secs(20), || {
+        fake.records().iter().any(|r| r.event == Event::Connected)
+    });
+    let connected = fake.records().iter().find(|r| r.event == Event::Connected).unwrap().at;
+    std::thread::sleep(Duration::from_millis(2000));
+    let window = (connected + Duration::from_millis(500), connected + Duration::from_millis(1500));
+    let records = fake.records();
+    let v: Vec<_> = velocities_after(&records, window.0)
+        .into_iter()
+        .filter(|(at, ..)| *at < window.1)
+        .collect();
+    assert!((45..=55).contains(&v.len()), "{} setpoints in 1 s", v.len());
+    let each = (0.5 / 2f64.sqrt()) as f32;
+    let mut want = vec![0x70, 8];
+    for x in [each, each, 0.0, 45.0] {
+        want.extend_from_slice(&x.to_le_bytes());
+    }
+    assert!(v.iter().all(|(_, raw, ok)| *raw == want && *ok), "{:?}", v[0]);
+    let poses = records
+        .iter()
+        .filter(|r| r.at >= window.0 && r.at < window.1)
+        .filter(|r| matches!(r.event, Event::Received { uplink: Uplink::ExternalPose { .. }, .. }))
+        .count();
+    assert!((105..=130).contains(&poses), "{poses} poses forwarded in 1 s");
+
+    // E-stop from the command line: zero, notify-stop, emergency stop; no setpoints.
+    run_estop(&domain, false);
+    wait_for("the emergency stop", Duration::from_secs(5), || {
+        fake.records().iter().any(|r| {
+            matches!(r.event, Event::Received { uplink: Uplink::EmergencyStop, .. })
+        })
+    });
+    let records = fake.records();
+    let at = records
+        .iter()
+        .find(|r| matches!(r.event, Event::Received { uplink: Uplink::EmergencyStop, .. }))
+        .unwrap()
+        .at;
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(
+        velocities_after(&fake.records(), at + Duration::from_millis(1)).is_empty(),
+        "setpoints after the e-stop"
+    );
+    run_estop(&domain, true);
+    std::thread::sleep(Duration::from_millis(500));
+
+    // SIGTERM: zero velocity, then notify-setpoint-stop, then a clean exit.
+    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(Instant::now() < deadline, "hint-radio did not stop on SIGTERM");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    stop.store(true, Ordering::Relaxed);
+    world.join().unwrap();
+    assert_eq!(status.code(), Some(0), "clean stop on SIGTERM");
+    let ups: Vec<Uplink> = fake
+        .records()
+        .iter()
+        .filter_map(|r| match r.event {
+            Event::Received { uplink, .. } => Some(uplink),
+            _ => None,
+        })
+        .collect();
+    let n = ups.len();
+    assert_eq!(
+        ups[n - 2..],
+        [
+            Uplink::VelocityWorld { vx: 0.0, vy: 0.0, vz: 0.0, yawrate_deg_s: 0.0 },
+            Uplink::NotifySetpointStop { remain_valid_ms: 0 }
+        ]
+    );
+    let log = log.lock().unwrap().clone();
+    for line in ["crazyflie connected", "e-stop sent", "e-stop reset", "notify-setpoint-stop sent"] {
+        assert!(log.contains(line), "log lacks {line:?}");
+    }
+    let _ = std::fs::remove_file(&config);
+    Bus::sweep(&domain).unwrap();
+}
