@@ -59,7 +59,9 @@ mod tests {
     use super::*;
 
     fn deployed(path: &str) -> RadioConfig {
-        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/lab").join(path);
+        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../deploy/lab")
+            .join(path);
         let text = std::fs::read_to_string(&file).unwrap();
         let cfg: RadioConfig = hint_runtime::parse_toml(&text).unwrap();
         cfg.validate().unwrap();
@@ -72,22 +74,41 @@ mod tests {
         let real = deployed("real/radio.toml");
         assert_eq!(real.link, LinkKind::Crazyflie);
         assert_eq!(real.crazyflie().uri, "radio://0/80/2M/E7E7E7E7E7");
-        assert_eq!(real.crazyflie(), &CrazyflieConfig::default(), "the file states the defaults");
+        assert_eq!(
+            real.crazyflie(),
+            &CrazyflieConfig::default(),
+            "the file states the defaults"
+        );
     }
 
     #[test]
     fn a_bad_crazyflie_table_names_its_field() {
         let missing: RadioConfig = hint_runtime::parse_toml("link = \"crazyflie\"").unwrap();
-        assert!(matches!(missing.validate(), Err(RadioConfigError::NoCrazyflieTable)));
-        let bad: RadioConfig =
-            hint_runtime::parse_toml("link = \"crazyflie\"\n[crazyflie]\nuri = \"udp://localhost\"").unwrap();
-        assert!(bad.validate().unwrap_err().to_string().contains("crazyflie.uri"));
-        let typo = hint_runtime::parse_toml::<RadioConfig>("[crazyflie]\nuri = \"usb://0\"\nlink_timout_ms = 5");
+        assert!(matches!(
+            missing.validate(),
+            Err(RadioConfigError::NoCrazyflieTable)
+        ));
+        let bad: RadioConfig = hint_runtime::parse_toml(
+            "link = \"crazyflie\"\n[crazyflie]\nuri = \"udp://localhost\"",
+        )
+        .unwrap();
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("crazyflie.uri"));
+        let typo = hint_runtime::parse_toml::<RadioConfig>(
+            "[crazyflie]\nuri = \"usb://0\"\nlink_timout_ms = 5",
+        );
         assert!(typo.unwrap_err().contains("link_timout_ms"));
         let range: RadioConfig = hint_runtime::parse_toml(
             "link = \"crazyflie\"\n[crazyflie]\nuri = \"usb://0\"\nreconnect_min_ms = 500\nreconnect_max_ms = 100",
         )
         .unwrap();
-        assert!(range.validate().unwrap_err().to_string().contains("reconnect_max_ms"));
+        assert!(range
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("reconnect_max_ms"));
     }
 }

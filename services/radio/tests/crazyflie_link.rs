@@ -113,10 +113,21 @@ fn velocities(records: &[Record]) -> Vec<(Duration, [f32; 4], bool, Vec<u8>)> {
         .iter()
         .filter_map(|r| match r.event {
             Event::Received {
-                uplink: Uplink::VelocityWorld { vx, vy, vz, yawrate_deg_s },
+                uplink:
+                    Uplink::VelocityWorld {
+                        vx,
+                        vy,
+                        vz,
+                        yawrate_deg_s,
+                    },
                 accepted,
                 raw,
-            } => Some((r.at, [vx, vy, vz, yawrate_deg_s], accepted, raw.as_slice().to_vec())),
+            } => Some((
+                r.at,
+                [vx, vy, vz, yawrate_deg_s],
+                accepted,
+                raw.as_slice().to_vec(),
+            )),
             _ => None,
         })
         .collect()
@@ -157,7 +168,11 @@ async fn streams_the_lds_velocity_at_its_rate_with_the_firmware_bytes() {
     let rig = Rig::start();
     tokio::time::sleep(Duration::from_secs(2)).await;
     let records = rig.fake.records();
-    assert!(matches!(records[0].event, Event::Connected), "{:?}", records[0]);
+    assert!(
+        matches!(records[0].event, Event::Connected),
+        "{:?}",
+        records[0]
+    );
     let v = velocities(&records);
     // ẋ = A(x − x*) = (1, 1), clamped to 0.5 m/s; 45° off the heading, so
     // the yaw rate is at its 45 °/s limit.
@@ -168,7 +183,10 @@ async fn streams_the_lds_velocity_at_its_rate_with_the_firmware_bytes() {
         assert_eq!(raw, &want, "at {at:?}");
         assert!(accepted);
     }
-    let gaps: Vec<u128> = v.windows(2).map(|w| (w[1].0 - w[0].0).as_millis()).collect();
+    let gaps: Vec<u128> = v
+        .windows(2)
+        .map(|w| (w[1].0 - w[0].0).as_millis())
+        .collect();
     assert!(gaps.iter().all(|&g| g == 20), "setpoint spacing {gaps:?}");
     assert!(matches!(rig.fake.state(), FlightState::Flying { .. }));
     rig.ticker.abort();
@@ -191,7 +209,9 @@ async fn forwards_each_pose_to_the_estimator_at_the_mocap_rate() {
         every.tick().await;
         let mut pose = hint_msgs::Pose::tracked([0.01 * i as f64, 2.0, 1.5], [0.0; 3], heading);
         pose.header.stamp_ns = 1;
-        orders.send(hint_radio::crazyflie::pose_order(&pose)).unwrap();
+        orders
+            .send(hint_radio::crazyflie::pose_order(&pose))
+            .unwrap();
     }
     tokio::time::sleep(Duration::from_millis(10)).await;
     let poses: Vec<(Duration, [f32; 3], [f32; 4], Vec<u8>)> = fake
@@ -282,13 +302,8 @@ async fn estop_sends_the_emergency_stop_and_blocks_setpoints() {
     assert_eq!(
         ups[estop_at - 2..=estop_at],
         [
-            Uplink::VelocityWorld {
-                vx: 0.0,
-                vy: 0.0,
-                vz: 0.0,
-                yawrate_deg_s: 0.0
-            },
-            Uplink::NotifySetpointStop { remain_valid_ms: 0 },
+            Uplink::ZERO_VELOCITY,
+            Uplink::NOTIFY_STOP_NOW,
             Uplink::EmergencyStop
         ]
     );
@@ -304,7 +319,11 @@ async fn estop_sends_the_emergency_stop_and_blocks_setpoints() {
     rig.set(|w| w.estop = false);
     tokio::time::sleep(Duration::from_millis(200)).await;
     let after = velocities(&rig.fake.records()[records.len()..]);
-    assert!(after.len() >= 8, "{} setpoints after the reset", after.len());
+    assert!(
+        after.len() >= 8,
+        "{} setpoints after the reset",
+        after.len()
+    );
     assert!(after.iter().all(|(_, _, accepted, _)| !accepted));
     rig.ticker.abort();
     rig.session.abort();
@@ -324,15 +343,7 @@ async fn shutdown_sends_zero_then_notify_stop() {
     let n = ups.len();
     assert_eq!(
         ups[n - 2..],
-        [
-            Uplink::VelocityWorld {
-                vx: 0.0,
-                vy: 0.0,
-                vz: 0.0,
-                yawrate_deg_s: 0.0
-            },
-            Uplink::NotifySetpointStop { remain_valid_ms: 0 }
-        ]
+        [Uplink::ZERO_VELOCITY, Uplink::NOTIFY_STOP_NOW]
     );
     assert_eq!(rig.fake.state(), FlightState::Stopped);
 }
@@ -353,23 +364,37 @@ async fn losing_the_link_and_getting_it_back_resumes_streaming() {
         .filter(|r| r.event == Event::Connected)
         .map(|r| r.at)
         .collect();
-    assert_eq!(connects.len(), 2, "connected, then reconnected: {connects:?}");
-    // Backoff from 100 ms, doubling: back within one step of the restore.
+    assert_eq!(
+        connects.len(),
+        2,
+        "connected, then reconnected: {connects:?}"
+    );
+    // Backoff 100, 200, 400 ms…: back within the step that spans the restore.
     assert!(
-        connects[1] >= restored_at && connects[1] - restored_at <= Duration::from_millis(800),
+        connects[1] >= restored_at && connects[1] - restored_at <= Duration::from_millis(450),
         "reconnected at {:?}, restored at {restored_at:?}",
         connects[1]
     );
     let v = velocities(&records);
     assert!(v.iter().all(|(at, ..)| *at < cut_at || *at >= connects[1]));
     let after: Vec<_> = v.iter().filter(|(at, ..)| *at > connects[1]).collect();
-    assert!(after.len() >= 20, "{} setpoints after reconnecting", after.len());
-    let gaps: Vec<u128> = after.windows(2).map(|w| (w[1].0 - w[0].0).as_millis()).collect();
+    assert!(
+        after.len() >= 20,
+        "{} setpoints after reconnecting",
+        after.len()
+    );
+    let gaps: Vec<u128> = after
+        .windows(2)
+        .map(|w| (w[1].0 - w[0].0).as_millis())
+        .collect();
     assert!(gaps.iter().all(|&g| g == 20), "{gaps:?}");
     // Silent for 0.7 s: the firmware levelled out, was never locked, and flies again.
     let s = states(&records);
     assert!(s.iter().any(|(_, s)| *s == FlightState::LevelOut), "{s:?}");
-    assert!(!s.iter().any(|(_, s)| *s == FlightState::WatchdogLocked), "{s:?}");
+    assert!(
+        !s.iter().any(|(_, s)| *s == FlightState::WatchdogLocked),
+        "{s:?}"
+    );
     assert!(matches!(rig.fake.state(), FlightState::Flying { .. }));
     rig.ticker.abort();
     rig.session.abort();
@@ -379,12 +404,19 @@ async fn losing_the_link_and_getting_it_back_resumes_streaming() {
 #[tokio::test]
 async fn the_udp_link_streams_to_the_fake_on_loopback() {
     let fake = FakeCrazyflie::new();
-    let addr = fake.serve_udp("127.0.0.1:0".parse().unwrap()).await.unwrap();
+    let addr = fake
+        .serve_udp("127.0.0.1:0".parse().unwrap())
+        .await
+        .unwrap();
     let connector = Arc::new(hint_radio::crazyflie::connect::UriConnector::new(&format!(
         "udp://{addr}"
     )));
     let (orders, rx) = mpsc::unbounded_channel();
-    let session = tokio::spawn(session::run(connector, CrazyflieConfig::default().timing(), rx));
+    let session = tokio::spawn(session::run(
+        connector,
+        CrazyflieConfig::default().timing(),
+        rx,
+    ));
     let deadline = Instant::now() + Duration::from_secs(10);
     while !fake.records().iter().any(|r| r.event == Event::Connected) {
         assert!(Instant::now() < deadline, "no handshake over udp");
@@ -410,10 +442,7 @@ async fn the_udp_link_streams_to_the_fake_on_loopback() {
     let want = firmware_bytes([0.25, -0.5, 0.0, 10.0]);
     assert_eq!(v.iter().filter(|(.., raw)| *raw == want).count(), 10);
     let ups = uplinks(&records);
-    assert_eq!(
-        ups[ups.len() - 1],
-        Uplink::NotifySetpointStop { remain_valid_ms: 0 }
-    );
+    assert_eq!(ups[ups.len() - 1], Uplink::NOTIFY_STOP_NOW);
 }
 
 #[tokio::test]
@@ -425,5 +454,9 @@ async fn a_machine_without_a_radio_gets_a_clear_error_not_a_panic() {
         .err()
         .expect("no Crazyradio on a test machine");
     assert!(matches!(e, ConnectError::NoRadio(_)), "{e}");
-    assert!(e.to_string().starts_with("no radio: radio://0/80/2M/E7E7E7E7E7"), "{e}");
+    assert!(
+        e.to_string()
+            .starts_with("no radio: radio://0/80/2M/E7E7E7E7E7"),
+        "{e}"
+    );
 }

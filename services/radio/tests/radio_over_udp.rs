@@ -70,7 +70,10 @@ fn run_estop(domain: &Domain, reset: bool) {
     if reset {
         cmd.arg("--reset");
     }
-    assert!(cmd.status().unwrap().success(), "hint-radio estop (reset {reset})");
+    assert!(
+        cmd.status().unwrap().success(),
+        "hint-radio estop (reset {reset})"
+    );
 }
 
 #[test]
@@ -114,9 +117,17 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
     wait_for("the connect handshake", Duration::from_secs(20), || {
         fake.records().iter().any(|r| r.event == Event::Connected)
     });
-    let connected = fake.records().iter().find(|r| r.event == Event::Connected).unwrap().at;
+    let connected = fake
+        .records()
+        .iter()
+        .find(|r| r.event == Event::Connected)
+        .unwrap()
+        .at;
     std::thread::sleep(Duration::from_millis(2000));
-    let window = (connected + Duration::from_millis(500), connected + Duration::from_millis(1500));
+    let window = (
+        connected + Duration::from_millis(500),
+        connected + Duration::from_millis(1500),
+    );
     let records = fake.records();
     let v: Vec<_> = velocities_after(&records, window.0)
         .into_iter()
@@ -128,25 +139,54 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
     for x in [each, each, 0.0, 45.0] {
         want.extend_from_slice(&x.to_le_bytes());
     }
-    assert!(v.iter().all(|(_, raw, ok)| *raw == want && *ok), "{:?}", v[0]);
+    assert!(
+        v.iter().all(|(_, raw, ok)| *raw == want && *ok),
+        "{:?}",
+        v[0]
+    );
     let poses = records
         .iter()
         .filter(|r| r.at >= window.0 && r.at < window.1)
-        .filter(|r| matches!(r.event, Event::Received { uplink: Uplink::ExternalPose { .. }, .. }))
+        .filter(|r| {
+            matches!(
+                r.event,
+                Event::Received {
+                    uplink: Uplink::ExternalPose { .. },
+                    ..
+                }
+            )
+        })
         .count();
-    assert!((105..=130).contains(&poses), "{poses} poses forwarded in 1 s");
+    assert!(
+        (105..=130).contains(&poses),
+        "{poses} poses forwarded in 1 s"
+    );
 
     // E-stop from the command line: zero, notify-stop, emergency stop; no setpoints.
     run_estop(&domain, false);
     wait_for("the emergency stop", Duration::from_secs(5), || {
         fake.records().iter().any(|r| {
-            matches!(r.event, Event::Received { uplink: Uplink::EmergencyStop, .. })
+            matches!(
+                r.event,
+                Event::Received {
+                    uplink: Uplink::EmergencyStop,
+                    ..
+                }
+            )
         })
     });
     let records = fake.records();
     let at = records
         .iter()
-        .find(|r| matches!(r.event, Event::Received { uplink: Uplink::EmergencyStop, .. }))
+        .find(|r| {
+            matches!(
+                r.event,
+                Event::Received {
+                    uplink: Uplink::EmergencyStop,
+                    ..
+                }
+            )
+        })
         .unwrap()
         .at;
     std::thread::sleep(Duration::from_millis(500));
@@ -164,7 +204,10 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
         if let Some(s) = child.try_wait().unwrap() {
             break s;
         }
-        assert!(Instant::now() < deadline, "hint-radio did not stop on SIGTERM");
+        assert!(
+            Instant::now() < deadline,
+            "hint-radio did not stop on SIGTERM"
+        );
         std::thread::sleep(Duration::from_millis(20));
     };
     stop.store(true, Ordering::Relaxed);
@@ -181,13 +224,15 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
     let n = ups.len();
     assert_eq!(
         ups[n - 2..],
-        [
-            Uplink::VelocityWorld { vx: 0.0, vy: 0.0, vz: 0.0, yawrate_deg_s: 0.0 },
-            Uplink::NotifySetpointStop { remain_valid_ms: 0 }
-        ]
+        [Uplink::ZERO_VELOCITY, Uplink::NOTIFY_STOP_NOW]
     );
     let log = log.lock().unwrap().clone();
-    for line in ["crazyflie connected", "e-stop sent", "e-stop reset", "notify-setpoint-stop sent"] {
+    for line in [
+        "crazyflie connected",
+        "e-stop sent",
+        "e-stop reset",
+        "notify-setpoint-stop sent",
+    ] {
         assert!(log.contains(line), "log lacks {line:?}");
     }
     let _ = std::fs::remove_file(&config);

@@ -69,10 +69,19 @@ impl Connector for UriConnector {
         let opened = tokio::spawn(async move { context.open_link(&uri).await }).await;
         match opened {
             Ok(Ok(link)) => Ok(link),
-            Ok(Err(crazyflie_link::Error::InvalidUri | crazyflie_link::Error::InvalidUriScheme)) => {
-                Err(ConnectError::Open(format!("{}: not a valid link URI", self.uri)))
-            }
-            Ok(Err(e)) => Err(ConnectError::NoRadio(format!("{}: {e}", self.uri))),
+            Ok(Err(
+                crazyflie_link::Error::InvalidUri | crazyflie_link::Error::InvalidUriScheme,
+            )) => Err(ConnectError::Open(format!(
+                "{}: not a valid link URI",
+                self.uri
+            ))),
+            // The dongle or USB itself failed: no radio to talk through.
+            Ok(Err(
+                e @ (crazyflie_link::Error::CrazyradioError(_)
+                | crazyflie_link::Error::USBSubsystemError(_)),
+            )) => Err(ConnectError::NoRadio(format!("{}: {e}", self.uri))),
+            // A radio, but no Crazyflie answering on that channel and address.
+            Ok(Err(e)) => Err(ConnectError::Open(format!("{}: {e}", self.uri))),
             Err(join) => {
                 // The radio context may be half made: start afresh next time.
                 *self.context.lock().await = None;

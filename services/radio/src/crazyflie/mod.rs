@@ -64,19 +64,39 @@ impl CrazyflieConfig {
         let scheme_ok = ["radio://", "usb://", "udp://"]
             .iter()
             .any(|s| self.uri.starts_with(s));
-        let udp_ok = self
-            .uri
-            .strip_prefix("udp://")
-            .is_none_or(|hp| hp.rsplit_once(':').is_some_and(|(_, p)| p.parse::<u16>().is_ok()));
+        let udp_ok = self.uri.strip_prefix("udp://").is_none_or(|hp| {
+            hp.rsplit_once(':')
+                .is_some_and(|(_, p)| p.parse::<u16>().is_ok())
+        });
         if !(scheme_ok && udp_ok) {
             return Err(CrazyflieConfigError::Uri(self.uri.clone()));
         }
         let ms = |v: u64| v as f64;
         hint_runtime::check_ranges(&[
-            ("crazyflie.connect_timeout_ms", ms(self.connect_timeout_ms), self.connect_timeout_ms >= 100, ">= 100"),
-            ("crazyflie.ping_period_ms", ms(self.ping_period_ms), self.ping_period_ms > 0, "> 0"),
-            ("crazyflie.link_timeout_ms", ms(self.link_timeout_ms), self.link_timeout_ms > 0, "> 0"),
-            ("crazyflie.reconnect_min_ms", ms(self.reconnect_min_ms), self.reconnect_min_ms > 0, "> 0"),
+            (
+                "crazyflie.connect_timeout_ms",
+                ms(self.connect_timeout_ms),
+                self.connect_timeout_ms >= 100,
+                ">= 100",
+            ),
+            (
+                "crazyflie.ping_period_ms",
+                ms(self.ping_period_ms),
+                self.ping_period_ms > 0,
+                "> 0",
+            ),
+            (
+                "crazyflie.link_timeout_ms",
+                ms(self.link_timeout_ms),
+                self.link_timeout_ms > 0,
+                "> 0",
+            ),
+            (
+                "crazyflie.reconnect_min_ms",
+                ms(self.reconnect_min_ms),
+                self.reconnect_min_ms > 0,
+                "> 0",
+            ),
             (
                 "crazyflie.reconnect_max_ms",
                 ms(self.reconnect_max_ms),

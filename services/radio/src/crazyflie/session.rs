@@ -47,7 +47,11 @@ struct Wanted {
 }
 
 /// Runs until `Order::Shutdown` (or the sender is dropped).
-pub async fn run(connector: Arc<dyn Connector>, timing: Timing, mut orders: mpsc::UnboundedReceiver<Order>) {
+pub async fn run(
+    connector: Arc<dyn Connector>,
+    timing: Timing,
+    mut orders: mpsc::UnboundedReceiver<Order>,
+) {
     let uri = connector.describe();
     let mut wanted = Wanted { estop: false };
     let mut backoff = Backoff::new(timing.reconnect_min, timing.reconnect_max);
@@ -180,7 +184,9 @@ async fn stream(
 /// (a link echo behind them), so nothing is left in the queue at close.
 async fn stop_stream(cf: &Crazyflie, timing: &Timing) {
     let sent = async {
-        cf.commander.setpoint_velocity_world(0.0, 0.0, 0.0, 0.0).await?;
+        cf.commander
+            .setpoint_velocity_world(0.0, 0.0, 0.0, 0.0)
+            .await?;
         cf.commander.notify_setpoint_stop(0).await
     }
     .await;
@@ -196,7 +202,9 @@ async fn stop_stream(cf: &Crazyflie, timing: &Timing) {
 }
 
 async fn engage_estop(cf: &Crazyflie) -> crazyflie_lib::Result<()> {
-    cf.commander.setpoint_velocity_world(0.0, 0.0, 0.0, 0.0).await?;
+    cf.commander
+        .setpoint_velocity_world(0.0, 0.0, 0.0, 0.0)
+        .await?;
     cf.commander.notify_setpoint_stop(0).await?;
     cf.supervisor.send_emergency_stop().await?;
     warn!("crazyflie: e-stop sent (zero velocity, notify-setpoint-stop, the supervisor's emergency stop); setpoints refused until reset");

@@ -31,7 +31,12 @@ const SUP_EMERGENCY_STOP: u8 = 0x03;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Uplink {
     /// Type 8: `u8 type, f32 vx, vy, vz, yawrate` (m/s, deg/s), 17 bytes.
-    VelocityWorld { vx: f32, vy: f32, vz: f32, yawrate_deg_s: f32 },
+    VelocityWorld {
+        vx: f32,
+        vy: f32,
+        vz: f32,
+        yawrate_deg_s: f32,
+    },
     /// Type 0: motors off.
     StopSetpoint,
     /// Another generic setpoint type (position, hover…), not one HINT sends.
@@ -49,6 +54,16 @@ pub enum Uplink {
 }
 
 impl Uplink {
+    /// What HINT sends to stop: a zero velocity setpoint…
+    pub const ZERO_VELOCITY: Self = Self::VelocityWorld {
+        vx: 0.0,
+        vy: 0.0,
+        vz: 0.0,
+        yawrate_deg_s: 0.0,
+    };
+    /// …then notify-setpoint-stop with no grace time.
+    pub const NOTIFY_STOP_NOW: Self = Self::NotifySetpointStop { remain_valid_ms: 0 };
+
     /// A motion command (what a locked Crazyflie ignores).
     pub fn is_setpoint(&self) -> bool {
         matches!(
@@ -141,6 +156,12 @@ mod tests {
         ));
         assert_eq!(decode(9, 1, &[3]), Uplink::EmergencyStop);
         assert!(matches!(decode(7, 1, &[0, 1]), Uplink::Malformed { .. }));
-        assert_eq!(decode(3, 0, &[]), Uplink::Unknown { port: 3, channel: 0 });
+        assert_eq!(
+            decode(3, 0, &[]),
+            Uplink::Unknown {
+                port: 3,
+                channel: 0
+            }
+        );
     }
 }

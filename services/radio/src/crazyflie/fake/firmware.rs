@@ -24,7 +24,10 @@ pub enum FlightState {
     /// Booted, no setpoint yet.
     Idle,
     /// Following a velocity setpoint (m/s, deg/s).
-    Flying { velocity: [f32; 3], yawrate_deg_s: f32 },
+    Flying {
+        velocity: [f32; 3],
+        yawrate_deg_s: f32,
+    },
     /// 500 ms without a setpoint: attitude levelled, thrust held.
     LevelOut,
     /// 2 s without a setpoint: motors cut and locked until a reboot.
@@ -200,7 +203,14 @@ impl Firmware {
         // A locked Crazyflie ignores setpoints until it is rebooted.
         let accepted = !(self.state.is_locked() && uplink.is_setpoint());
         let raw = RawPacket::of(packet);
-        self.record(now, Event::Received { uplink, accepted, raw });
+        self.record(
+            now,
+            Event::Received {
+                uplink,
+                accepted,
+                raw,
+            },
+        );
         if accepted {
             self.apply(now, uplink);
         }
@@ -209,11 +219,22 @@ impl Firmware {
 
     fn apply(&mut self, now: Instant, uplink: Uplink) {
         match uplink {
-            Uplink::VelocityWorld { vx, vy, vz, yawrate_deg_s } => {
+            Uplink::VelocityWorld {
+                vx,
+                vy,
+                vz,
+                yawrate_deg_s,
+            } => {
                 self.last_setpoint = Some(now);
                 self.stream_ends = None;
                 let velocity = [vx, vy, vz];
-                self.set_state(now, FlightState::Flying { velocity, yawrate_deg_s });
+                self.set_state(
+                    now,
+                    FlightState::Flying {
+                        velocity,
+                        yawrate_deg_s,
+                    },
+                );
             }
             Uplink::StopSetpoint => {
                 self.last_setpoint = None;
@@ -330,7 +351,10 @@ mod tests {
         assert_eq!(fw.state(), FlightState::WatchdogLocked);
         assert!(matches!(
             fw.records().last().unwrap().event,
-            Event::Received { accepted: false, .. }
+            Event::Received {
+                accepted: false,
+                ..
+            }
         ));
     }
 

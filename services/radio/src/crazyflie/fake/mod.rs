@@ -12,8 +12,8 @@ use crate::crazyflie::connect::{ConnectError, Connector};
 use async_trait::async_trait;
 use crazyflie_link::{Connection, ConnectionStatus, ConnectionTrait, Packet, RadioLinkStatistics};
 pub use decode::Uplink;
-pub use firmware::{Event, FlightState, RawPacket, Record};
 use firmware::Firmware;
+pub use firmware::{Event, FlightState, RawPacket, Record};
 use std::sync::{Arc, Mutex};
 use tokio::sync::watch;
 
@@ -72,7 +72,8 @@ impl FakeCrazyflie {
 
     /// Out of range: every connection dies, new ones get no answer.
     pub fn cut_link(&self) {
-        self.link.send_modify(|g| *g += if *g % 2 == 0 { 1 } else { 0 });
+        self.link
+            .send_modify(|g| *g += if *g % 2 == 0 { 1 } else { 0 });
     }
 
     /// Back in range: new connections work again.
