@@ -1,0 +1,351 @@
+//! Frames from a camera, a video file or an image sequence (OpenCV's
+//! VideoCapture), behind one trait so tests and the service read alike.
+//! A camera that fails is reopened with backoff; a corrupt frame is dropped.
+
+use hint_msgs::monotonic_ns;
+use opencv::core::Mat;
+use opencv::prelude::*;
+use opencv::videoio::{self, VideoCapture};
+use serde::{Deserialize, Serialize};
+use std::time::{Duration, Instant};
+use tracing::{info, warn};
+
+/// One frame and when it was taken.
+pub struct Frame {
+    pub image: Mat,
+    /// `monotonic_ns()` when it was read: what the pose is looked up at.
+    pub read_ns: u64,
+    /// The gesture clock (seconds): the file's own timestamps for a video,
+    /// so a hold lasts as long as in the recording whatever the speed it is
+    /// processed at; the read time for a camera.
+    pub t_s: f64,
+}
+
+pub enum Next {
+    Frame(Frame),
+    /// A frame that could not be decoded (logged by the caller, dropped).
+    Corrupt(String),
+    /// Nothing now (a camera being reopened): try again.
+    Wait,
+    /// The file or sequence is over.
+    End,
+}
+
+pub trait FrameSource {
+    fn next(&mut self) -> Next;
+    fn describe(&self) -> String;
+}
+
+/// Where frames come from: a camera index ("0") or a path OpenCV opens (a
+/// video file, or an image sequence as a printf pattern: `frames/%03d.jpg`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum SourceSpec {
+    Camera(i32),
+    Path(String),
+}
+
+impl SourceSpec {
+    pub fn parse(s: &str) -> Self {
+        match s.parse::<i32>() {
+            Ok(i) if i >= 0 => Self::Camera(i),
+            _ => Self::Path(s.to_string()),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraConfig {
+    /// Requested capture size and rate (the camera may pick the nearest).
+    pub width: u32,
+    pub height: u32,
+    pub fps: f64,
+    /// Reopening a lost camera: first wait, doubled up to the longest.
+    pub retry_initial_s: f64,
+    pub retry_max_s: f64,
+}
+
+impl Default for CameraConfig {
+    fn default() -> Self {
+        Self {
+            width: 640,
+            height: 480,
+            fps: 15.0,
+            retry_initial_s: 0.5,
+            retry_max_s: 10.0,
+        }
+    }
+}
+
+impl CameraConfig {
+    pub fn check(&self) -> Result<(), hint_runtime::OutOfRange> {
+        hint_runtime::check_ranges(&[
+            (
+                "camera.width",
+                self.width as f64,
+                (16..=8192).contains(&self.width),
+                "in [16, 8192]",
+            ),
+            (
+                "camera.height",
+                self.height as f64,
+                (16..=8192).contains(&self.height),
+                "in [16, 8192]",
+            ),
+            (
+                "camera.fps",
+                self.fps,
+                self.fps > 0.0 && self.fps <= 240.0,
+                "in (0, 240]",
+            ),
+            (
+                "camera.retry_initial_s",
+                self.retry_initial_s,
+                self.retry_initial_s > 0.0,
+                "> 0 s",
+            ),
+            (
+                "camera.retry_max_s",
+                self.retry_max_s,
+                self.retry_max_s >= self.retry_initial_s,
+                "≥ retry_initial_s",
+            ),
+        ])
+    }
+}
+
+/// Doubling waits between reopen attempts, reset by a good frame.
+#[derive(Debug)]
+pub struct Backoff {
+    initial: Duration,
+    max: Duration,
+    next: Duration,
+    until: Option<Instant>,
+}
+
+impl Backoff {
+    pub fn new(initial_s: f64, max_s: f64) -> Self {
+        let initial = Duration::from_secs_f64(initial_s);
+        Self {
+            initial,
+            max: Duration::from_secs_f64(max_s),
+            next: initial,
+            until: None,
+        }
+    }
+    /// Start the next wait; returns its length.
+    pub fn fail(&mut self) -> Duration {
+        let wait = self.next;
+        self.until = Some(Instant::now() + wait);
+        self.next = (self.next * 2).min(self.max);
+        wait
+    }
+    pub fn waiting(&self) -> bool {
+        self.until.is_some_and(|u| Instant::now() < u)
+    }
+    pub fn succeed(&mut self) {
+        self.next = self.initial;
+        self.until = None;
+    }
+}
+
+/// OpenCV's VideoCapture on a camera or a path.
+pub struct OpencvSource {
+    spec: SourceSpec,
+    camera: CameraConfig,
+    cap: Option<VideoCapture>,
+    backoff: Backoff,
+    /// Whether the camera had been open: its loss is logged once.
+    was_open: bool,
+    /// Consecutive failed reads of an open camera.
+    failed_reads: u32,
+    frames: u64,
+    started: Instant,
+}
+
+impl OpencvSource {
+    pub fn new(spec: SourceSpec, camera: CameraConfig) -> Self {
+        let backoff = Backoff::new(camera.retry_initial_s, camera.retry_max_s);
+        Self {
+            spec,
+            camera,
+            cap: None,
+            backoff,
+            was_open: false,
+            failed_reads: 0,
+            frames: 0,
+            started: Instant::now(),
+        }
+    }
+
+    fn open(&mut self) -> opencv::Result<Option<VideoCapture>> {
+        let cap = match &self.spec {
+            SourceSpec::Camera(i) => {
+                let mut cap = VideoCapture::new(*i, videoio::CAP_ANY)?;
+                if cap.is_opened()? {
+                    cap.set(videoio::CAP_PROP_FRAME_WIDTH, self.camera.width as f64)?;
+                    cap.set(videoio::CAP_PROP_FRAME_HEIGHT, self.camera.height as f64)?;
+                    cap.set(videoio::CAP_PROP_FPS, self.camera.fps)?;
+                }
+                cap
+            }
+            SourceSpec::Path(p) => VideoCapture::from_file(p, videoio::CAP_ANY)?,
+        };
+        Ok(cap.is_opened()?.then_some(cap))
+    }
+
+    fn lost(&mut self, why: &str) -> Next {
+        self.cap = None;
+        let wait = self.backoff.fail();
+        if self.was_open {
+            warn!(source = %self.describe(), why, retry_in_s = wait.as_secs_f64(), "camera lost; reopening with backoff");
+            self.was_open = false;
+        } else {
+            warn!(source = %self.describe(), why, retry_in_s = wait.as_secs_f64(), "camera not available; retrying");
+        }
+        Next::Wait
+    }
+}
+
+impl FrameSource for OpencvSource {
+    fn describe(&self) -> String {
+        match &self.spec {
+            SourceSpec::Camera(i) => format!("camera {i}"),
+            SourceSpec::Path(p) => p.clone(),
+        }
+    }
+
+    fn next(&mut self) -> Next {
+        let is_camera = matches!(self.spec, SourceSpec::Camera(_));
+        if self.cap.is_none() {
+            if self.backoff.waiting() {
+                return Next::Wait;
+            }
+            match self.open() {
+                Ok(Some(cap)) => {
+                    info!(source = %self.describe(), "capture open");
+                    self.cap = Some(cap);
+                    self.was_open = true;
+                    self.failed_reads = 0;
+                }
+                Ok(None) if is_camera => return self.lost("cannot open"),
+                Err(e) if is_camera => return self.lost(&e.to_string()),
+                Ok(None) => {
+                    warn!(source = %self.describe(), "cannot open the video or image sequence");
+                    return Next::End;
+                }
+                Err(e) => {
+                    warn!(source = %self.describe(), error = %e, "cannot open the video or image sequence");
+                    return Next::End;
+                }
+            }
+        }
+        let cap = self.cap.as_mut().expect("opened above");
+        let mut image = Mat::default();
+        let read = cap.read(&mut image);
+        let read_ns = monotonic_ns();
+        match read {
+            Ok(true) if !image.empty() => {}
+            Ok(_) if !is_camera => {
+                // A file: the end, unless a frame in the middle failed to
+                // decode (its position moved on but the count did not end).
+                let pos = cap.get(videoio::CAP_PROP_POS_FRAMES).unwrap_or(0.0);
+                let count = cap.get(videoio::CAP_PROP_FRAME_COUNT).unwrap_or(0.0);
+                if count > 0.0 && pos < count {
+                    return Next::Corrupt(format!("frame {pos} of {count} could not be read"));
+                }
+                return Next::End;
+            }
+            Ok(_) | Err(_) => {
+                self.failed_reads += 1;
+                if self.failed_reads >= 5 {
+                    return self.lost("no frame from an open camera");
+                }
+                return Next::Corrupt("the camera gave an empty frame".into());
+            }
+        }
+        if image.typ() != opencv::core::CV_8UC3 {
+            return Next::Corrupt(format!("frame of type {} (not 8-bit BGR)", image.typ()));
+        }
+        self.failed_reads = 0;
+        self.backoff.succeed();
+        self.frames += 1;
+        let t_s = if is_camera {
+            self.started.elapsed().as_secs_f64()
+        } else {
+            // The file's timestamp; an image sequence has none, so its
+            // frames are spaced at the configured rate.
+            let ms = cap.get(videoio::CAP_PROP_POS_MSEC).unwrap_or(0.0);
+            if ms > 0.0 {
+                ms / 1000.0
+            } else {
+                (self.frames - 1) as f64 / self.camera.fps
+            }
+        };
+        Next::Frame(Frame {
+            image,
+            read_ns,
+            t_s,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_number_is_a_camera_and_anything_else_a_path() {
+        assert_eq!(SourceSpec::parse("0"), SourceSpec::Camera(0));
+        assert_eq!(SourceSpec::parse("2"), SourceSpec::Camera(2));
+        assert_eq!(
+            SourceSpec::parse("clip.avi"),
+            SourceSpec::Path("clip.avi".into())
+        );
+        assert_eq!(
+            SourceSpec::parse("f/%03d.jpg"),
+            SourceSpec::Path("f/%03d.jpg".into())
+        );
+    }
+
+    #[test]
+    fn the_backoff_doubles_up_to_its_longest_and_resets_on_success() {
+        let mut b = Backoff::new(0.5, 2.0);
+        let waits: Vec<f64> = (0..4).map(|_| b.fail().as_secs_f64()).collect();
+        assert_eq!(waits, vec![0.5, 1.0, 2.0, 2.0]);
+        assert!(b.waiting());
+        b.succeed();
+        assert!(!b.waiting());
+        assert_eq!(b.fail().as_secs_f64(), 0.5);
+    }
+
+    #[test]
+    fn a_missing_camera_is_retried_not_fatal() {
+        // No camera 97 on any test machine.
+        let mut s = OpencvSource::new(
+            SourceSpec::Camera(97),
+            CameraConfig {
+                retry_initial_s: 0.05,
+                retry_max_s: 0.1,
+                ..CameraConfig::default()
+            },
+        );
+        assert!(matches!(s.next(), Next::Wait));
+        assert!(
+            matches!(s.next(), Next::Wait),
+            "still waiting out the backoff"
+        );
+        std::thread::sleep(Duration::from_millis(80));
+        assert!(matches!(s.next(), Next::Wait));
+        assert!(s.backoff.next.as_secs_f64() >= 0.1);
+    }
+
+    #[test]
+    fn a_missing_file_ends_the_source() {
+        let mut s = OpencvSource::new(
+            SourceSpec::Path("/nonexistent/clip.avi".into()),
+            CameraConfig::default(),
+        );
+        assert!(matches!(s.next(), Next::End));
+    }
+}

@@ -1,0 +1,165 @@
+//! The whole service over the bus: an MJPG video made from the photos with
+//! OpenCV's VideoWriter, poses published by the test, and the hints that
+//! come out (exactly one, in the direction the calibration implies).
+
+use hint_bus::{Bus, BusConfig, Domain};
+use hint_msgs::{topics, HintSource, Pose};
+use opencv::core::{Mat, Size};
+use opencv::prelude::*;
+use opencv::{imgcodecs, videoio};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn fixture(name: &str) -> Mat {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/fixtures/images")
+        .join(name);
+    let m = imgcodecs::imread(&path, imgcodecs::IMREAD_COLOR).unwrap();
+    assert!(!m.empty(), "{} is missing", path.display());
+    m
+}
+
+/// 0.5 s without a hand, 1.6 s of the open hand (both photos), 0.5 s
+/// without: at 15 fps, one hold of 0.5 s and a 2 s refractory period after it.
+fn write_video(path: &Path) -> usize {
+    let hand_a = fixture("handSrc.jpg");
+    let hand_b = fixture("handDst.jpg");
+    let mut empty = Mat::default();
+    opencv::imgproc::resize(
+        &fixture("fruits.jpg"),
+        &mut empty,
+        Size::new(hand_a.cols(), hand_a.rows()),
+        0.0,
+        0.0,
+        opencv::imgproc::INTER_AREA,
+    )
+    .unwrap();
+    let fourcc = videoio::VideoWriter::fourcc('M', 'J', 'P', 'G').unwrap();
+    let mut w = videoio::VideoWriter::new(
+        path,
+        fourcc,
+        15.0,
+        Size::new(hand_a.cols(), hand_a.rows()),
+        true,
+    )
+    .unwrap();
+    assert!(w.is_opened().unwrap(), "VideoWriter cannot write MJPG");
+    let frames: Vec<&Mat> = std::iter::repeat_n(&empty, 8)
+        .chain(std::iter::repeat_n(&hand_a, 12))
+        .chain(std::iter::repeat_n(&hand_b, 12))
+        .chain(std::iter::repeat_n(&empty, 8))
+        .collect();
+    for f in &frames {
+        w.write(*f).unwrap();
+    }
+    w.release().unwrap();
+    frames.len()
+}
+
+struct TestDomain(Domain);
+
+impl Drop for TestDomain {
+    fn drop(&mut self) {
+        let _ = Bus::sweep(&self.0);
+    }
+}
+
+struct Proc(Child);
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+fn a_video_of_a_held_open_hand_gives_exactly_one_hint_to_the_calibrated_side() {
+    let dir = std::env::temp_dir().join(format!("hint-gesture-video-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let video = dir.join("open-hand.avi");
+    let n = write_video(&video);
+    // The video reads back frame for frame.
+    let mut cap = videoio::VideoCapture::from_file(&video, videoio::CAP_ANY).unwrap();
+    assert_eq!(cap.get(videoio::CAP_PROP_FRAME_COUNT).unwrap() as usize, n);
+    cap.release().unwrap();
+
+    let domain = TestDomain(Domain::new(&format!("gvideo{}", std::process::id())).unwrap());
+    let bus = Bus::open(&BusConfig::with_fixed_domain("test", &domain.0)).unwrap();
+    let hints = bus.subscriber(&topics::DIRECTIONAL_HINT).unwrap();
+    let poses = bus.publisher(&topics::POSE).unwrap();
+    // The camera's image top is world +y (north); the robot faces north-east.
+    let config = dir.join("gesture.toml");
+    std::fs::write(
+        &config,
+        "decoder_id = \"test-gesture\"\n[calibration]\ncamera_yaw_deg = 90.0\n",
+    )
+    .unwrap();
+    let heading = 45f64.to_radians();
+    let pose = Pose::tracked([1.0, 2.0, 1.0], [0.0; 3], heading);
+    poses.publish(pose).unwrap();
+    let debug_dir = dir.join("debug");
+    let mut gesture = Proc(
+        Command::new(env!("CARGO_BIN_EXE_hint-gesture"))
+            .arg("--config")
+            .arg(&config)
+            .arg("--source")
+            .arg(&video)
+            .arg("--debug-dir")
+            .arg(&debug_dir)
+            .arg("--realtime")
+            .env("HINT_DOMAIN", domain.0.name())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let mut got = Vec::new();
+    let started = Instant::now();
+    let mut exited = None;
+    while started.elapsed() < Duration::from_secs(60) {
+        poses.publish(pose).unwrap();
+        while let Some(h) = hints.receive().unwrap() {
+            got.push(h);
+        }
+        if exited.is_none() {
+            exited = gesture.0.try_wait().unwrap();
+        } else {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let status = exited.expect("hint-gesture ends with the video");
+    let mut log = String::new();
+    use std::io::Read;
+    gesture
+        .0
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut log)
+        .unwrap();
+    assert!(status.success(), "{log}");
+    assert!(
+        log.contains(&format!("frames={n}")),
+        "every frame captured: {log}"
+    );
+    assert_eq!(got.len(), 1, "exactly one hint: {got:?}\n{log}");
+    let h = got[0];
+    assert_eq!(h.source(), Ok(HintSource::Gesture));
+    assert_eq!(h.decoder.as_str(), Ok("test-gesture"));
+    assert_eq!(h.position, [1.0, 2.0]);
+    assert_eq!(h.heading, heading);
+    // Fingers to the image's right = world east (image top is north). A
+    // robot facing north-east has east 45° to its right: (cos 45°, sin 45°).
+    let bearing = h.direction[1].atan2(h.direction[0]).to_degrees();
+    assert!(
+        (bearing - 45.0).abs() <= 15.0,
+        "bearing {bearing:.1}° (positive = right), expected 45°"
+    );
+    assert!(
+        debug_dir.join("hint-0001.jpg").is_file(),
+        "the hint's frame is written for a person to see"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
