@@ -41,6 +41,37 @@ enum Cmd {
         #[arg(long, default_value = "operator")]
         reason: String,
     },
+    /// Serve a fake Crazyflie on UDP, to try `uri = "udp://…"` without
+    /// hardware; logs what it received once a second (no bus).
+    FakeCrazyflie {
+        #[arg(long, default_value = "127.0.0.1:19850")]
+        listen: std::net::SocketAddr,
+    },
+}
+
+/// The fake Crazyflie of the tests, as a process.
+fn serve_fake(listen: std::net::SocketAddr) -> Result<()> {
+    use hint_radio::crazyflie::fake::{Event, FakeCrazyflie, Uplink};
+    let fake = FakeCrazyflie::new();
+    let addr = fake
+        .serve_udp_in_background(listen)
+        .with_context(|| format!("listening on {listen}"))?;
+    info!(%addr, "fake Crazyflie listening (uri = \"udp://{addr}\")");
+    let mut seen = 0;
+    loop {
+        std::thread::sleep(Duration::from_secs(1));
+        let records = fake.records();
+        let new = &records[seen..];
+        seen = records.len();
+        let count = |f: fn(&Uplink) -> bool| {
+            new.iter()
+                .filter(|r| matches!(r.event, Event::Received { uplink, .. } if f(&uplink)))
+                .count()
+        };
+        let setpoints = count(|u| matches!(u, Uplink::VelocityWorld { .. }));
+        let poses = count(|u| matches!(u, Uplink::ExternalPose { .. }));
+        info!(setpoints, poses, state = ?fake.state(), "fake Crazyflie: last second");
+    }
 }
 
 fn pose_input(p: &Pose) -> PoseInput {
@@ -78,6 +109,9 @@ fn send_estop(bus: &Bus, reset: bool, reason: &str) -> Result<()> {
 fn main() -> Result<()> {
     hint_runtime::init_logging();
     let args = Args::parse();
+    if let Some(Cmd::FakeCrazyflie { listen }) = &args.command {
+        return serve_fake(*listen);
+    }
     let file: RadioConfig = hint_runtime::load_toml_or_default(args.config.as_deref())?;
     let bus = Bus::open(&BusConfig::new("hint-radio", args.domain.as_deref()))
         .context("opening the bus")?;

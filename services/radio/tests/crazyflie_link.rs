@@ -453,7 +453,11 @@ async fn a_machine_without_a_radio_gets_a_clear_error_not_a_panic() {
         .await
         .err()
         .expect("no Crazyradio on a test machine");
-    assert!(matches!(e, ConnectError::NoRadio(_)), "{e}");
+    // Without USB at all (as here) rusb panics: caught, and named.
+    assert!(
+        matches!(e, ConnectError::NoRadio(_) | ConnectError::UsbPanicked(_)),
+        "{e}"
+    );
     assert!(
         e.to_string()
             .starts_with("no radio: radio://0/80/2M/E7E7E7E7E7"),

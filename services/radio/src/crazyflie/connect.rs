@@ -14,6 +14,9 @@ use std::time::Duration;
 pub enum ConnectError {
     #[error("no radio: {0}")]
     NoRadio(String),
+    /// rusb's global context is poisoned for good: retrying in this process is futile.
+    #[error("no radio: {0} (the USB stack panicked; it cannot be opened again in this process: restart hint-radio once USB works)")]
+    UsbPanicked(String),
     #[error("could not open the link: {0}")]
     Open(String),
     #[error("the Crazyflie did not complete the connect handshake: {0}")]
@@ -39,6 +42,7 @@ pub struct UriConnector {
 
 impl UriConnector {
     pub fn new(uri: &str) -> Self {
+        super::usb_panics::install();
         Self {
             uri: uri.to_string(),
             context: tokio::sync::Mutex::new(None),
@@ -66,7 +70,9 @@ impl Connector for UriConnector {
             .get_or_insert_with(|| Arc::new(LinkContext::new()))
             .clone();
         let uri = self.uri.clone();
+        super::usb_panics::take_first_cause();
         let opened = tokio::spawn(async move { context.open_link(&uri).await }).await;
+        let usb_panic = super::usb_panics::take_first_cause();
         match opened {
             Ok(Ok(link)) => Ok(link),
             Ok(Err(
@@ -74,6 +80,12 @@ impl Connector for UriConnector {
             )) => Err(ConnectError::Open(format!(
                 "{}: not a valid link URI",
                 self.uri
+            ))),
+            // A USB-stack thread panicked and the open saw only its channel close.
+            Ok(Err(_)) if usb_panic.is_some() => Err(ConnectError::UsbPanicked(format!(
+                "{}: {}",
+                self.uri,
+                usb_panic.unwrap_or_default()
             ))),
             // The dongle or USB itself failed: no radio to talk through.
             Ok(Err(
@@ -83,13 +95,9 @@ impl Connector for UriConnector {
             // A radio, but no Crazyflie answering on that channel and address.
             Ok(Err(e)) => Err(ConnectError::Open(format!("{}: {e}", self.uri))),
             Err(join) => {
-                // The radio context may be half made: start afresh next time.
                 *self.context.lock().await = None;
-                Err(ConnectError::NoRadio(format!(
-                    "{}: the USB stack panicked ({})",
-                    self.uri,
-                    panic_message(join)
-                )))
+                let cause = usb_panic.unwrap_or_else(|| panic_message(join));
+                Err(ConnectError::UsbPanicked(format!("{}: {cause}", self.uri)))
             }
         }
     }

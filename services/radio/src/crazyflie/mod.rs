@@ -9,6 +9,7 @@ pub mod connect;
 pub mod fake;
 pub mod session;
 pub mod udp;
+pub mod usb_panics;
 
 use crate::command::Command;
 use crate::link::SetpointLink;

@@ -78,6 +78,13 @@ pub async fn run(
                     End::Lost(reason) => warn!(%uri, %reason, "crazyflie link lost"),
                 }
             }
+            Err(e @ ConnectError::UsbPanicked(_)) => {
+                error!(%uri, error = %e, "crazyflie link: no radio; setpoints go nowhere until hint-radio is restarted");
+                // Nothing to retry: serve orders until the shutdown.
+                let _ = serve_offline(std::future::pending::<()>(), &mut orders, &mut wanted).await;
+                info!(%uri, "crazyflie link: shut down while not connected (nothing to stop)");
+                return;
+            }
             Err(e) => {
                 failures += 1;
                 // The first failure in full, then a reminder now and then.
