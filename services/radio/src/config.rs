@@ -81,34 +81,34 @@ mod tests {
         );
     }
 
+    /// The error a config text gets, from parsing or from its checks.
+    fn error_of(text: &str) -> String {
+        match hint_runtime::parse_toml::<RadioConfig>(text) {
+            Err(e) => e,
+            Ok(cfg) => cfg.validate().expect_err("a bad config").to_string(),
+        }
+    }
+
     #[test]
     fn a_bad_crazyflie_table_names_its_field() {
-        let missing: RadioConfig = hint_runtime::parse_toml("link = \"crazyflie\"").unwrap();
-        assert!(matches!(
-            missing.validate(),
-            Err(RadioConfigError::NoCrazyflieTable)
-        ));
-        let bad: RadioConfig = hint_runtime::parse_toml(
-            "link = \"crazyflie\"\n[crazyflie]\nuri = \"udp://localhost\"",
-        )
-        .unwrap();
-        assert!(bad
-            .validate()
-            .unwrap_err()
-            .to_string()
-            .contains("crazyflie.uri"));
-        let typo = hint_runtime::parse_toml::<RadioConfig>(
-            "[crazyflie]\nuri = \"usb://0\"\nlink_timout_ms = 5",
-        );
-        assert!(typo.unwrap_err().contains("link_timout_ms"));
-        let range: RadioConfig = hint_runtime::parse_toml(
-            "link = \"crazyflie\"\n[crazyflie]\nuri = \"usb://0\"\nreconnect_min_ms = 500\nreconnect_max_ms = 100",
-        )
-        .unwrap();
-        assert!(range
-            .validate()
-            .unwrap_err()
-            .to_string()
-            .contains("reconnect_max_ms"));
+        let cases = [
+            ("link = \"crazyflie\"", "[crazyflie]"),
+            (
+                "link = \"crazyflie\"\n[crazyflie]\nuri = \"udp://localhost\"",
+                "crazyflie.uri",
+            ),
+            (
+                "[crazyflie]\nuri = \"usb://0\"\nlink_timout_ms = 5",
+                "link_timout_ms",
+            ),
+            (
+                "[crazyflie]\nuri = \"usb://0\"\nreconnect_min_ms = 500\nreconnect_max_ms = 100",
+                "reconnect_max_ms",
+            ),
+        ];
+        for (text, named) in cases {
+            let e = error_of(text);
+            assert!(e.contains(named), "{text:?}: {e}");
+        }
     }
 }

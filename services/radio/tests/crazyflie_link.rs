@@ -66,6 +66,13 @@ impl Rig {
     }
 }
 
+impl Drop for Rig {
+    fn drop(&mut self) {
+        self.ticker.abort();
+        self.session.abort();
+    }
+}
+
 /// The radio's loop, as main.rs runs it: every 20 ms, decide and send.
 /// The robot sits at the origin facing +x; the committed goal is (1, 1).
 async fn tick_loop(orders: mpsc::UnboundedSender<Order>, world: Arc<Mutex<World>>, t0: Instant) {
@@ -189,8 +196,6 @@ async fn streams_the_lds_velocity_at_its_rate_with_the_firmware_bytes() {
         .collect();
     assert!(gaps.iter().all(|&g| g == 20), "setpoint spacing {gaps:?}");
     assert!(matches!(rig.fake.state(), FlightState::Flying { .. }));
-    rig.ticker.abort();
-    rig.session.abort();
 }
 
 #[tokio::test(start_paused = true)]
@@ -275,8 +280,6 @@ async fn stopping_the_estimate_gives_zero_setpoints_within_the_watchdog_bound() 
         "{:?}",
         states(&records)
     );
-    rig.ticker.abort();
-    rig.session.abort();
 }
 
 #[tokio::test(start_paused = true)]
@@ -325,17 +328,15 @@ async fn estop_sends_the_emergency_stop_and_blocks_setpoints() {
         after.len()
     );
     assert!(after.iter().all(|(_, _, accepted, _)| !accepted));
-    rig.ticker.abort();
-    rig.session.abort();
 }
 
 #[tokio::test(start_paused = true)]
 async fn shutdown_sends_zero_then_notify_stop() {
-    let rig = Rig::start();
+    let mut rig = Rig::start();
     tokio::time::sleep(Duration::from_millis(500)).await;
     rig.ticker.abort();
     rig.orders.send(Order::Shutdown).unwrap();
-    tokio::time::timeout(Duration::from_secs(3), rig.session)
+    tokio::time::timeout(Duration::from_secs(3), &mut rig.session)
         .await
         .expect("the session ends after a shutdown")
         .unwrap();
@@ -396,8 +397,6 @@ async fn losing_the_link_and_getting_it_back_resumes_streaming() {
         "{s:?}"
     );
     assert!(matches!(rig.fake.state(), FlightState::Flying { .. }));
-    rig.ticker.abort();
-    rig.session.abort();
 }
 
 /// Real time from here on: sockets and USB do not run on a paused clock.
