@@ -31,15 +31,22 @@ struct Rig {
     t0: Instant,
 }
 
+/// The link session with the default timing, connected to `fake` in memory.
+fn start_session(
+    fake: &FakeCrazyflie,
+) -> (mpsc::UnboundedSender<Order>, tokio::task::JoinHandle<()>) {
+    let (orders, rx) = mpsc::unbounded_channel();
+    let timing = CrazyflieConfig::default().timing();
+    (
+        orders,
+        tokio::spawn(session::run(fake.connector(), timing, rx)),
+    )
+}
+
 impl Rig {
     fn start() -> Self {
         let fake = FakeCrazyflie::new();
-        let (orders, rx) = mpsc::unbounded_channel();
-        let session = tokio::spawn(session::run(
-            fake.connector(),
-            CrazyflieConfig::default().timing(),
-            rx,
-        ));
+        let (orders, session) = start_session(&fake);
         let world = Arc::new(Mutex::new(World {
             filter_alive: true,
             estop: false,
@@ -201,12 +208,7 @@ async fn streams_the_lds_velocity_at_its_rate_with_the_firmware_bytes() {
 #[tokio::test(start_paused = true)]
 async fn forwards_each_pose_to_the_estimator_at_the_mocap_rate() {
     let fake = FakeCrazyflie::new();
-    let (orders, rx) = mpsc::unbounded_channel();
-    let session = tokio::spawn(session::run(
-        fake.connector(),
-        CrazyflieConfig::default().timing(),
-        rx,
-    ));
+    let (orders, session) = start_session(&fake);
     tokio::time::sleep(Duration::from_millis(100)).await;
     let mut every = tokio::time::interval(Duration::from_nanos(1_000_000_000 / 120));
     let heading = std::f64::consts::FRAC_PI_2;
