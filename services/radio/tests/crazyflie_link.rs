@@ -465,3 +465,26 @@ async fn a_machine_without_a_radio_gets_a_clear_error_not_a_panic() {
         "{e}"
     );
 }
+
+#[tokio::test]
+async fn a_crazyflie_answering_garbage_is_a_connect_error_not_a_crash() {
+    use hint_radio::crazyflie::connect::{connect, ConnectError, UriConnector};
+    // Answers every packet with a bare header on its port and channel: the
+    // library's handshake indexes past the end (a panic inside its task).
+    let socket = tokio::net::UdpSocket::bind("127.0.0.1:0").await.unwrap();
+    let addr = socket.local_addr().unwrap();
+    tokio::spawn(async move {
+        let mut buf = [0u8; 64];
+        while let Ok((n, from)) = socket.recv_from(&mut buf).await {
+            if n > 0 {
+                let _ = socket.send_to(&buf[..1], from).await;
+            }
+        }
+    });
+    let connector = Arc::new(UriConnector::new(&format!("udp://{addr}")));
+    let e = connect(connector, Duration::from_secs(2))
+        .await
+        .err()
+        .expect("garbage is no Crazyflie");
+    assert!(matches!(e, ConnectError::Handshake(_)), "{e}");
+}

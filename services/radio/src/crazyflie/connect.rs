@@ -129,8 +129,9 @@ pub async fn connect(
     let abort = attempt.abort_handle();
     match tokio::time::timeout(timeout, attempt).await {
         Ok(Ok(result)) => result,
-        Ok(Err(join)) => Err(ConnectError::NoRadio(format!(
-            "the link panicked while connecting ({})",
+        // crazyflie-lib indexes the answers it gets: a malformed one panics.
+        Ok(Err(join)) => Err(ConnectError::Handshake(format!(
+            "crazyflie-lib panicked on the answer ({})",
             panic_message(join)
         ))),
         Err(_) => {
