@@ -113,7 +113,8 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
         });
     }
 
-    // Streaming: once connected, 50 Hz of the LDS velocity with the firmware's bytes.
+    // Streaming: once connected, 50 Hz of the LDS velocity with the firmware's
+    // bytes (loose bounds: CI shares two cores; the exact rate is the paused-clock test's).
     wait_for("the connect handshake", Duration::from_secs(20), || {
         fake.records().iter().any(|r| r.event == Event::Connected)
     });
@@ -133,7 +134,7 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
         .into_iter()
         .filter(|(at, ..)| *at < window.1)
         .collect();
-    assert!((45..=55).contains(&v.len()), "{} setpoints in 1 s", v.len());
+    assert!((40..=55).contains(&v.len()), "{} setpoints in 1 s", v.len());
     let each = (0.5 / 2f64.sqrt()) as f32;
     let mut want = vec![0x70, 8];
     for x in [each, each, 0.0, 45.0] {
@@ -158,7 +159,7 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
         })
         .count();
     assert!(
-        (105..=130).contains(&poses),
+        (90..=130).contains(&poses),
         "{poses} poses forwarded in 1 s"
     );
 
