@@ -5,7 +5,8 @@
 //!     cargo bench -p hint-gesture --bench fps                   # ort
 //!     cargo bench -p hint-gesture --features dnn --bench fps    # ort and opencv-dnn
 //!
-//! Fails if the ort backend cannot keep up with a 15 fps camera.
+//! Fails if the ort backend cannot keep up with a 15 fps camera on one
+//! free core (CPU time per frame, so the figure holds on a busy machine).
 
 use hint_gesture::calibration::Calibration;
 use hint_gesture::classify::ClassifierConfig;
@@ -16,6 +17,21 @@ use opencv::imgcodecs;
 use std::time::Instant;
 
 const CAMERA_FPS: f64 = 15.0;
+
+/// CPU time this process has used (user + system), seconds: on a shared
+/// machine the wall-clock rate depends on the other load, this does not.
+fn cpu_s() -> f64 {
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    t(u.ru_utime) + t(u.ru_stime)
+}
+
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_default()
+}
 
 fn main() -> anyhow::Result<()> {
     let path = concat!(
@@ -41,6 +57,7 @@ fn main() -> anyhow::Result<()> {
             sight::look(&mut d, &frame, &cls, &cal)?;
         }
         let mut per_frame = Vec::with_capacity(frames);
+        let cpu0 = cpu_s();
         let t0 = Instant::now();
         for _ in 0..frames {
             let t = Instant::now();
@@ -49,14 +66,15 @@ fn main() -> anyhow::Result<()> {
             per_frame.push(t.elapsed().as_secs_f64() * 1e3);
         }
         let fps = frames as f64 / t0.elapsed().as_secs_f64();
+        let cpu_ms = (cpu_s() - cpu0) / frames as f64 * 1e3;
         per_frame.sort_by(f64::total_cmp);
         let p = |q: f64| per_frame[((per_frame.len() - 1) as f64 * q) as usize];
         println!(
-            "{:<11} {fps:6.1} fps  per frame: median {:.1} ms, p95 {:.1} ms, max {:.1} ms  (load {load_ms:.0} ms, {frames} frames)",
-            backend.name(), p(0.5), p(0.95), p(1.0)
+            "{:<11} {fps:6.1} fps wall, {:6.1} fps per free core ({cpu_ms:.1} ms CPU/frame)  wall per frame: median {:.1} ms, p95 {:.1} ms  (model load {load_ms:.0} ms, {frames} frames, load average {})",
+            backend.name(), 1e3 / cpu_ms, p(0.5), p(0.95), load_average()
         );
         if backend == Backend::Ort {
-            ort_fps = fps;
+            ort_fps = 1e3 / cpu_ms;
         }
     }
     anyhow::ensure!(

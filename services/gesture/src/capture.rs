@@ -181,7 +181,9 @@ impl OpencvSource {
     fn open(&mut self) -> opencv::Result<Option<VideoCapture>> {
         let cap = match &self.spec {
             SourceSpec::Camera(i) => {
-                let mut cap = VideoCapture::new(*i, videoio::CAP_ANY)?;
+                // V4L2 only: CAP_ANY also tries gphoto2, which loads every camera
+                // driver it has on each attempt (seconds per retry).
+                let mut cap = VideoCapture::new(*i, videoio::CAP_V4L2)?;
                 if cap.is_opened()? {
                     cap.set(videoio::CAP_PROP_FRAME_WIDTH, self.camera.width as f64)?;
                     cap.set(videoio::CAP_PROP_FRAME_HEIGHT, self.camera.height as f64)?;

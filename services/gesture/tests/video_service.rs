@@ -7,6 +7,7 @@ use hint_msgs::{topics, HintSource, Pose};
 use opencv::core::{Mat, Size};
 use opencv::prelude::*;
 use opencv::{imgcodecs, videoio};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -131,7 +132,6 @@ fn a_video_of_a_held_open_hand_gives_exactly_one_hint_to_the_calibrated_side() {
     }
     let status = exited.expect("hint-gesture ends with the video");
     let mut log = String::new();
-    use std::io::Read;
     gesture
         .0
         .stderr
@@ -153,6 +153,7 @@ fn a_video_of_a_held_open_hand_gives_exactly_one_hint_to_the_calibrated_side() {
     // Fingers to the image's right = world east (image top is north). A
     // robot facing north-east has east 45° to its right: (cos 45°, sin 45°).
     let bearing = h.direction[1].atan2(h.direction[0]).to_degrees();
+    eprintln!("hint bearing {bearing:.1}° (positive = right)");
     assert!(
         (bearing - 45.0).abs() <= 15.0,
         "bearing {bearing:.1}° (positive = right), expected 45°"
@@ -162,4 +163,69 @@ fn a_video_of_a_held_open_hand_gives_exactly_one_hint_to_the_calibrated_side() {
         "the hint's frame is written for a person to see"
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Starts hint-gesture with `config`, lets it run `secs`, stops it with
+/// SIGTERM; returns whether it was still running then, its exit and its log.
+fn run_briefly(tag: &str, config: &str, secs: u64) -> (bool, bool, String) {
+    let dir = std::env::temp_dir().join(format!("hint-gesture-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("gesture.toml");
+    std::fs::write(&path, config.replace("@DIR@", &dir.display().to_string())).unwrap();
+    let domain = TestDomain(Domain::new(&format!("g{tag}{}", std::process::id())).unwrap());
+    let mut p = Proc(
+        Command::new(env!("CARGO_BIN_EXE_hint-gesture"))
+            .arg("--config")
+            .arg(&path)
+            .env("HINT_DOMAIN", domain.0.name())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    std::thread::sleep(Duration::from_secs(secs));
+    let alive = p.0.try_wait().unwrap().is_none();
+    unsafe { libc::kill(p.0.id() as i32, libc::SIGTERM) };
+    let until = Instant::now() + Duration::from_secs(5);
+    let mut status = None;
+    while status.is_none() && Instant::now() < until {
+        status = p.0.try_wait().unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    if status.is_none() {
+        // Hung: killed, so its log can be read and the test fails on `clean_exit`.
+        let _ = p.0.kill();
+        let _ = p.0.wait();
+    }
+    let mut log = String::new();
+    p.0.stderr.take().unwrap().read_to_string(&mut log).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    (alive, status.is_some_and(|s| s.success()), log)
+}
+
+#[test]
+fn missing_models_are_logged_and_retried_not_a_crash() {
+    let (alive, clean_exit, log) = run_briefly(
+        "nomodels",
+        "models_dir = \"@DIR@/none\"\nonnxruntime = \"@DIR@/none/libonnxruntime.so\"\n",
+        2,
+    );
+    assert!(alive, "still running: {log}");
+    assert!(clean_exit, "a clean stop on SIGTERM: {log}");
+    assert!(
+        log.contains("cannot load the hand models") && log.contains("60-gesture.sh"),
+        "{log}"
+    );
+}
+
+#[test]
+fn a_missing_camera_is_retried_with_backoff_not_a_crash() {
+    let config = "source = \"97\"\n[camera]\nretry_initial_s = 0.2\nretry_max_s = 0.4\n";
+    let (alive, clean_exit, log) = run_briefly("nocam", config, 3);
+    assert!(alive, "still running: {log}");
+    assert!(clean_exit, "a clean stop on SIGTERM: {log}");
+    let retries = log.matches("camera not available; retrying").count();
+    assert!(
+        retries >= 3,
+        "retried with backoff ({retries} times): {log}"
+    );
 }
