@@ -174,6 +174,16 @@ impl SceneFigure {
                 )))
                 .map_err(de)?;
         }
+        // A ring, drawn over the blimp, so the highlighted goal shows even when the blimp sits on it.
+        if let Some((_, p)) = self.highlight.and_then(|i| self.goals.get(i)) {
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    (p[0], p[1]),
+                    13,
+                    PALETTE[2].stroke_width(3),
+                )))
+                .map_err(de)?;
+        }
         for (label, p) in &self.cue_marks {
             chart
                 .draw_series(std::iter::once(Circle::new(

@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# hint-latency's figures for BENCHMARKS.md: starts the simulated lab under
+# supervisord (as tools/run-lab.sh does, in a domain of its own), times the
+# lab's hops with hint-latency while the participant flies to four targets,
+# then, once the participant is done, measures what watching costs: the
+# service set's CPU for a while without hint-latency, then with it, and
+# hint-latency's own. Prints Markdown.
+#
+#   bash tools/latency/bench.sh [--seconds 50] [--idle 15] [--profile release|debug]
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+repo=$(pwd)
+seconds=50
+idle=15
+profile=release
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --seconds) seconds=$2; shift 2 ;;
+    --idle) idle=$2; shift 2 ;;
+    --profile) profile=$2; shift 2 ;;
+    *) echo "latency bench: unknown option $1" >&2; exit 2 ;;
+  esac
+done
+flag=--release; dir=release
+[ "$profile" = debug ] && { flag=; dir=debug; }
+cargo build $flag -p hint-sim-world -p hint-push -p hint-filter -p hint-radio \
+  -p hint-participant -p hint-bus -p hint-latency --bins >&2
+target_dir=$(cargo metadata --format-version 1 --no-deps |
+  python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
+bin=$target_dir/$dir
+
+run_dir=$(mktemp -d "${TMPDIR:-/tmp}/hint-latency-bench.XXXXXX")
+mkdir -p "$run_dir/log" "$run_dir/state"
+domain="latbench-$(basename "$run_dir" | tr -c 'A-Za-z0-9\n' '-')"
+domain=${domain%-}
+export HINT_RUN_DIR=$run_dir HINT_DOMAIN=$domain HINT_BIN_DIR=$bin
+export HINT_TARGETS=window,desk,door,shelf HINT_SEED=1 HINT_PARTICIPANT_AUTOSTART=true
+conf=$repo/deploy/supervisord/sim-lab.conf
+ctl() { python3 -m supervisor.supervisorctl -c "$conf" "$@"; }
+python3 -m supervisor.supervisord -n -c "$conf" >"$run_dir/log/supervisord.out" 2>&1 &
+sd=$!
+trap 'ctl shutdown >/dev/null 2>&1 || kill $sd 2>/dev/null; wait $sd 2>/dev/null; "$bin/hint-bus" sweep "$domain" >/dev/null 2>&1 || true; rm -rf "$run_dir"' EXIT
+sleep 2
+
+# CPU ns of every thread of a pid so far.
+cpu_ns() { cat /proc/"$1"/task/*/schedstat 2>/dev/null | awk '{s += $1} END {print s + 0}'; }
+lab_cpu_ns() { local s=0; for p in "$@"; do s=$((s + $(cpu_ns "$p"))); done; echo $s; }
+
+echo "### hint-latency on the simulated lab, measured $(date -u +%Y-%m-%d) ($(nproc) cores, $profile build, load $(cut -d' ' -f1-3 /proc/loadavg))"
+echo
+echo "The participant flies to $HINT_TARGETS (push, then voice); hint-latency watches for $seconds s:"
+echo
+"$bin/hint-latency" --duration "$seconds" --format table --quiet
+echo
+for _ in $(seq 1 240); do
+  case "$(ctl status participant | awk '{print $2}')" in EXITED|FATAL|STOPPED) break ;; esac
+  sleep 0.5
+done
+sleep 2
+pids=()
+for p in sim filter push radio; do pids+=("$(ctl pid $p)"); done
+a=$(lab_cpu_ns "${pids[@]}"); t0=$(date +%s.%N)
+sleep "$idle"
+b=$(lab_cpu_ns "${pids[@]}"); t1=$(date +%s.%N)
+"$bin/hint-latency" --duration "$idle" --format json --quiet >"$run_dir/idle.json"
+c=$(lab_cpu_ns "${pids[@]}"); t2=$(date +%s.%N)
+python3 - "$a" "$b" "$c" "$t0" "$t1" "$t2" "$run_dir/idle.json" <<'EOF'
+import json, sys
+a, b, c = (int(v) for v in sys.argv[1:4])
+t0, t1, t2 = (float(v) for v in sys.argv[4:7])
+s = json.load(open(sys.argv[7]))
+o = s["overhead"]
+pct = lambda ns, wall: 100.0 * ns / 1e9 / wall
+print("What watching costs, the lab idle after the trials (hint-sim still at 120 Hz, the radio at 50 Hz):")
+print()
+print("| | wall s | CPU ms | % of one core |")
+print("|---|---|---|---|")
+print(f"| lab services (sim, filter, push, radio), without hint-latency | {t1 - t0:.1f} | {(b - a) / 1e6:.1f} | {pct(b - a, t1 - t0):.2f} % |")
+print(f"| lab services, with hint-latency watching | {t2 - t1:.1f} | {(c - b) / 1e6:.1f} | {pct(c - b, t2 - t1):.2f} % |")
+print(f"| hint-latency itself ({o['messages']} messages, {o['wakeups']} ticks) | {o['wall_s']:.1f} | {o['cpu_ms']:.1f} | {o['cpu_percent']:.2f} % |")
+EOF

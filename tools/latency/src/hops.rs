@@ -1,0 +1,286 @@
+//! Latency per hop, read off the headers alone (every stamp is
+//! CLOCK_MONOTONIC of one host, so stamps of two processes subtract).
+//!
+//! The chains the lab's messages carry:
+//! - a pose's `source_stamp_ns` is the mocap frame's arrival, its `stamp_ns` the publish;
+//! - a push increment's `source_stamp_ns` is its newest sample's pose stamp;
+//! - an estimate's `evidence_stamp_ns` is the publish stamp of the increment
+//!   or hint it is the step of (`evidence_kind` says which), its
+//!   `source_stamp_ns` that evidence's own source stamp;
+//! - a setpoint's `source_stamp_ns` is the stamp of the pose it steered by,
+//!   its `estimate_seq` the `seq` of the estimate it flew.
+
+use crate::histogram::{Durations, Quantiles};
+use hint_msgs::{Estimate, EvidenceKind, Header, PushIncrement, Pose, Setpoint};
+use serde::Serialize;
+use std::collections::HashMap;
+
+/// One hop (or chain of hops) of the lab.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Hop {
+    MocapToPose,
+    PoseToIncrement,
+    IncrementToEstimate,
+    EstimateToSetpoint,
+    MocapToSetpoint,
+    PushToSetpoint,
+    HintToEstimate,
+    HintToSetpoint,
+}
+
+impl Hop {
+    pub const ALL: [Hop; 8] = [
+        Hop::MocapToPose,
+        Hop::PoseToIncrement,
+        Hop::IncrementToEstimate,
+        Hop::EstimateToSetpoint,
+        Hop::MocapToSetpoint,
+        Hop::PushToSetpoint,
+        Hop::HintToEstimate,
+        Hop::HintToSetpoint,
+    ];
+
+    /// The name in configs, flags, JSON and CSV.
+    pub fn id(self) -> &'static str {
+        match self {
+            Hop::MocapToPose => "mocap_to_pose",
+            Hop::PoseToIncrement => "pose_to_increment",
+            Hop::IncrementToEstimate => "increment_to_estimate",
+            Hop::EstimateToSetpoint => "estimate_to_setpoint",
+            Hop::MocapToSetpoint => "mocap_to_setpoint",
+            Hop::PushToSetpoint => "push_to_setpoint",
+            Hop::HintToEstimate => "hint_to_estimate",
+            Hop::HintToSetpoint => "hint_to_setpoint",
+        }
+    }
+
+    /// What a person reads in the table.
+    pub fn label(self) -> &'static str {
+        match self {
+            Hop::MocapToPose => "mocap frame → pose",
+            Hop::PoseToIncrement => "pose → push increment",
+            Hop::IncrementToEstimate => "push increment → estimate",
+            Hop::EstimateToSetpoint => "estimate → setpoint",
+            Hop::MocapToSetpoint => "mocap sample → setpoint",
+            Hop::PushToSetpoint => "mocap → increment → estimate → setpoint",
+            Hop::HintToEstimate => "hint → estimate",
+            Hop::HintToSetpoint => "hint → estimate → setpoint",
+        }
+    }
+
+    pub fn parse(id: &str) -> Option<Hop> {
+        Hop::ALL.into_iter().find(|h| h.id() == id)
+    }
+
+    pub fn ids() -> String {
+        Hop::ALL.map(Hop::id).join(", ")
+    }
+}
+
+/// An evidence estimate waiting for the first setpoint that flies it.
+#[derive(Debug, Clone, Copy)]
+struct PendingEstimate {
+    stamp_ns: u64,
+    kind: EvidenceKind,
+    evidence_stamp_ns: u64,
+    source_stamp_ns: u64,
+}
+
+/// Estimates remembered for matching setpoints to: the radio flies the
+/// newest, so a few seconds' worth at 10 Hz is plenty.
+const PENDING_ESTIMATES: usize = 64;
+
+/// Every hop's histogram, fed message by message.
+#[derive(Debug, Default)]
+pub struct HopLatencies {
+    hops: HashMap<Hop, Durations>,
+    /// Evidence estimates by `seq`, not yet flown.
+    pending: HashMap<u64, PendingEstimate>,
+}
+
+/// `later − earlier` when both are set and in order; a clock never runs back,
+/// so anything else is a message that did not come through hint-bus.
+fn elapsed(earlier: u64, later: u64) -> Option<u64> {
+    (earlier != 0 && later >= earlier).then(|| later - earlier)
+}
+
+impl HopLatencies {
+    fn record(&mut self, hop: Hop, ns: Option<u64>) {
+        if let Some(ns) = ns {
+            self.hops.entry(hop).or_default().record(ns);
+        }
+    }
+
+    pub fn pose(&mut self, p: &Pose) {
+        let h = &p.header;
+        self.record(Hop::MocapToPose, elapsed(h.source_stamp_ns, h.stamp_ns));
+    }
+
+    pub fn increment(&mut self, m: &PushIncrement) {
+        let h = &m.header;
+        self.record(Hop::PoseToIncrement, elapsed(h.source_stamp_ns, h.stamp_ns));
+    }
+
+    pub fn estimate(&mut self, e: &Estimate) {
+        let stamp = e.header.stamp_ns;
+        let kind = match e.evidence_kind() {
+            Ok(k @ (EvidenceKind::Push | EvidenceKind::Hint)) => k,
+            // A heartbeat or an unknown code: no evidence to time.
+            _ => return,
+        };
+        let hop = match kind {
+            EvidenceKind::Push => Hop::IncrementToEstimate,
+            _ => Hop::HintToEstimate,
+        };
+        self.record(hop, elapsed(e.evidence_stamp_ns, stamp));
+        // seq 0 is also "no estimate" in a setpoint: never matched.
+        if e.header.seq == 0 {
+            return;
+        }
+        if self.pending.len() >= PENDING_ESTIMATES {
+            // Never flown (the radio yields during a push): forget the oldest.
+            if let Some(oldest) = self.pending.keys().min().copied() {
+                self.pending.remove(&oldest);
+            }
+        }
+        self.pending.insert(
+            e.header.seq,
+            PendingEstimate {
+                stamp_ns: stamp,
+                kind,
+                evidence_stamp_ns: e.evidence_stamp_ns,
+                source_stamp_ns: e.header.source_stamp_ns,
+            },
+        );
+    }
+
+    pub fn setpoint(&mut self, s: &Setpoint) {
+        let h = &s.header;
+        self.record(Hop::MocapToSetpoint, elapsed(h.source_stamp_ns, h.stamp_ns));
+        if s.estimate_seq == 0 {
+            return;
+        }
+        // Only the first setpoint that flies an estimate times it; later
+        // ones measure how long the estimate stayed the newest.
+        let Some(e) = self.pending.remove(&s.estimate_seq) else {
+            return;
+        };
+        self.record(Hop::EstimateToSetpoint, elapsed(e.stamp_ns, h.stamp_ns));
+        match e.kind {
+            EvidenceKind::Push => {
+                self.record(Hop::PushToSetpoint, elapsed(e.source_stamp_ns, h.stamp_ns))
+            }
+            _ => self.record(
+                Hop::HintToSetpoint,
+                elapsed(e.evidence_stamp_ns, h.stamp_ns),
+            ),
+        }
+    }
+
+    pub fn quantiles(&self, hop: Hop) -> Option<Quantiles> {
+        self.hops.get(&hop).and_then(Durations::quantiles)
+    }
+
+    /// Every hop with samples, in [`Hop::ALL`] order.
+    pub fn measured(&self) -> Vec<(Hop, Quantiles)> {
+        Hop::ALL
+            .into_iter()
+            .filter_map(|h| self.quantiles(h).map(|q| (h, q)))
+            .collect()
+    }
+}
+
+/// A header's age on arrival here: publish → this process's receive.
+pub fn delivery_ns(header: &Header, received_ns: u64) -> Option<u64> {
+    elapsed(header.stamp_ns, received_ns)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hint_msgs::{Intent, SetpointMode};
+
+    const MS: u64 = 1_000_000;
+
+    fn stamped<T: hint_msgs::Message>(mut m: T, seq: u64, stamp: u64, source: u64) -> T {
+        let h = m.header_mut();
+        h.seq = seq;
+        h.stamp_ns = stamp;
+        h.source_stamp_ns = source;
+        h.publisher_id = 7;
+        m
+    }
+
+    fn estimate(kind: EvidenceKind, seq: u64, stamp: u64, evidence: u64, source: u64) -> Estimate {
+        let i = Intent::new(0, [1.0, 0.0], [-1.0, 0.0, 0.0, -1.0], 0.1, 1.6, 0.5);
+        let e = Estimate::new(seq, i, i, 0.0, &[1.0], kind, evidence).unwrap();
+        stamped(e, seq, stamp, source)
+    }
+
+    fn setpoint(estimate_seq: u64, stamp: u64, pose_stamp: u64) -> Setpoint {
+        let s = Setpoint::new(SetpointMode::Streaming, [0.1, 0.0, 0.0], 0.0, estimate_seq);
+        stamped(s, 0, stamp, pose_stamp)
+    }
+
+    #[test]
+    fn a_push_chain_is_timed_hop_by_hop_and_end_to_end() {
+        let mut h = HopLatencies::default();
+        let pose_stamp = 100 * MS;
+        h.pose(&stamped(Pose::tracked([0.0; 3], [0.0; 3], 0.0), 1, pose_stamp, pose_stamp - MS));
+        // The increment is published 2 ms after its newest pose, the estimate
+        // 3 ms after the increment, the first setpoint 5 ms after that.
+        let inc_stamp = pose_stamp + 2 * MS;
+        h.estimate(&estimate(EvidenceKind::Push, 4, inc_stamp + 3 * MS, inc_stamp, pose_stamp));
+        h.setpoint(&setpoint(4, inc_stamp + 8 * MS, pose_stamp + 6 * MS));
+        // A second setpoint flying the same estimate does not time it again.
+        h.setpoint(&setpoint(4, inc_stamp + 28 * MS, pose_stamp + 26 * MS));
+        // HDR keeps three significant figures: compare to 10 µs.
+        let us = |hop| h.quantiles(hop).map(|q| (q.n, (q.p50_us / 10.0).round() as u64 * 10));
+        assert_eq!(us(Hop::MocapToPose), Some((1, 1000)));
+        assert_eq!(us(Hop::IncrementToEstimate), Some((1, 3000)));
+        assert_eq!(us(Hop::EstimateToSetpoint), Some((1, 5000)));
+        assert_eq!(us(Hop::PushToSetpoint), Some((1, 10_000)));
+        assert_eq!(h.quantiles(Hop::MocapToSetpoint).unwrap().n, 2);
+        assert_eq!(us(Hop::HintToEstimate), None);
+    }
+
+    #[test]
+    fn a_hint_is_timed_to_its_estimate_and_to_the_first_setpoint_that_flies_it() {
+        let mut h = HopLatencies::default();
+        h.estimate(&estimate(EvidenceKind::Hint, 9, 50 * MS, 49 * MS, 0));
+        h.setpoint(&setpoint(9, 60 * MS, 58 * MS));
+        let q = |hop| (h.quantiles(hop).unwrap().p50_us / 10.0).round() as u64 * 10;
+        assert_eq!(q(Hop::HintToEstimate), 1000);
+        assert_eq!(q(Hop::HintToSetpoint), 11_000);
+    }
+
+    #[test]
+    fn heartbeats_unset_stamps_and_stamps_out_of_order_are_not_timed() {
+        let mut h = HopLatencies::default();
+        h.estimate(&estimate(EvidenceKind::None, 3, 50 * MS, 0, 0));
+        h.setpoint(&setpoint(3, 60 * MS, 0));
+        // An estimate stamped before its evidence: not a latency.
+        h.estimate(&estimate(EvidenceKind::Hint, 5, 40 * MS, 45 * MS, 0));
+        assert!(h.measured().is_empty(), "{:?}", h.measured());
+    }
+
+    #[test]
+    fn unflown_estimates_are_forgotten_beyond_the_pending_limit() {
+        let mut h = HopLatencies::default();
+        for seq in 1..=200 {
+            h.estimate(&estimate(EvidenceKind::Push, seq, seq * MS + 1, seq * MS, 0));
+        }
+        assert_eq!(h.pending.len(), PENDING_ESTIMATES);
+        assert!(!h.pending.contains_key(&1));
+        assert!(h.pending.contains_key(&200));
+    }
+
+    #[test]
+    fn hop_ids_parse_back() {
+        for hop in Hop::ALL {
+            assert_eq!(Hop::parse(hop.id()), Some(hop));
+        }
+        assert_eq!(Hop::parse("mocap_to_moon"), None);
+    }
+}

@@ -1,0 +1,38 @@
+//! hint-latency against the running simulated lab (supervisord, the
+//! participant flying a trial): every service's topic shows at its rate, the
+//! lab's hops are timed, and the summary says what watching cost.
+
+use hint_msgs::topics;
+use hint_system_tests::lab::{Lab, LabOptions};
+use serde_json::Value;
+use std::process::Command;
+
+mod support;
+use support::{hop, topic};
+
+#[test]
+fn the_running_lab_shows_its_rates_and_hops() {
+    let lab = Lab::start("latency", LabOptions::default());
+    let out = Command::new(env!("CARGO_BIN_EXE_hint-latency"))
+        .args(["--domain", lab.domain.name(), "--duration", "8", "--format", "json"])
+        // Generous: a gate, not a benchmark (the figures are in BENCHMARKS.md).
+        .args(["--budget", "mocap_to_setpoint:p50=50ms"])
+        .env_remove("RUST_LOG")
+        .output()
+        .expect("running hint-latency");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "hint-latency failed: {stderr}");
+    let summary: Value = serde_json::from_slice(&out.stdout).expect("a JSON summary");
+    let rate = |name: &str| topic(&summary, name)["rate_hz"].as_f64().unwrap();
+    // hint-sim at 120 Hz, the radio at 50 Hz, the filter's 10 Hz heartbeat.
+    assert!((100.0..=135.0).contains(&rate(topics::POSE.name)), "{}", rate(topics::POSE.name));
+    assert!((40.0..=56.0).contains(&rate(topics::SETPOINT.name)), "{}", rate(topics::SETPOINT.name));
+    assert!(rate(topics::ESTIMATE.name) >= 5.0, "{}", rate(topics::ESTIMATE.name));
+    let mocap_to_setpoint = hop(&summary, "mocap_to_setpoint");
+    assert!(mocap_to_setpoint["n"].as_u64().unwrap() > 200, "{mocap_to_setpoint}");
+    hop(&summary, "mocap_to_pose");
+    assert_eq!(summary["budgets"][0]["held"], true);
+    let cpu = summary["overhead"]["cpu_percent"].as_f64().unwrap();
+    assert!(cpu > 0.0 && cpu < 50.0, "own CPU {cpu} %");
+    lab.finish();
+}
