@@ -193,6 +193,7 @@ async fn streams_the_lds_velocity_at_its_rate_with_the_firmware_bytes() {
     let each = (0.5 / 2f64.sqrt()) as f32;
     let want = firmware_bytes([each, each, 0.0, 45.0]);
     assert!(v.len() >= 95, "{} setpoints in 2 s", v.len());
+    eprintln!("{} setpoints in 2 s", v.len());
     for (at, _, accepted, raw) in &v {
         assert_eq!(raw, &want, "at {at:?}");
         assert!(accepted);
@@ -263,6 +264,10 @@ async fn stopping_the_estimate_gives_zero_setpoints_within_the_watchdog_bound() 
         .0;
     // The estimate was 30 ms old when it stopped; it goes stale at 500 ms.
     let bound = Duration::from_millis(500 - 30 + 20);
+    eprintln!(
+        "zero setpoints {:?} after the estimate stopped",
+        first_zero - stopped_at
+    );
     assert!(
         first_zero - stopped_at <= bound,
         "zero after {:?}",
@@ -357,7 +362,8 @@ async fn losing_the_link_and_getting_it_back_resumes_streaming() {
     tokio::time::sleep(Duration::from_secs(1)).await;
     let cut_at = rig.now();
     rig.fake.cut_link();
-    tokio::time::sleep(Duration::from_millis(700)).await;
+    // 650 ms: off the backoff's attempt times (0.1, 0.3, 0.7 s after the loss).
+    tokio::time::sleep(Duration::from_millis(650)).await;
     let restored_at = rig.now();
     rig.fake.restore_link();
     tokio::time::sleep(Duration::from_secs(1)).await;
@@ -371,6 +377,10 @@ async fn losing_the_link_and_getting_it_back_resumes_streaming() {
         connects.len(),
         2,
         "connected, then reconnected: {connects:?}"
+    );
+    eprintln!(
+        "reconnected {:?} after the restore",
+        connects[1] - restored_at
     );
     // Backoff 100, 200, 400 ms…: back within the step that spans the restore.
     assert!(

@@ -134,6 +134,7 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
         .into_iter()
         .filter(|(at, ..)| *at < window.1)
         .collect();
+    eprintln!("{} setpoints in 1 s", v.len());
     assert!((40..=55).contains(&v.len()), "{} setpoints in 1 s", v.len());
     let each = (0.5 / 2f64.sqrt()) as f32;
     let mut want = vec![0x70, 8];
@@ -158,6 +159,7 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
             )
         })
         .count();
+    eprintln!("{poses} poses forwarded in 1 s");
     assert!(
         (90..=130).contains(&poses),
         "{poses} poses forwarded in 1 s"
