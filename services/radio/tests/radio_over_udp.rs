@@ -64,6 +64,40 @@ fn wait_for(what: &str, timeout: Duration, mut ok: impl FnMut() -> bool) {
     }
 }
 
+/// Whatever happens in the test (a failed assertion too): the radio is
+/// killed if it still runs, the config removed, the domain swept.
+struct Cleanup {
+    child: std::process::Child,
+    stop_world: Arc<AtomicBool>,
+    world: Option<std::thread::JoinHandle<()>>,
+    domain: Domain,
+    config: std::path::PathBuf,
+}
+
+impl Cleanup {
+    fn stop_world(&mut self) {
+        self.stop_world.store(true, Ordering::Relaxed);
+        if let Some(world) = self.world.take() {
+            world.join().expect("the world publisher");
+        }
+    }
+}
+
+impl Drop for Cleanup {
+    fn drop(&mut self) {
+        if self.child.try_wait().ok().flatten().is_none() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+        self.stop_world.store(true, Ordering::Relaxed);
+        if let Some(world) = self.world.take() {
+            let _ = world.join();
+        }
+        let _ = std::fs::remove_file(&self.config);
+        let _ = Bus::sweep(&self.domain);
+    }
+}
+
 fn run_estop(domain: &Domain, reset: bool) {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_hint-radio"));
     cmd.arg("estop").env(DOMAIN_ENV, domain.name());
@@ -91,7 +125,7 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
     .unwrap();
     let stop = Arc::new(AtomicBool::new(false));
     let world = publish_world(domain.clone(), stop.clone());
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hint-radio"))
+    let child = Command::new(env!("CARGO_BIN_EXE_hint-radio"))
         .args(["run", "--config"])
         .arg(&config)
         .env(DOMAIN_ENV, domain.name())
@@ -101,10 +135,17 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
         .stderr(Stdio::piped())
         .spawn()
         .expect("starting hint-radio");
+    let mut run = Cleanup {
+        child,
+        stop_world: stop,
+        world: Some(world),
+        domain: domain.clone(),
+        config: config.clone(),
+    };
     let log = Arc::new(Mutex::new(String::new()));
     {
         let log = log.clone();
-        let stderr = child.stderr.take().unwrap();
+        let stderr = run.child.stderr.take().unwrap();
         std::thread::spawn(move || {
             for line in BufReader::new(stderr).lines().map_while(Result::ok) {
                 eprintln!("hint-radio: {line}");
@@ -201,10 +242,10 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
     std::thread::sleep(Duration::from_millis(500));
 
     // SIGTERM: zero velocity, then notify-setpoint-stop, then a clean exit.
-    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+    unsafe { libc::kill(run.child.id() as i32, libc::SIGTERM) };
     let deadline = Instant::now() + Duration::from_secs(10);
     let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
+        if let Some(s) = run.child.try_wait().unwrap() {
             break s;
         }
         assert!(
@@ -213,8 +254,7 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
         );
         std::thread::sleep(Duration::from_millis(20));
     };
-    stop.store(true, Ordering::Relaxed);
-    world.join().unwrap();
+    run.stop_world();
     assert_eq!(status.code(), Some(0), "clean stop on SIGTERM");
     let ups: Vec<Uplink> = fake
         .records()
@@ -238,6 +278,9 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
     ] {
         assert!(log.contains(line), "log lacks {line:?}");
     }
-    let _ = std::fs::remove_file(&config);
-    Bus::sweep(&domain).unwrap();
+    drop(run);
+    assert!(
+        hint_bus::stale_files(&domain).is_empty(),
+        "nothing of the test's domain left in shared memory"
+    );
 }
