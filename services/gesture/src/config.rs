@@ -94,6 +94,23 @@ mod tests {
     }
 
     #[test]
+    fn the_deploy_configs_load_and_pass_their_checks() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/lab");
+        for name in ["real/gesture.toml", "gesture-video.toml"] {
+            let c: GestureConfig = hint_runtime::load_toml(&root.join(name)).unwrap();
+            c.check().unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+        let real: GestureConfig = hint_runtime::load_toml(&root.join("real/gesture.toml")).unwrap();
+        assert_eq!(real.source, "0", "the lab's webcam");
+        assert_eq!(
+            real.hold,
+            HoldConfig::default(),
+            "the file says the defaults"
+        );
+        assert_eq!(real.classifier, ClassifierConfig::default());
+    }
+
+    #[test]
     fn an_unknown_key_is_refused_by_name() {
         let e = hint_runtime::parse_toml::<GestureConfig>("[hold]\nhold_ms = 3\n").unwrap_err();
         assert!(e.contains("hold_ms"), "{e}");

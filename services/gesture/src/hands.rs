@@ -111,6 +111,9 @@ impl HandDetector {
         threads: usize,
         cfg: DetectorConfig,
     ) -> anyhow::Result<Self> {
+        // OpenCV's own pool for the warps: the crops are small, and its
+        // workers would only compete with inference for the two cores.
+        opencv::core::set_num_threads(threads.max(1) as i32)?;
         let runtime = match backend {
             Backend::Ort => Some(OrtRuntime::load(&models::onnxruntime(onnxruntime)?)?),
             Backend::OpencvDnn => None,

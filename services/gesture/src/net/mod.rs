@@ -50,7 +50,8 @@ pub trait Net: Send {
         -> Result<Vec<Vec<f32>>, NetError>;
 }
 
-/// Opens `model` with `backend` (`threads` for its intra-op pool).
+/// Opens `model` with `backend` (`threads` for ONNX Runtime's intra-op pool;
+/// OpenCV's is set once for the process).
 pub fn open(
     backend: Backend,
     runtime: Option<&OrtRuntime>,
@@ -66,7 +67,7 @@ pub fn open(
             Ok(Box::new(rt.session(model, threads)?))
         }
         #[cfg(feature = "dnn")]
-        Backend::OpencvDnn => Ok(Box::new(opencv_dnn::DnnNet::open(model, threads)?)),
+        Backend::OpencvDnn => Ok(Box::new(opencv_dnn::DnnNet::open(model)?)),
         #[cfg(not(feature = "dnn"))]
         Backend::OpencvDnn => Err(NetError::NotBuilt("opencv-dnn")),
     }

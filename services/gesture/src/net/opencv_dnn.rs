@@ -16,12 +16,12 @@ pub struct DnnNet {
 unsafe impl Send for DnnNet {}
 
 impl DnnNet {
-    pub fn open(model: &Path, threads: usize) -> Result<Self, NetError> {
+    /// OpenCV's thread count is set by the caller (`HandDetector::open`).
+    pub fn open(model: &Path) -> Result<Self, NetError> {
         let err = |why: String| NetError::Load {
             path: model.display().to_string(),
             why,
         };
-        let _ = opencv::core::set_num_threads(threads.max(1) as i32);
         let mut net = dnn::read_net_from_onnx(model).map_err(|e| err(e.to_string()))?;
         net.set_preferable_backend(dnn::DNN_BACKEND_OPENCV)
             .map_err(|e| err(e.to_string()))?;
