@@ -1,0 +1,192 @@
+//! One local port per forwarded topic, behind a trait so the bridge's loops
+//! need not know each message type: `topics::visit_all` hands every typed
+//! topic to [`open_ports`], which opens the ports the routes ask for.
+
+use crate::config::Route;
+use crate::counters::BridgeCounters;
+use crate::envelope;
+use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
+use hint_bus::{Bus, BusError, Ipc, TopicPublisher, TopicSubscriber};
+use hint_msgs::topics::{self, TopicVisitor};
+use hint_msgs::{Message, Topic};
+use std::collections::HashSet;
+use tracing::warn;
+
+/// A local subscriber whose messages go out over Zenoh.
+pub trait LocalSource {
+    fn topic(&self) -> &'static str;
+    fn attach<'w, 'a>(
+        &'a self,
+        ws: &'w WaitSet<Ipc>,
+    ) -> Result<WaitSetGuard<'w, 'a, Ipc>, BusError>;
+    /// Takes every waiting message and hands each one's envelope to `send`,
+    /// except those this bridge published itself (`own` publisher ids):
+    /// they came from Zenoh and must not go back.
+    fn drain(
+        &self,
+        own: &HashSet<u64>,
+        origin: u64,
+        counters: &BridgeCounters,
+        send: &mut dyn FnMut(Vec<u8>),
+    );
+}
+
+/// A local publisher for what arrives over Zenoh.
+pub trait LocalSink {
+    fn topic(&self) -> &'static str;
+    fn publisher_id(&self) -> u64;
+    /// Decodes, validates and publishes one envelope; refusals are counted and logged.
+    fn publish_envelope(&self, bytes: &[u8], counters: &BridgeCounters);
+    /// State topics: history for subscribers that joined since.
+    fn serve_late_joiners(&self);
+}
+
+impl<T: Message> LocalSource for TopicSubscriber<T> {
+    fn topic(&self) -> &'static str {
+        TopicSubscriber::topic(self)
+    }
+
+    fn attach<'w, 'a>(
+        &'a self,
+        ws: &'w WaitSet<Ipc>,
+    ) -> Result<WaitSetGuard<'w, 'a, Ipc>, BusError> {
+        self.attach_to(ws)
+    }
+
+    fn drain(
+        &self,
+        own: &HashSet<u64>,
+        origin: u64,
+        counters: &BridgeCounters,
+        send: &mut dyn FnMut(Vec<u8>),
+    ) {
+        // Events first, then samples (hint-bus NOTES, pitfall 2).
+        if let Err(e) = self.take_events() {
+            warn!(topic = self.topic(), cause = %e, "taking wake-ups failed");
+        }
+        loop {
+            match self.receive() {
+                Ok(Some(msg)) if own.contains(&msg.header().publisher_id) => {
+                    counters.not_echoed.bump();
+                }
+                Ok(Some(msg)) => send(envelope::encode(&msg, origin)),
+                Ok(None) => break,
+                Err(e) => {
+                    warn!(topic = self.topic(), cause = %e, "receiving failed");
+                    break;
+                }
+            }
+        }
+    }
+}
+
+impl<T: Message> LocalSink for TopicPublisher<T> {
+    fn topic(&self) -> &'static str {
+        TopicPublisher::topic(self)
+    }
+
+    fn publisher_id(&self) -> u64 {
+        TopicPublisher::publisher_id(self)
+    }
+
+    fn publish_envelope(&self, bytes: &[u8], counters: &BridgeCounters) {
+        let msg = match envelope::decode::<T>(bytes) {
+            Ok(msg) => msg,
+            Err(e) => {
+                if counters.refused_envelope.bump() {
+                    warn!(topic = self.topic(), kind = e.kind(), cause = %e,
+                        from_bridge = envelope::origin(bytes).unwrap_or(0),
+                        refused_so_far = counters.refused_envelope.get(),
+                        "refused a message from Zenoh: not what this build reads");
+                }
+                return;
+            }
+        };
+        if let Err(cause) = msg.validate() {
+            if counters.refused_invalid.bump() {
+                warn!(topic = self.topic(), kind = T::KIND, %cause,
+                    refused_so_far = counters.refused_invalid.get(),
+                    "refused an invalid message from Zenoh");
+            }
+            return;
+        }
+        match self.publish(msg) {
+            Ok(_) => {
+                counters.published.bump();
+            }
+            Err(e) => warn!(topic = self.topic(), cause = %e, "publishing locally failed"),
+        }
+    }
+
+    fn serve_late_joiners(&self) {
+        if let Err(e) = TopicPublisher::serve_late_joiners(self) {
+            warn!(topic = self.topic(), cause = %e, "serving late joiners failed");
+        }
+    }
+}
+
+/// Which side of the bridge a thread opens.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// Subscribers for the topics that go out.
+    Sources,
+    /// Publishers for the topics that come in.
+    Sinks,
+}
+
+/// The ports one thread opened, each with the index of its route.
+#[derive(Default)]
+pub struct Ports {
+    pub sources: Vec<(usize, Box<dyn LocalSource>)>,
+    pub sinks: Vec<(usize, Box<dyn LocalSink>)>,
+}
+
+/// Opens, on `bus`, the ports of `side` for every route that needs one.
+pub fn open_ports(bus: &Bus, routes: &[Route], side: Side) -> Result<Ports, BusError> {
+    struct Opener<'a> {
+        bus: &'a Bus,
+        routes: &'a [Route],
+        side: Side,
+        ports: Ports,
+        error: Option<BusError>,
+    }
+    impl TopicVisitor for Opener<'_> {
+        fn visit<T: Message>(&mut self, topic: &'static Topic<T>) {
+            if self.error.is_some() {
+                return;
+            }
+            let Some(index) = self.routes.iter().position(|r| r.topic == topic.name) else {
+                return;
+            };
+            let direction = self.routes[index].direction;
+            let opened = match self.side {
+                Side::Sources if direction.sends() => self.bus.subscriber(topic).map(|s| {
+                    self.ports
+                        .sources
+                        .push((index, Box::new(s) as Box<dyn LocalSource>))
+                }),
+                Side::Sinks if direction.receives() => self.bus.publisher(topic).map(|p| {
+                    self.ports
+                        .sinks
+                        .push((index, Box::new(p) as Box<dyn LocalSink>))
+                }),
+                _ => Ok(()),
+            };
+            if let Err(e) = opened {
+                self.error = Some(e);
+            }
+        }
+    }
+    let mut opener = Opener {
+        bus,
+        routes,
+        side,
+        ports: Ports::default(),
+        error: None,
+    };
+    topics::visit_all(&mut opener);
+    match opener.error {
+        Some(e) => Err(e),
+        None => Ok(opener.ports),
+    }
+}

@@ -1,0 +1,211 @@
+//! Benchmark, not a test (ignored by default): the added latency and the
+//! throughput limit of a bridged hop against a local hop, in the same run.
+//!
+//!   cargo test --release -p hint-bridge --test bench_hop -- --ignored --nocapture
+//!
+//! One publisher on domain B; one subscriber on B (the local hop) and one
+//! on domain A behind two hint-bridges over Zenoh on loopback (TLS with
+//! client certificates and the access control of deploy/bridge/zenoh.json5,
+//! as deployed). Latency: receive time minus the publish stamp, both on
+//! this process's monotonic clock (`source_stamp_ns` survives the bridge).
+//! Prints Markdown rows for BENCHMARKS.md.
+
+mod support;
+
+use hint_bus::testing;
+use hint_bus::{Bus, BusConfig, Domain};
+use hint_msgs::{monotonic_ns, topics, Message, PushIncrement, Topic};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use support::*;
+
+/// Latencies (ns) of every message a thread received on `topic` in `domain`.
+fn receive_all<T: Message>(
+    domain: Domain,
+    topic: &'static Topic<T>,
+    stop: Arc<AtomicBool>,
+    ready: std::sync::mpsc::Sender<()>,
+) -> std::thread::JoinHandle<Vec<u64>> {
+    std::thread::spawn(move || {
+        let bus = Bus::open(&BusConfig::with_fixed_domain("bench-sub", &domain)).unwrap();
+        let sub = bus.subscriber(topic).unwrap();
+        let _ = ready.send(());
+        let mut lat = Vec::new();
+        while !stop.load(Ordering::Relaxed) {
+            let _ = sub.wait(Duration::from_millis(20));
+            while let Ok(Some(m)) = sub.receive() {
+                let now = monotonic_ns();
+                lat.push(now.saturating_sub(m.header().source_stamp_ns));
+            }
+        }
+        lat
+    })
+}
+
+fn pct(sorted: &[u64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let i = ((sorted.len() - 1) as f64 * p).round() as usize;
+    sorted[i] as f64 / 1000.0
+}
+
+struct Run {
+    local: Vec<u64>,
+    bridged: Vec<u64>,
+    sent: usize,
+    seconds: f64,
+}
+
+/// Publishes `count` messages made by `make` on B, `gap` apart (zero: as
+/// fast as possible), and collects both hops.
+fn run<T: Message>(
+    da: &Domain,
+    db: &Domain,
+    topic: &'static Topic<T>,
+    count: usize,
+    gap: Duration,
+    make: impl Fn() -> T,
+) -> Run {
+    let stop = Arc::new(AtomicBool::new(false));
+    let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+    let local = receive_all(db.clone(), topic, stop.clone(), ready_tx.clone());
+    let bridged = receive_all(da.clone(), topic, stop.clone(), ready_tx);
+    ready_rx.recv().unwrap();
+    ready_rx.recv().unwrap();
+    let bus = Bus::open(&BusConfig::with_fixed_domain("bench-pub", db)).unwrap();
+    let publisher = bus.publisher(topic).unwrap();
+    // Let the bridges see the new publisher's subscribers' interest settle.
+    std::thread::sleep(Duration::from_millis(500));
+    let start = Instant::now();
+    for _ in 0..count {
+        let mut m = make();
+        m.header_mut().source_stamp_ns = monotonic_ns();
+        publisher.publish(m).unwrap();
+        if !gap.is_zero() {
+            std::thread::sleep(gap);
+        }
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    std::thread::sleep(Duration::from_millis(1500));
+    stop.store(true, Ordering::Relaxed);
+    let mut local = local.join().unwrap();
+    let mut bridged = bridged.join().unwrap();
+    local.sort_unstable();
+    bridged.sort_unstable();
+    Run {
+        local,
+        bridged,
+        sent: count,
+        seconds,
+    }
+}
+
+fn row(what: &str, r: &Run) {
+    for (hop, lat) in [("local", &r.local), ("bridged", &r.bridged)] {
+        println!(
+            "| {what} | {hop} | {}/{} | {:.0} | {:.1} | {:.1} | {:.1} |",
+            lat.len(),
+            r.sent,
+            lat.len() as f64 / r.seconds,
+            pct(lat, 0.5),
+            pct(lat, 0.9),
+            pct(lat, 0.99),
+        );
+    }
+}
+
+#[test]
+#[ignore = "a benchmark: run with --ignored --release"]
+fn bridged_hop_against_a_local_hop() {
+    let dir = run_dir("bench");
+    let pki = dir.join("pki");
+    let lo = || vec!["127.0.0.1".to_string()];
+    make_pki(&pki, &[("lab-a", lo()), ("lab-b", lo())]);
+    let zenoh = hint_system_tests::repo_root().join("deploy/bridge/zenoh.json5");
+    let config = |name: &str, host: &str, dir_word: &str| {
+        let text = format!(
+            "key_prefix = \"hint/bench\"\nscouting_multicast = false\nzenoh_config = {:?}\n\
+             inbound_queue = 4096\nsummary_s = 5.0\n[tls]\ndir = \"pki\"\nhost = \"{host}\"\n\
+             [[forward]]\ntopic = \"hint/mocap/pose\"\ndirection = \"{dir_word}\"\n\
+             [[forward]]\ntopic = \"hint/push/increment\"\ndirection = \"{dir_word}\"\n",
+            zenoh.display().to_string()
+        );
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let (da, db) = (domain("bench-a"), domain("bench-b"));
+    let port = 30_000 + (std::process::id() % 10_000) as u16;
+    let net = Net::Loopback { base_port: port };
+    let a = BridgeProcess::spawn(
+        &net,
+        Host::A,
+        &da,
+        &config("a.toml", "lab-a", "in"),
+        &[format!("--listen=tls/127.0.0.1:{port}")],
+        dir.join("a.log"),
+        &pki,
+    );
+    let b = BridgeProcess::spawn(
+        &net,
+        Host::B,
+        &db,
+        &config("b.toml", "lab-b", "out"),
+        &[
+            format!("--listen=tls/127.0.0.1:{}", port + 1),
+            format!("--connect=tls/127.0.0.1:{port}"),
+        ],
+        dir.join("b.log"),
+        &pki,
+    );
+    assert!(
+        wait_until(Duration::from_secs(20), || a
+            .log_text()
+            .contains("peer connected")),
+        "the bridges did not connect:\n{}\n{}",
+        a.log_text(),
+        b.log_text()
+    );
+    println!("| message | hop | received/sent | msg/s | p50 µs | p90 µs | p99 µs |");
+    println!("|---|---|---|---|---|---|---|");
+    let r = run(
+        &da,
+        &db,
+        &topics::POSE,
+        1200,
+        Duration::from_millis(8),
+        testing::pose,
+    );
+    row("Pose 120 B at 120 Hz", &r);
+    let r = run(
+        &da,
+        &db,
+        &topics::POSE,
+        100_000,
+        Duration::ZERO,
+        testing::pose,
+    );
+    row("Pose 120 B, flat out", &r);
+    let r = run(
+        &da,
+        &db,
+        &topics::PUSH_INCREMENT,
+        20_000,
+        Duration::ZERO,
+        testing::push_increment,
+    );
+    row(
+        &format!(
+            "PushIncrement {} B, flat out",
+            core::mem::size_of::<PushIncrement>()
+        ),
+        &r,
+    );
+    drop((a, b));
+    for d in [&da, &db] {
+        assert!(sweep(d).is_empty());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
