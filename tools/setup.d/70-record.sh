@@ -15,23 +15,6 @@ MCAP_PY_VERSION=1.6.0
 WS_PROTOCOL_VERSION=0.8.0
 WS_VERSION=8.18.3
 
-# apt_install PKG... : install the Debian packages that are missing.
-apt_updated=0
-apt_install() {
-  local missing=()
-  for p in "$@"; do
-    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-  done
-  [ ${#missing[@]} -eq 0 ] && return 0
-  if [ "$apt_updated" -eq 0 ]; then
-    log "apt-get update"
-    DEBIAN_FRONTEND=noninteractive apt-get update -qq
-    apt_updated=1
-  fi
-  log "apt-get install ${missing[*]}"
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-}
-
 # The PyPI mcap reader, in its own --target folder (PYTHONPATH=$cache/python).
 if ! PYTHONPATH="$cache/python" python3 -c "import mcap, sys; sys.exit(0 if mcap.__version__ == '$MCAP_PY_VERSION' else 1)" 2>/dev/null; then
   log "pip install mcap==$MCAP_PY_VERSION into $cache/python"
@@ -39,7 +22,11 @@ if ! PYTHONPATH="$cache/python" python3 -c "import mcap, sys; sys.exit(0 if mcap
 fi
 
 # Node for the WebSocket client (Debian's, if the machine has none).
-command -v node >/dev/null && command -v npm >/dev/null || apt_install nodejs npm
+if ! { command -v node >/dev/null && command -v npm >/dev/null; }; then
+  log "apt-get install nodejs npm"
+  DEBIAN_FRONTEND=noninteractive apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null
+fi
 want="$cache/npm/node_modules/@foxglove/ws-protocol/package.json"
 if ! { [ -f "$want" ] && grep -q "\"version\": \"$WS_PROTOCOL_VERSION\"" "$want" && [ -d "$cache/npm/node_modules/ws" ]; }; then
   log "npm install @foxglove/ws-protocol@$WS_PROTOCOL_VERSION ws@$WS_VERSION into $cache/npm"

@@ -11,3 +11,4 @@ pub mod file;
 pub mod metadata;
 pub mod replay;
 pub mod scene;
+pub mod selection;

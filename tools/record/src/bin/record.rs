@@ -1,14 +1,14 @@
 //! hint-record: every topic of a domain into an MCAP file; `export --csv`
 //! and `info` read one back.
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use hint_bus::{Bus, BusConfig};
-use hint_intent::SceneFile;
 use hint_record::channels::Translator;
 use hint_record::clock::WallClock;
 use hint_record::file::{self, FileError, McapRecorder, MetadataMap};
 use hint_record::metadata;
+use hint_record::selection::{load_scene, TopicSelection};
 use hint_observe::Tap;
 use std::cell::RefCell;
 use std::collections::BTreeMap;
@@ -92,17 +92,9 @@ fn main() -> Result<()> {
 }
 
 fn record(args: RecordArgs) -> Result<()> {
-    let known = hint_msgs::topics::ALL_NAMES;
-    for t in &args.topics {
-        if !known.contains(&t.as_str()) {
-            bail!("--topics: unknown topic {t:?}; the topics are {}", known.join(", "));
-        }
-    }
-    let select = |name: &str| args.topics.is_empty() || args.topics.iter().any(|t| t == name);
-    let scene: Option<SceneFile> = match &args.scene {
-        Some(p) => Some(hint_runtime::load_toml(p)?),
-        None => None,
-    };
+    let selection = TopicSelection::new(&args.topics)?;
+    let select = |name: &str| selection.accepts(name);
+    let scene = load_scene(args.scene.as_deref())?;
     let bus = Bus::open(&BusConfig::new("hint-record", args.domain.as_deref()))?;
     let clock = WallClock::measure();
     let mut translator = Translator::new(scene.as_ref(), clock, select);

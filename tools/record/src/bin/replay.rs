@@ -52,10 +52,8 @@ fn main() -> Result<()> {
     if !(args.rate > 0.0 && args.rate.is_finite()) {
         bail!("--rate must be a positive number, not {}", args.rate);
     }
+    hint_record::selection::TopicSelection::new(&args.topics)?;
     for t in &args.topics {
-        if !topics::ALL_NAMES.contains(&t.as_str()) {
-            bail!("--topics: unknown topic {t:?}; the topics are {}", topics::ALL_NAMES.join(", "));
-        }
         if args.compare && t == topics::ESTIMATE.name {
             bail!("--compare recomputes {t}: it cannot also be replayed");
         }
