@@ -122,6 +122,9 @@ async fn tick_loop(orders: mpsc::UnboundedSender<Order>, world: Arc<Mutex<World>
     }
 }
 
+/// An external pose the fake received: when, position, quaternion, raw bytes.
+type SeenPose = (Duration, [f32; 3], [f32; 4], Vec<u8>);
+
 fn velocities(records: &[Record]) -> Vec<(Duration, [f32; 4], bool, Vec<u8>)> {
     records
         .iter()
@@ -222,7 +225,7 @@ async fn forwards_each_pose_to_the_estimator_at_the_mocap_rate() {
             .unwrap();
     }
     tokio::time::sleep(Duration::from_millis(10)).await;
-    let poses: Vec<(Duration, [f32; 3], [f32; 4], Vec<u8>)> = fake
+    let poses: Vec<SeenPose> = fake
         .records()
         .iter()
         .filter_map(|r| match r.event {

@@ -31,7 +31,7 @@ fn publish_world(domain: Domain, stop: Arc<AtomicBool>) -> std::thread::JoinHand
             let mut pose = Pose::tracked([0.0, 0.0, 1.0], [0.0; 3], 0.0);
             pose.mocap_frame_id = i;
             pose_pub.publish(pose).unwrap();
-            if i % 12 == 0 {
+            if i.is_multiple_of(12) {
                 est_pub.publish(estimate).unwrap();
             }
             i += 1;
