@@ -80,7 +80,7 @@ fn main() -> Result<()> {
     let is_file = matches!(spec, SourceSpec::Path(_));
     let mut source = OpencvSource::new(spec, cfg.camera);
     let mut hold = HoldTracker::new(cfg.hold);
-    let (mut frames, mut corrupt, mut with_hand) = (0u64, 0u64, 0u64);
+    let mut counts = FrameCounts::default();
     let started = Instant::now();
     let mut last_report = Instant::now();
     while !bus.stop_requested() {
@@ -89,7 +89,7 @@ fn main() -> Result<()> {
         let frame = match source.next() {
             Next::Frame(f) => f,
             Next::Corrupt(why) => {
-                corrupt += 1;
+                counts.corrupt += 1;
                 warn!(why, "corrupt frame dropped");
                 continue;
             }
@@ -99,7 +99,7 @@ fn main() -> Result<()> {
             }
             Next::End => break,
         };
-        frames += 1;
+        counts.frames += 1;
         if args.realtime && is_file {
             let due = Duration::from_secs_f64(frame.t_s);
             if let Some(ahead) = due.checked_sub(started.elapsed()) {
@@ -118,12 +118,12 @@ fn main() -> Result<()> {
                 continue;
             }
         };
-        with_hand += u64::from(!seen.hands.is_empty());
+        counts.with_hand += u64::from(!seen.hands.is_empty());
         trace_debug!(t_s = frame.t_s, hands = seen.hands.len(), caption = %seen.caption(), "frame");
         let held = hold.observe(frame.t_s, seen.directing());
         let every = cfg.debug.every_n_frames as u64;
         if let Some(dir) = &cfg.debug.dir {
-            if every > 0 && frames % every == 0 {
+            if every > 0 && counts.frames % every == 0 {
                 write_debug(&dir.join("latest.jpg"), &frame.image, &seen);
             }
         }
@@ -139,31 +139,37 @@ fn main() -> Result<()> {
             }
         }
         if last_report.elapsed() > Duration::from_secs(10) {
-            let fps = frames as f64 / started.elapsed().as_secs_f64();
-            info!(
-                frames,
-                with_hand,
-                corrupt,
-                fps = format!("{fps:.1}"),
-                hints = publisher.published,
-                "running"
-            );
+            counts.log(started, publisher.published, "running");
             last_report = Instant::now();
         }
     }
-    let fps = frames as f64 / started.elapsed().as_secs_f64();
-    info!(
-        frames,
-        with_hand,
-        corrupt,
-        fps = format!("{fps:.1}"),
-        hints = publisher.published,
-        "hint-gesture stopping"
-    );
+    counts.log(started, publisher.published, "hint-gesture stopping");
     if is_file && !bus.stop_requested() {
         bus.node().wait(Duration::from_millis(args.linger_ms)).ok();
     }
     Ok(())
+}
+
+/// What the 10-second and the final log line report.
+#[derive(Debug, Default)]
+struct FrameCounts {
+    frames: u64,
+    with_hand: u64,
+    corrupt: u64,
+}
+
+impl FrameCounts {
+    fn log(&self, started: Instant, hints: u64, what: &str) {
+        let fps = self.frames as f64 / started.elapsed().as_secs_f64();
+        info!(
+            frames = self.frames,
+            with_hand = self.with_hand,
+            corrupt = self.corrupt,
+            fps = format!("{fps:.1}"),
+            hints,
+            "{what}"
+        );
+    }
 }
 
 /// Models missing (or the runtime) is no crash: log what to do, retry every

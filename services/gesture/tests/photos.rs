@@ -2,24 +2,16 @@
 //! ../shared/fixtures/images, see SOURCE.md), with the models that
 //! tools/setup.d/60-gesture.sh produced.
 
+mod support;
+
+use support::fixture;
+
 use hint_gesture::calibration::Calibration;
 use hint_gesture::classify::{ClassifierConfig, Gesture};
 use hint_gesture::hands::{DetectorConfig, HandDetector};
 use hint_gesture::net::Backend;
 use hint_gesture::sight::{self, Sight};
 use opencv::core::{self, Mat};
-use opencv::imgcodecs;
-use opencv::prelude::*;
-use std::path::PathBuf;
-
-fn fixture(name: &str) -> Mat {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/fixtures/images")
-        .join(name);
-    let m = imgcodecs::imread(&path, imgcodecs::IMREAD_COLOR).unwrap();
-    assert!(!m.empty(), "{} is missing", path.display());
-    m
-}
 
 fn detector() -> HandDetector {
     HandDetector::open(Backend::Ort, None, None, 1, DetectorConfig::default())

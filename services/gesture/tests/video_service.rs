@@ -2,24 +2,19 @@
 //! OpenCV's VideoWriter, poses published by the test, and the hints that
 //! come out (exactly one, in the direction the calibration implies).
 
+mod support;
+
+use support::fixture;
+
 use hint_bus::{Bus, BusConfig, Domain};
 use hint_msgs::{topics, HintSource, Pose};
 use opencv::core::{Mat, Size};
 use opencv::prelude::*;
-use opencv::{imgcodecs, videoio};
+use opencv::videoio;
 use std::io::Read;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn fixture(name: &str) -> Mat {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/fixtures/images")
-        .join(name);
-    let m = imgcodecs::imread(&path, imgcodecs::IMREAD_COLOR).unwrap();
-    assert!(!m.empty(), "{} is missing", path.display());
-    m
-}
 
 /// 0.5 s without a hand, 1.6 s of the open hand (both photos), 0.5 s
 /// without: at 15 fps, one hold of 0.5 s and a 2 s refractory period after it.

@@ -43,6 +43,23 @@ impl Backend {
     }
 }
 
+impl NetError {
+    /// A failed run of `model`, whatever the backend's error type.
+    pub fn run(model: &str, why: impl std::fmt::Display) -> Self {
+        Self::Run {
+            model: model.to_string(),
+            why: why.to_string(),
+        }
+    }
+}
+
+/// A model's name in logs and errors: its file name.
+fn model_name(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
 /// One model with one NCHW input [1, 3, n, n].
 pub trait Net: Send {
     /// The named outputs, flattened, in the order asked.

@@ -1,7 +1,7 @@
 //! ONNX Runtime, loaded at run time from the library the setup script
 //! unpacked (`ort` with load-dynamic: nothing is downloaded at build time).
 
-use super::{Net, NetError};
+use super::{model_name, Net, NetError};
 use ort::session::Session;
 use ort::value::Tensor;
 use std::path::Path;
@@ -36,10 +36,7 @@ impl OrtRuntime {
             .map_err(|e| err(e.to_string()))?
             .commit_from_file(model)
             .map_err(|e| err(e.to_string()))?;
-        let name = model
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
+        let name = model_name(model);
         Ok(OrtNet { session, name })
     }
 }
@@ -56,10 +53,7 @@ impl Net for OrtNet {
         n: usize,
         outputs: &[&str],
     ) -> Result<Vec<Vec<f32>>, NetError> {
-        let err = |why: String| NetError::Run {
-            model: self.name.clone(),
-            why,
-        };
+        let err = |why: String| NetError::run(&self.name, why);
         let tensor = Tensor::from_array(([1usize, 3, n, n], input.to_vec()))
             .map_err(|e| err(e.to_string()))?;
         let result = self
@@ -75,10 +69,7 @@ impl Net for OrtNet {
                 })?;
                 let (_, data) = value
                     .try_extract_tensor::<f32>()
-                    .map_err(|e| NetError::Run {
-                        model: self.name.clone(),
-                        why: e.to_string(),
-                    })?;
+                    .map_err(|e| NetError::run(&self.name, e))?;
                 Ok(data.to_vec())
             })
             .collect()

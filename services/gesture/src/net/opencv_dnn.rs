@@ -1,7 +1,7 @@
 //! OpenCV's dnn module running the `.dnn.onnx` graphs (the same models with
 //! the fixes OpenCV 4.6's importer needs; see models/dnn_fixes.py).
 
-use super::{Net, NetError};
+use super::{model_name, Net, NetError};
 use opencv::core::{Mat, Vector};
 use opencv::dnn;
 use opencv::prelude::*;
@@ -27,10 +27,7 @@ impl DnnNet {
             .map_err(|e| err(e.to_string()))?;
         net.set_preferable_target(dnn::DNN_TARGET_CPU)
             .map_err(|e| err(e.to_string()))?;
-        let name = model
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
+        let name = model_name(model);
         Ok(Self { net, name })
     }
 }
@@ -42,10 +39,7 @@ impl Net for DnnNet {
         n: usize,
         outputs: &[&str],
     ) -> Result<Vec<Vec<f32>>, NetError> {
-        let err = |why: String| NetError::Run {
-            model: self.name.clone(),
-            why,
-        };
+        let err = |why: String| NetError::run(&self.name, why);
         let flat = Mat::from_slice(input).map_err(|e| err(e.to_string()))?;
         let blob = flat
             .reshape_nd(1, &[1, 3, n as i32, n as i32])
