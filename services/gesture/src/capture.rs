@@ -159,6 +159,8 @@ pub struct OpencvSource {
     was_open: bool,
     /// Consecutive failed reads of an open camera.
     failed_reads: u32,
+    /// A file's position at its last failed read.
+    last_failed_pos: Option<f64>,
     frames: u64,
     started: Instant,
 }
@@ -173,6 +175,7 @@ impl OpencvSource {
             backoff,
             was_open: false,
             failed_reads: 0,
+            last_failed_pos: None,
             frames: 0,
             started: Instant::now(),
         }
@@ -251,9 +254,11 @@ impl FrameSource for OpencvSource {
             Ok(_) if !is_camera => {
                 // A file: the end, unless a frame in the middle failed to
                 // decode (its position moved on but the count did not end).
+                // A read that fails where the last one failed is stuck: the end.
                 let pos = cap.get(videoio::CAP_PROP_POS_FRAMES).unwrap_or(0.0);
                 let count = cap.get(videoio::CAP_PROP_FRAME_COUNT).unwrap_or(0.0);
-                if count > 0.0 && pos < count {
+                if count > 0.0 && pos < count && self.last_failed_pos != Some(pos) {
+                    self.last_failed_pos = Some(pos);
                     return Next::Corrupt(format!("frame {pos} of {count} could not be read"));
                 }
                 return Next::End;
@@ -340,6 +345,47 @@ mod tests {
         std::thread::sleep(Duration::from_millis(80));
         assert!(matches!(s.next(), Next::Wait));
         assert!(s.backoff.next.as_secs_f64() >= 0.1);
+    }
+
+    #[test]
+    fn a_corrupt_image_in_a_sequence_is_dropped_and_the_rest_read() {
+        use opencv::core::{Scalar, Vector, CV_8UC3};
+        let dir = std::env::temp_dir().join(format!("hint-gesture-seq-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let img = Mat::new_rows_cols_with_default(48, 64, CV_8UC3, Scalar::all(90.0)).unwrap();
+        for i in [0, 2, 3] {
+            assert!(opencv::imgcodecs::imwrite(
+                dir.join(format!("{i:03}.jpg")),
+                &img,
+                &Vector::new()
+            )
+            .unwrap());
+        }
+        std::fs::write(dir.join("001.jpg"), [0x5au8; 3000]).unwrap();
+        let pattern = dir.join("%03d.jpg").display().to_string();
+        let mut s = OpencvSource::new(SourceSpec::Path(pattern), CameraConfig::default());
+        let (mut frames, mut corrupt, mut ended) = (0, 0, false);
+        for _ in 0..50 {
+            match s.next() {
+                Next::Frame(f) => {
+                    assert_eq!(f.image.cols(), 64);
+                    frames += 1;
+                }
+                Next::Corrupt(_) => corrupt += 1,
+                Next::Wait => {}
+                Next::End => {
+                    ended = true;
+                    break;
+                }
+            }
+        }
+        std::fs::remove_dir_all(&dir).ok();
+        assert!(
+            ended,
+            "the sequence ends ({frames} frames, {corrupt} corrupt)"
+        );
+        assert!(corrupt >= 1 && corrupt <= 2, "{corrupt} corrupt");
+        assert!(frames >= 2, "{frames} frames");
     }
 
     #[test]
