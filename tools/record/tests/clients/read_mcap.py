@@ -10,7 +10,8 @@ path = sys.argv[1]
 counts, first_estimate, error = {}, None, None
 with open(path, "rb") as f:
     try:
-        for schema, channel, message in NonSeekingReader(f).iter_messages():
+        # File order, not log-time order: sorting reads the whole file first.
+        for schema, channel, message in NonSeekingReader(f).iter_messages(log_time_order=False):
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
             if channel.topic == "/hint/filter/estimate" and first_estimate is None:
                 first_estimate = json.loads(message.data)
