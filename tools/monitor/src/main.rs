@@ -84,6 +84,9 @@ fn main() -> Result<()> {
 
 /// Watch for `--watch` s, then draw once.
 fn once(cli: &Cli, bus: &Bus, tap: &Tap, state: RefCell<MonitorState>) -> Result<()> {
+    // What queued up while the tap was opening is no part of the rate window.
+    tap.drain(|o| state.borrow_mut().observe(&o))?;
+    state.borrow_mut().refresh_rates(1.0);
     let start = Instant::now();
     let watch = Duration::from_secs_f64(cli.watch);
     tap.run(
