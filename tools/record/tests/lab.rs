@@ -217,8 +217,19 @@ fn the_lab_recorded_killed_replayed_compared_and_served_live() {
     assert!(drops.values().all(|v| v.contains("lost 0 invalid 0")), "{drops:?}");
     let _ = Bus::sweep(&d2);
 
-    // 5. Replay the evidence into a fresh live filter: it recomputes the recorded estimates.
-    let d3 = fresh_domain("cmp");
+    // 5. Replay the evidence into a fresh live filter: it recomputes the
+    // recorded estimates; a filter with another push weight does not.
+    let (same, text) = compare_with_live_filter(&a, &dir, "cmp", &[]);
+    assert!(same && text.contains("identical"), "--compare:\n{text}");
+    let (same, text) = compare_with_live_filter(&a, &dir, "cmpk", &["--set", "kappa_p=3"]);
+    assert!(!same && text.contains("differ"), "--compare with kappa_p=3:\n{text}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `hint-replay --compare` of `file` into a fresh `hint-filter run` (the
+/// lab's scene and config, plus `filter_args`): (exit success, stdout).
+fn compare_with_live_filter(file: &Path, dir: &Path, tag: &str, filter_args: &[&str]) -> (bool, String) {
+    let domain = fresh_domain(tag);
     let root = repo_root();
     let mut filter = Command::new(bin("hint-filter"))
         .args(["run", "--fresh", "--scene"])
@@ -226,22 +237,20 @@ fn the_lab_recorded_killed_replayed_compared_and_served_live() {
         .arg("--config")
         .arg(root.join("deploy/lab/filter.toml"))
         .arg("--checkpoint")
-        .arg(dir.join("cmp.ckpt"))
-        .env("HINT_DOMAIN", d3.name())
+        .arg(dir.join(format!("{tag}.ckpt")))
+        .args(filter_args)
+        .env("HINT_DOMAIN", domain.name())
         .stdin(Stdio::null())
         .spawn()
         .unwrap();
     let out = Command::new(bin("hint-replay"))
-        .args([a.to_str().unwrap(), "--compare", "--rate", "4", "--wait-subscribers", "15",
+        .args([file.to_str().unwrap(), "--compare", "--rate", "4", "--wait-subscribers", "15",
             "--topics", "hint/push/increment,hint/cue/direction"])
-        .env("HINT_DOMAIN", d3.name())
+        .env("HINT_DOMAIN", domain.name())
         .output()
         .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout).to_string();
     signal(&filter, libc::SIGINT);
     let _ = filter.wait();
-    let _ = Bus::sweep(&d3);
-    assert!(text.contains("identical"), "--compare:\n{text}");
-    assert!(out.status.success());
-    let _ = std::fs::remove_dir_all(&dir);
+    let _ = Bus::sweep(&domain);
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).to_string())
 }
