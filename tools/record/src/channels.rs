@@ -133,10 +133,10 @@ impl Translator {
         channels.push(ChannelSpec::foxglove::<PoseInFrame>(BLIMP_POSE));
         channels.push(ChannelSpec::foxglove::<Log>(LOG));
         let drops_schema = json!({
-            "type": "object", "title": "hint.Drops",
+            "type": "object", "title": "observer.Drops",
             "properties": {"topics": {"type": "object"}, "lost": {"type": "integer"}, "invalid": {"type": "integer"}}
         });
-        channels.push(ChannelSpec::json(DROPS, "hint.Drops".into(), &drops_schema));
+        channels.push(ChannelSpec::json(DROPS, "observer.Drops".into(), &drops_schema));
         let by_topic = channels
             .iter()
             .enumerate()

@@ -182,6 +182,20 @@ fn the_lab_recorded_killed_replayed_compared_and_served_live() {
     assert!(py["metadata"].as_array().unwrap().iter().any(|m| m == "hint.drops"));
     assert!(py["first_estimate"]["posterior"].is_array());
 
+    // CSV: one file per HINT topic, a row per message, a column per field.
+    let csv_dir = dir.join("csv");
+    let status = Command::new(bin("hint-record"))
+        .args(["export", "--csv", csv_dir.to_str().unwrap(), a.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let pose_csv = std::fs::read_to_string(csv_dir.join("hint_mocap_pose.csv")).unwrap();
+    let header = pose_csv.lines().next().unwrap();
+    assert!(header.starts_with("log_time_ns,publish_time_ns,") && header.contains("position[2]"), "{header}");
+    assert_eq!(pose_csv.lines().count() as u64, poses + 1);
+    assert!(!csv_dir.join("foxglove_drops.csv").exists(), "only HINT topics are exported");
+
     // 3. The SIGKILLed recorder's file reads up to its last flushed chunk, in both readers.
     let rk = file::read(&killed).unwrap();
     let killed_poses = counts(&rk).get("/hint/mocap/pose").copied().unwrap_or(0);
