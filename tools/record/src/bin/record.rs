@@ -120,7 +120,7 @@ fn record(args: RecordArgs) -> Result<()> {
     let started = Instant::now();
     let deadline = args.duration.map(Duration::from_secs_f64);
     // Both callbacks of the tap write to the file: one owner, borrowed in turn.
-    let session = RefCell::new(Session { translator, recorder, failure: None, written: 0, last_drops: Instant::now() });
+    let session = RefCell::new(Session { translator, recorder, failure: None, written: 0, last_drops: Instant::now(), reported: BTreeMap::new() });
     let result = tap.run(
         &bus,
         Duration::from_millis(100),
@@ -210,6 +210,8 @@ struct Session {
     failure: Option<FileError>,
     written: u64,
     last_drops: Instant,
+    /// Lost + invalid per topic at the last drop report, to log news only.
+    reported: BTreeMap<&'static str, u64>,
 }
 
 impl Session {
@@ -231,7 +233,16 @@ impl Session {
         let mut result = self.recorder.maybe_flush();
         if result.is_ok() && self.last_drops.elapsed() >= Duration::from_secs(1) {
             self.last_drops = Instant::now();
-            for frame in self.translator.drops(&tap.stats(), clock.now()) {
+            let stats = tap.stats();
+            for s in &stats {
+                let bad = s.lost + s.invalid;
+                let before = self.reported.insert(s.topic.name, bad).unwrap_or(0);
+                if bad > before {
+                    warn!(topic = s.topic.name, lost = s.lost, invalid = s.invalid,
+                        "messages not recorded (counted in /foxglove/drops)");
+                }
+            }
+            for frame in self.translator.drops(&stats, clock.now()) {
                 result = result.and(self.recorder.write(&frame));
             }
         }
