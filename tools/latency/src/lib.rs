@@ -13,4 +13,4 @@ pub mod traffic;
 pub mod watch;
 
 pub use hops::Hop;
-pub use watch::LabWatch;
+pub use watch::{LabWatch, Seen};

@@ -105,7 +105,7 @@ fn run(cli: &Cli) -> Result<ExitCode> {
         Duration::from_millis(100),
         |o| {
             messages += 1;
-            watch.borrow_mut().observe(&o);
+            watch.borrow_mut().observe((&o).into());
         },
         |_| {
             wakeups += 1;

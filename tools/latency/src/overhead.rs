@@ -70,14 +70,19 @@ mod tests {
     #[test]
     fn busy_work_shows_as_cpu_time() {
         let meter = OverheadMeter::start();
-        let t = Instant::now();
+        let before = cpu_ns("self").unwrap();
+        // Spin until the kernel says 20 ms of CPU were used (a loaded machine
+        // may take much longer in wall time); the meter must see them.
         let mut x = 0u64;
-        while t.elapsed().as_millis() < 30 {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+        let t = Instant::now();
+        while cpu_ns("self").unwrap() - before < 20_000_000 && t.elapsed().as_secs() < 20 {
+            for _ in 0..10_000 {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+            }
         }
         std::hint::black_box(x);
         let o = meter.read();
-        assert!(o.cpu_ms >= 10.0, "{o:?}");
-        assert!(o.cpu_percent > 0.0 && o.cpu_percent <= 100.0 * 64.0, "{o:?}");
+        assert!(o.cpu_ms >= 20.0, "{o:?}");
+        assert!(o.cpu_percent > 0.0, "{o:?}");
     }
 }

@@ -138,17 +138,7 @@ impl Summary {
         let f = |v: Option<f64>| v.map(|v| format!("{v:.3}")).unwrap_or_default();
         for h in &self.hops {
             let q = &h.quantiles;
-            let _ = writeln!(
-                out,
-                "hop,{},{},{:.3},{:.3},{:.3},{:.3},{:.3},,,,,",
-                h.hop.id(),
-                q.n,
-                q.p50_us,
-                q.p90_us,
-                q.p99_us,
-                q.p999_us,
-                q.max_us
-            );
+            let _ = writeln!(out, "hop,{},{},{},,,,,", h.hop.id(), q.n, cells(q, ",", 3));
         }
         for t in &self.topics {
             let s = &t.summary;
@@ -204,18 +194,7 @@ pub fn hop_table(hops: &[HopRow]) -> String {
     }
     for h in hops {
         let q = &h.quantiles;
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
-            h.label,
-            h.hop.id(),
-            q.n,
-            q.p50_us,
-            q.p90_us,
-            q.p99_us,
-            q.p999_us,
-            q.max_us
-        );
+        let _ = writeln!(out, "| {} | {} | {} | {} |", h.label, h.hop.id(), q.n, cells(q, " | ", 1));
     }
     out
 }
@@ -238,6 +217,13 @@ pub fn live_table(watch: &mut LabWatch, elapsed_s: f64, window_s: f64) -> String
     out
 }
 
+/// p50, p90, p99, p99.9 and max in µs, joined by `sep`.
+fn cells(q: &Quantiles, sep: &str, decimals: usize) -> String {
+    [q.p50_us, q.p90_us, q.p99_us, q.p999_us, q.max_us]
+        .map(|v| format!("{v:.decimals$}"))
+        .join(sep)
+}
+
 fn opt(v: Option<f64>, decimals: usize) -> String {
     v.map(|v| format!("{v:.decimals$}")).unwrap_or_else(|| "–".into())
 }
@@ -246,6 +232,7 @@ fn opt(v: Option<f64>, decimals: usize) -> String {
 mod tests {
     use super::*;
     use crate::budget::Budget;
+    use crate::watch::Seen;
     use hint_msgs::{Header, Pose};
 
     fn summary() -> Summary {
@@ -253,7 +240,7 @@ mod tests {
         for seq in [0u64, 1, 3] {
             let mut p = Pose::tracked([0.0; 3], [0.0; 3], 0.0);
             p.header = Header { seq, stamp_ns: 2_000_000 + seq * 8_000_000, source_stamp_ns: 1_000_000 + seq * 8_000_000, publisher_id: 5 };
-            w.observe_parts("hint/mocap/pose", &p.header, p.header.stamp_ns + 40_000, true, &p);
+            w.observe(Seen::message("hint/mocap/pose", p.header.stamp_ns + 40_000, &p));
         }
         let budgets = vec![Budget::parse_flag("mocap_to_pose:p99=0.5ms").unwrap().check(w.hop(Hop::MocapToPose).as_ref())];
         Summary::new("demo", &w, budgets, Overhead::default())

@@ -7,6 +7,36 @@ use hint_msgs::{Estimate, Header, Pose, PushIncrement, Setpoint};
 use hint_observe::Observed;
 use std::any::Any;
 
+/// One message as a tool receives it: the tap's [`Observed`], or built by a test.
+#[derive(Clone, Copy)]
+pub struct Seen<'a> {
+    pub topic: &'static str,
+    pub header: &'a Header,
+    pub received_ns: u64,
+    /// Whether it passed `validate()`.
+    pub valid: bool,
+    pub message: &'a dyn Any,
+}
+
+impl<'a> From<&'a Observed> for Seen<'a> {
+    fn from(o: &'a Observed) -> Self {
+        Self {
+            topic: o.topic,
+            header: o.header(),
+            received_ns: o.received_ns,
+            valid: o.valid,
+            message: o.message.as_any(),
+        }
+    }
+}
+
+impl<'a> Seen<'a> {
+    /// A valid message of any HINT type, received at `received_ns`.
+    pub fn message<T: hint_msgs::Message>(topic: &'static str, received_ns: u64, msg: &'a T) -> Self {
+        Self { topic, header: msg.header(), received_ns, valid: true, message: msg }
+    }
+}
+
 #[derive(Debug, Default)]
 pub struct LabWatch {
     pub hops: HopLatencies,
@@ -27,19 +57,8 @@ impl LabWatch {
         }
     }
 
-    pub fn observe(&mut self, o: &Observed) {
-        self.observe_parts(o.topic, o.header(), o.received_ns, o.valid, o.message.as_any());
-    }
-
-    /// [`Self::observe`] without the tap's wrapper, for tests and replays.
-    pub fn observe_parts(
-        &mut self,
-        topic: &'static str,
-        header: &Header,
-        received_ns: u64,
-        valid: bool,
-        message: &dyn Any,
-    ) {
+    pub fn observe(&mut self, seen: Seen<'_>) {
+        let Seen { topic, header, received_ns, valid, message } = seen;
         self.traffic_mut(topic).observe(header, received_ns);
         if !valid {
             // Bad input is counted, never timed: its stamps may be anything.

@@ -85,14 +85,14 @@ fn main() -> Result<()> {
 /// Watch for `--watch` s, then draw once.
 fn once(cli: &Cli, bus: &Bus, tap: &Tap, state: RefCell<MonitorState>) -> Result<()> {
     // What queued up while the tap was opening is no part of the rate window.
-    tap.drain(|o| state.borrow_mut().observe(&o))?;
+    tap.drain(|o| state.borrow_mut().observe((&o).into()))?;
     state.borrow_mut().refresh_rates(1.0);
     let start = Instant::now();
     let watch = Duration::from_secs_f64(cli.watch);
     tap.run(
         bus,
         Duration::from_millis(100),
-        |o| state.borrow_mut().observe(&o),
+        |o| state.borrow_mut().observe((&o).into()),
         |_| if start.elapsed() >= watch { ControlFlow::Break(()) } else { ControlFlow::Continue(()) },
     )?;
     let mut s = state.into_inner();
@@ -131,7 +131,7 @@ fn interactive(bus: &Bus, tap: &Tap, state: &RefCell<MonitorState>) -> Result<()
     tap.run(
         bus,
         Duration::from_millis(50),
-        |o| state.borrow_mut().observe(&o),
+        |o| state.borrow_mut().observe((&o).into()),
         |_| {
             let mut s = state.borrow_mut();
             if last_refresh.elapsed() >= Duration::from_secs(1) {

@@ -2,13 +2,11 @@
 //! `view` (the terminal) and `snapshot` (a PNG or SVG), tested without either.
 
 use hint_bus::NodeSummary;
-use hint_latency::LabWatch;
+use hint_latency::{LabWatch, Seen};
 use hint_msgs::{
-    DirectionalHint, EStop, Estimate, EvidenceKind, Header, HintSource, Pose, PushPhase, PushState,
+    DirectionalHint, EStop, Estimate, EvidenceKind, HintSource, Pose, PushPhase, PushState,
     Setpoint, SetpointMode, Transcript,
 };
-use hint_observe::Observed;
-use std::any::Any;
 use std::collections::VecDeque;
 
 /// Hints kept for the list.
@@ -146,20 +144,9 @@ impl MonitorState {
         }
     }
 
-    pub fn observe(&mut self, o: &Observed) {
-        self.observe_parts(o.topic, o.header(), o.received_ns, o.valid, o.message.as_any());
-    }
-
-    /// [`Self::observe`] without the tap's wrapper (tests feed messages directly).
-    pub fn observe_parts(
-        &mut self,
-        topic: &'static str,
-        header: &Header,
-        received_ns: u64,
-        valid: bool,
-        message: &dyn Any,
-    ) {
-        self.watch.observe_parts(topic, header, received_ns, valid, message);
+    pub fn observe(&mut self, seen: Seen<'_>) {
+        self.watch.observe(seen);
+        let Seen { received_ns, valid, message, .. } = seen;
         if !valid {
             // Counted in the topic's traffic; never shown as the lab's state.
             return;
@@ -304,7 +291,7 @@ pub(crate) mod tests {
 
     /// Hands `msg` to the state as the tap would.
     pub fn feed<T: Message>(s: &mut MonitorState, topic: &'static str, received_ns: u64, valid: bool, msg: &T) {
-        s.observe_parts(topic, msg.header(), received_ns, valid, msg);
+        s.observe(Seen { valid, ..Seen::message(topic, received_ns, msg) });
     }
 
     pub fn committed_to_window() -> Estimate {
