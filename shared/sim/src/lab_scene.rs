@@ -44,4 +44,21 @@ impl LabScene {
     pub fn goal_positions(&self) -> Vec<Vector2<f64>> {
         self.scene.goals.iter().map(|g| g.position).collect()
     }
+
+    /// Each goal's name and (x, y), as figures draw them.
+    pub fn named_goal_points(&self) -> Vec<(String, [f64; 2])> {
+        self.scene
+            .goals
+            .iter()
+            .map(|g| (g.name.clone(), [g.position.x, g.position.y]))
+            .collect()
+    }
+
+    /// Each obstacle's centre (x, y) and radius, as figures draw them.
+    pub fn obstacle_discs(&self) -> Vec<([f64; 2], f64)> {
+        self.obstacles
+            .iter()
+            .map(|o| ([o.center.x, o.center.y], o.radius))
+            .collect()
+    }
 }

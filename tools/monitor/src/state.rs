@@ -29,17 +29,8 @@ pub struct SceneInfo {
 impl SceneInfo {
     pub fn from_lab(lab: &hint_sim::LabScene) -> Self {
         Self {
-            goals: lab
-                .scene
-                .goals
-                .iter()
-                .map(|g| (g.name.clone(), [g.position.x, g.position.y]))
-                .collect(),
-            obstacles: lab
-                .obstacles
-                .iter()
-                .map(|o| ([o.center.x, o.center.y], o.radius))
-                .collect(),
+            goals: lab.named_goal_points(),
+            obstacles: lab.obstacle_discs(),
             start: [lab.start_position.x, lab.start_position.y],
         }
     }
