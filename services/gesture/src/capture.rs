@@ -384,7 +384,7 @@ mod tests {
             ended,
             "the sequence ends ({frames} frames, {corrupt} corrupt)"
         );
-        assert!(corrupt >= 1 && corrupt <= 2, "{corrupt} corrupt");
+        assert!((1..=2).contains(&corrupt), "{corrupt} corrupt");
         assert!(frames >= 2, "{frames} frames");
     }
 
