@@ -6,7 +6,8 @@
 #       *_full.tflite files of the PyPI mediapipe 0.10.21 wheel, Apache-2.0;
 #       newer wheels no longer ship them), converted with tf2onnx (opset 11,
 #       input NCHW, tensors renamed to what the service asks for, generated
-#       names made stable by canonical.py) in a throwaway venv; each result is checked against its sha256 below.
+#       names made stable by canonical.py) in a throwaway venv; each
+#       result is checked against its sha256 below.
 #   <cache>/models/*.dnn.onnx
 #       the same graphs with the small fixes OpenCV 4.6's dnn importer needs
 #       (dnn_fixes.py), for the `dnn` fallback backend.
