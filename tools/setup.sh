@@ -13,31 +13,8 @@ for arg in "$@"; do
   esac
 done
 
-log() { echo "setup: $*" >&2; }
-
-apt_updated=0
-# apt_install PKG... : install the Debian packages that are missing.
-apt_install() {
-  local missing=()
-  for p in "$@"; do
-    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-  done
-  [ ${#missing[@]} -eq 0 ] && return 0
-  if [ "$apt_updated" -eq 0 ]; then
-    log "apt-get update"
-    DEBIAN_FRONTEND=noninteractive apt-get update -qq
-    apt_updated=1
-  fi
-  log "apt-get install ${missing[*]}"
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-}
-
-# pip_install MODULE SPEC : pip-install SPEC unless python can import MODULE.
-pip_install() {
-  python3 -c "import $1" 2>/dev/null && return 0
-  log "pip install $2"
-  python3 -m pip install -q --disable-pip-version-check "$2"
-}
+# log, apt_install, pip_install (shared with tools/setup.d).
+source tools/setup-lib.sh
 
 command -v cargo >/dev/null || { echo "setup: cargo is required (Rust stable)" >&2; exit 1; }
 cargo nextest --version >/dev/null 2>&1 || { log "cargo install cargo-nextest"; cargo install --locked cargo-nextest; }
@@ -45,8 +22,6 @@ cargo nextest --version >/dev/null 2>&1 || { log "cargo install cargo-nextest"; 
 if [ "$want_bench" -eq 1 ]; then
   pip_install numpy "numpy>=1.26"
 fi
-
-# (later sections: fonts for plots, supervisord, decoders, models)
 
 # Fonts for hint-experiment's plots: plotters renders text in pure Rust
 # (ab_glyph) from DejaVu Sans, so no freetype or fontconfig is needed.

@@ -12,23 +12,8 @@
 # Idempotent: each step checks first. Logs to stderr.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-log() { echo "setup(gesture): $*" >&2; }
-
-apt_updated=0
-apt_install() {
-  local missing=()
-  for p in "$@"; do
-    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-  done
-  [ ${#missing[@]} -eq 0 ] && return 0
-  if [ "$apt_updated" -eq 0 ]; then
-    log "apt-get update"
-    DEBIAN_FRONTEND=noninteractive apt-get update -qq
-    apt_updated=1
-  fi
-  log "apt-get install ${missing[*]}"
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-}
+setup_area="setup(gesture)"
+source tools/setup-lib.sh
 
 apt_install clang libclang-dev libopencv-dev
 # Debian's own python3 needs python3-venv for `-m venv` (a pyenv one has it).

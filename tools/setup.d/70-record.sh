@@ -7,7 +7,9 @@
 # The tests find them there (same default, same variable). Safe to run again.
 set -euo pipefail
 
-log() { echo "setup(70-record): $*" >&2; }
+cd "$(dirname "$0")/../.."
+setup_area="setup(record)"
+source tools/setup-lib.sh
 cache="${HINT_RECORD_CACHE:-${HOME:-/root}/.cache/hint-record}"
 mkdir -p "$cache"
 
@@ -23,9 +25,7 @@ fi
 
 # Node for the WebSocket client (Debian's, if the machine has none).
 if ! { command -v node >/dev/null && command -v npm >/dev/null; }; then
-  log "apt-get install nodejs npm"
-  DEBIAN_FRONTEND=noninteractive apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null
+  apt_install nodejs npm
 fi
 want="$cache/npm/node_modules/@foxglove/ws-protocol/package.json"
 if ! { [ -f "$want" ] && grep -q "\"version\": \"$WS_PROTOCOL_VERSION\"" "$want" && [ -d "$cache/npm/node_modules/ws" ]; }; then
