@@ -304,7 +304,9 @@ fn inbound_loop(
                 }
             }
             Err(RecvTimeoutError::Timeout) => {}
-            Err(RecvTimeoutError::Disconnected) => break,
+            // No topic comes in on this host: nothing will ever arrive,
+            // but the thread still owns the housekeeping below.
+            Err(RecvTimeoutError::Disconnected) => std::thread::sleep(TICK),
         }
         if last_housekeeping.elapsed() >= TICK {
             last_housekeeping = Instant::now();

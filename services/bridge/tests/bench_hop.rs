@@ -204,6 +204,11 @@ fn bridged_hop_against_a_local_hop() {
         &r,
     );
     drop((a, b));
+    for log in ["a.log", "b.log"] {
+        let text = std::fs::read_to_string(dir.join(log)).unwrap_or_default();
+        let summary = text.lines().rev().find(|l| l.contains("bridge summary"));
+        eprintln!("{log}: {}", summary.unwrap_or("(no summary)"));
+    }
     for d in [&da, &db] {
         assert!(sweep(d).is_empty());
     }

@@ -112,26 +112,34 @@ fn two_hosts_fly_a_trial_over_the_bridge_and_refuse_strangers() {
 
     // Host C: a bridge without a certificate and one the ACL does not list,
     // each publishing hints on its own domain.
-    let port_c = |n| net.port(Host::C, n);
-    let c_any = if net.is_namespaces() {
-        "0.0.0.0"
-    } else {
-        "127.0.0.1"
-    };
     let connect_from_c = format!("tls/{}:{port_a}", net.addr_of_a_for(Host::C));
-    let intruder = |name: &str, host_line: &str, n: u16| {
+    let deploy_zenoh = hint_system_tests::repo_root().join("deploy/bridge/zenoh.json5");
+    // A stranger runs a Zenoh of its own: without a certificate it offers
+    // none (our config would not even try without one).
+    let stranger_zenoh = dir.join("stranger.json5");
+    let stranger_text = std::fs::read_to_string(&deploy_zenoh)
+        .unwrap()
+        .replace("enable_mtls: true", "enable_mtls: false");
+    std::fs::write(&stranger_zenoh, stranger_text).unwrap();
+    let intruder = |name: &str, host_line: &str| {
+        let zenoh_file = if host_line.is_empty() {
+            &stranger_zenoh
+        } else {
+            &deploy_zenoh
+        };
         let text = std::fs::read_to_string(deploy_bridge_config("sim-host-b.toml", &dir))
             .unwrap()
-            .replace("host = \"lab-b\"", host_line);
+            .replace(
+                &format!("{:?}", deploy_zenoh.display().to_string()),
+                &format!("{:?}", zenoh_file.display().to_string()),
+            )
+            .replace("host = \"lab-b\"", host_line)
+            // Only connecting: a TLS listener needs a certificate of its own.
+            .replace("listen = [\"tls/0.0.0.0:7447\"]", "listen = []");
         let path = dir.join(format!("{name}.toml"));
         std::fs::write(&path, text).unwrap();
         let d = domain(name);
-        let mut args = vec![
-            "--listen".to_string(),
-            format!("tls/{c_any}:{}", port_c(n)),
-            "--connect".to_string(),
-            connect_from_c.clone(),
-        ];
+        let mut args = vec!["--connect".to_string(), connect_from_c.clone()];
         if !net.is_namespaces() {
             args.push("--no-multicast-scouting".into());
         }
@@ -139,8 +147,8 @@ fn two_hosts_fly_a_trial_over_the_bridge_and_refuse_strangers() {
         let bridge = BridgeProcess::spawn(&net, Host::C, &d, &path, &args, log, &pki);
         (d, bridge)
     };
-    let (d_nocert, mut nocert) = intruder("nocert", "", 1);
-    let (d_guest, mut guest) = intruder("guest", "host = \"guest\"", 2);
+    let (d_nocert, mut nocert) = intruder("nocert", "");
+    let (d_guest, mut guest) = intruder("guest", "host = \"guest\"");
     let rec_nocert = Recorder::start(&d_nocert);
     let rec_guest = Recorder::start(&d_guest);
     let spam_nocert = HintSender::start(&d_nocert, "intruder-nocert");
@@ -182,7 +190,8 @@ fn two_hosts_fly_a_trial_over_the_bridge_and_refuse_strangers() {
     {
         let bus = Bus::open(&BusConfig::with_fixed_domain("test-typed", &db)).unwrap();
         let hints = bus.publisher(&topics::DIRECTIONAL_HINT).unwrap();
-        hints.publish(hint("typed-on-b", 1)).unwrap();
+        // An id of its own: the filter applies each hint id once.
+        hints.publish(hint("typed-on-b", 777_001)).unwrap();
         assert!(
             wait_until(Duration::from_secs(10), || rec_b
                 .with(|s| s.estimates[hints_before..]
@@ -212,7 +221,7 @@ fn two_hosts_fly_a_trial_over_the_bridge_and_refuse_strangers() {
     }
     let log_a = host_a.log("bridge");
     assert!(
-        log_a.contains("Can not accept TLS connection"),
+        log_a.contains("peer sent no certificates"),
         "A's bridge did not log the TLS refusal of the peer without a certificate"
     );
     assert!(
@@ -246,6 +255,9 @@ fn two_hosts_fly_a_trial_over_the_bridge_and_refuse_strangers() {
     let watchdog = wait_until(Duration::from_secs(10), || {
         rec_a.last_mode() == Some(SetpointMode::Watchdog)
     });
+    // Longer than Zenoh's 3 s lease: the link is declared dead, and the
+    // bridges must reconnect by themselves.
+    std::thread::sleep(Duration::from_secs(4));
     let before_up = rec_a.with(|s| s.setpoint_modes.len());
     cut(false);
     assert!(

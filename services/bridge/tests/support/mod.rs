@@ -39,7 +39,9 @@ impl Net {
     pub fn setup(tag: &str) -> Self {
         let subnet = (std::process::id() % 200 + 20) as u8;
         let tag = format!("{tag}{}", std::process::id() % 100_000);
-        if namespaces_work(&tag) {
+        // HINT_BRIDGE_TEST_LOOPBACK=1 runs the loopback variant where namespaces work too.
+        let forced_loopback = std::env::var_os("HINT_BRIDGE_TEST_LOOPBACK").is_some();
+        if !forced_loopback && namespaces_work(&tag) {
             let net = Net::Namespaces { tag, subnet };
             net.build();
             eprintln!("two hosts: network namespaces (ip netns, veth 10.201.{subnet}.0/24 and 10.202.{subnet}.0/24)");
