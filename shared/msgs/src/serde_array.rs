@@ -19,7 +19,10 @@ where
 {
     let items = Vec::<T>::deserialize(deserializer)?;
     if items.len() > N {
-        return Err(D::Error::invalid_length(items.len(), &"at most the array's capacity"));
+        return Err(D::Error::invalid_length(
+            items.len(),
+            &"at most the array's capacity",
+        ));
     }
     let mut out = [T::default(); N];
     out[..items.len()].copy_from_slice(&items);

@@ -61,8 +61,11 @@ pub fn from_json<T: Message>(value: &Value) -> Result<T, JsonError> {
     macro_rules! decode {
         ($t:ty) => {
             if TypeId::of::<T>() == TypeId::of::<$t>() {
-                let m: $t = serde_json::from_value(value.clone())
-                    .map_err(|source| JsonError::Decode { kind: T::KIND, source })?;
+                let m: $t =
+                    serde_json::from_value(value.clone()).map_err(|source| JsonError::Decode {
+                        kind: T::KIND,
+                        source,
+                    })?;
                 let boxed: Box<dyn Any> = Box::new(m);
                 return Ok(*boxed.downcast::<T>().expect("TypeId matched"));
             }
@@ -112,7 +115,15 @@ mod tests {
     #[test]
     fn a_hint_round_trips_through_json() {
         let decoder = Label::new("decoder", "vosk-ko").unwrap();
-        let mut h = DirectionalHint::new(HintSource::Voice, decoder, 4, [0.0, 1.0], [1.0, 2.0], 0.5, 0.9);
+        let mut h = DirectionalHint::new(
+            HintSource::Voice,
+            decoder,
+            4,
+            [0.0, 1.0],
+            [1.0, 2.0],
+            0.5,
+            0.9,
+        );
         h.header.seq = 7;
         let v = to_json(&h).unwrap();
         assert_eq!(v["decoder"], "vosk-ko");

@@ -9,7 +9,10 @@ use serde_json::{json, Map, Value};
 pub fn schema_from_example(title: &str, example: &Value) -> Value {
     let mut schema = infer(example);
     if let Value::Object(m) = &mut schema {
-        m.insert("$schema".into(), json!("https://json-schema.org/draft/2020-12/schema"));
+        m.insert(
+            "$schema".into(),
+            json!("https://json-schema.org/draft/2020-12/schema"),
+        );
         m.insert("title".into(), json!(title));
     }
     schema

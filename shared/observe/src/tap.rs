@@ -213,11 +213,12 @@ impl Tap {
         let waitset = bus.waitset()?;
         let mut guards = Vec::with_capacity(self.ports.len());
         for port in &self.ports {
-            let guard = waitset
-                .attach_notification(port.as_ref())
-                .map_err(|e| BusError::WaitSet {
-                    cause: format!("attaching {}: {e:?}", port.info().name),
-                })?;
+            let guard =
+                waitset
+                    .attach_notification(port.as_ref())
+                    .map_err(|e| BusError::WaitSet {
+                        cause: format!("attaching {}: {e:?}", port.info().name),
+                    })?;
             guards.push(guard);
         }
         let mut last_tick = Instant::now();

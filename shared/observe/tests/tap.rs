@@ -20,7 +20,9 @@ fn the_tap_hands_out_every_message_and_counts_the_invalid_ones() {
         let mut bad = hint_bus::testing::pose();
         bad.position[0] = f64::NAN;
         poses.publish_unchecked(bad).unwrap();
-        hints.publish(hint_bus::testing::directional_hint()).unwrap();
+        hints
+            .publish(hint_bus::testing::directional_hint())
+            .unwrap();
         setpoints.publish(hint_bus::testing::setpoint()).unwrap();
 
         let mut seen = Vec::new();
@@ -32,12 +34,32 @@ fn the_tap_hands_out_every_message_and_counts_the_invalid_ones() {
         let summary: Vec<(&str, bool)> = seen.iter().map(|o| (o.topic, o.valid)).collect();
         assert_eq!(
             summary,
-            [(topics::POSE.name, true), (topics::POSE.name, false), (topics::DIRECTIONAL_HINT.name, true)]
+            [
+                (topics::POSE.name, true),
+                (topics::POSE.name, false),
+                (topics::DIRECTIONAL_HINT.name, true)
+            ]
         );
-        assert_eq!(seen[0].downcast::<hint_msgs::Pose>().unwrap().mocap_frame_id, 4242);
-        assert_eq!(seen[2].message.to_json().unwrap()["decoder"], "pocketsphinx-en");
-        let pose_stats = tap.stats().into_iter().find(|s| s.topic.name == topics::POSE.name).unwrap();
-        assert_eq!((pose_stats.received, pose_stats.invalid, pose_stats.lost), (2, 1, 0));
+        assert_eq!(
+            seen[0]
+                .downcast::<hint_msgs::Pose>()
+                .unwrap()
+                .mocap_frame_id,
+            4242
+        );
+        assert_eq!(
+            seen[2].message.to_json().unwrap()["decoder"],
+            "pocketsphinx-en"
+        );
+        let pose_stats = tap
+            .stats()
+            .into_iter()
+            .find(|s| s.topic.name == topics::POSE.name)
+            .unwrap();
+        assert_eq!(
+            (pose_stats.received, pose_stats.invalid, pose_stats.lost),
+            (2, 1, 0)
+        );
     }
     let _ = Bus::sweep(&domain);
 }

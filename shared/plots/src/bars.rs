@@ -1,6 +1,6 @@
 //! Grouped bar charts, with the paper's value as a black bar where it has one.
 
-use crate::{Result, category_label, de, Figure, FONT, PALETTE};
+use crate::{category_label, de, Figure, Result, FONT, PALETTE};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

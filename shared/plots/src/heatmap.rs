@@ -1,6 +1,6 @@
 //! A heat map over a two-parameter grid, each cell annotated.
 
-use crate::{Result, category_label, de, Figure, FONT};
+use crate::{category_label, de, Figure, Result, FONT};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

@@ -3,7 +3,7 @@
 //! is now), and the goal posterior as bars. Experiment 2's figure and the
 //! monitor's snapshot.
 
-use crate::{Result, de, BarChart, Figure, FONT, PALETTE};
+use crate::{de, BarChart, Figure, Result, FONT, PALETTE};
 use nalgebra::Vector2;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -159,11 +159,7 @@ impl SceneFigure {
             let nose = Vector2::new(heading.cos(), heading.sin()) * 0.3;
             let blimp = PALETTE[3];
             chart
-                .draw_series(std::iter::once(Circle::new(
-                    (p.x, p.y),
-                    9,
-                    blimp.filled(),
-                )))
+                .draw_series(std::iter::once(Circle::new((p.x, p.y), 9, blimp.filled())))
                 .map_err(de)?
                 .label("blimp (heading)")
                 .legend(move |(x, y)| Circle::new((x + 7, y), 5, blimp.filled()));

@@ -138,5 +138,9 @@ fn plot(out: &std::path::Path, figures: &[(&str, SuccessFigures)], trials: usize
         value_text: |v| format!("{v:.0}"),
         tick_text: plots::ticks_integer,
     };
-    Ok(plots::save(&hist, &out.join("interactions_histogram"), (860, 480))?)
+    Ok(plots::save(
+        &hist,
+        &out.join("interactions_histogram"),
+        (860, 480),
+    )?)
 }

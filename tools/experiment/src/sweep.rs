@@ -198,5 +198,9 @@ fn plot(
         highlight: default_index(filter, &x.key, &x.values)
             .zip(default_index(filter, &y.key, &y.values)),
     };
-    Ok(plots::save(&map, &out.join(format!("{}_{}", x.key, y.key)), (820, 640))?)
+    Ok(plots::save(
+        &map,
+        &out.join(format!("{}_{}", x.key, y.key)),
+        (820, 640),
+    )?)
 }

@@ -17,7 +17,11 @@ use std::time::{Duration, Instant};
 use tracing::info;
 
 #[derive(Parser, Debug)]
-#[command(name = "hint-foxglove", version, about = "Serve a HINT lab's topics live to Foxglove over its WebSocket protocol")]
+#[command(
+    name = "hint-foxglove",
+    version,
+    about = "Serve a HINT lab's topics live to Foxglove over its WebSocket protocol"
+)]
 struct Args {
     /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
     #[arg(long)]
@@ -56,7 +60,11 @@ fn main() -> Result<()> {
         .map(|c| {
             ChannelBuilder::new(&c.topic)
                 .message_encoding(&c.message_encoding)
-                .schema(Schema::new(&c.schema_name, &c.schema_encoding, c.schema_data.clone()))
+                .schema(Schema::new(
+                    &c.schema_name,
+                    &c.schema_encoding,
+                    c.schema_data.clone(),
+                ))
                 .context(&context)
                 .build_raw()
                 .with_context(|| format!("creating the channel {}", c.topic))
@@ -67,7 +75,12 @@ fn main() -> Result<()> {
         .bind(&args.host, args.port)
         .context(&context)
         .start_blocking()
-        .with_context(|| format!("starting the WebSocket server on {}:{}", args.host, args.port))?;
+        .with_context(|| {
+            format!(
+                "starting the WebSocket server on {}:{}",
+                args.host, args.port
+            )
+        })?;
     let url = format!("ws://{}:{}", args.host, server.port());
     // On stdout, for people and scripts; logs go to stderr.
     println!("listening on {url}");
@@ -76,7 +89,12 @@ fn main() -> Result<()> {
     let tap = Tap::open(&bus, select)?;
     let send = |frames: Vec<hint_record::channels::Frame>| {
         for f in frames {
-            channels[f.channel].log_with_meta(&f.data, PartialMetadata { log_time: Some(f.log_time) });
+            channels[f.channel].log_with_meta(
+                &f.data,
+                PartialMetadata {
+                    log_time: Some(f.log_time),
+                },
+            );
         }
     };
     send(translator.layout(clock.now()));

@@ -8,9 +8,15 @@ use thiserror::Error;
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum BudgetError {
-    #[error("budget {index}: `hop` = {hop:?} is no hop; the hops are {}", Hop::ids())]
+    #[error(
+        "budget {index}: `hop` = {hop:?} is no hop; the hops are {}",
+        Hop::ids()
+    )]
     UnknownHop { index: usize, hop: String },
-    #[error("budget {index}: `quantile` = {quantile:?} is no quantile; use {}", Quantile::NAMES)]
+    #[error(
+        "budget {index}: `quantile` = {quantile:?} is no quantile; use {}",
+        Quantile::NAMES
+    )]
     UnknownQuantile { index: usize, quantile: String },
     #[error("budget {index}: {source}")]
     Range {
@@ -71,7 +77,10 @@ impl Verdict {
         let q = self.quantile.name();
         let limit = self.limit_us / 1e3;
         match self.measured_us {
-            None => format!("{hop} ({}): no samples, so its {q} ≤ {limit} ms is not shown", self.hop.id()),
+            None => format!(
+                "{hop} ({}): no samples, so its {q} ≤ {limit} ms is not shown",
+                self.hop.id()
+            ),
             Some(m) => format!(
                 "{hop} ({}): {q} = {:.3} ms {} {limit} ms",
                 self.hop.id(),
@@ -88,10 +97,11 @@ impl Budget {
             index,
             hop: e.hop.clone(),
         })?;
-        let quantile = Quantile::parse(&e.quantile).ok_or_else(|| BudgetError::UnknownQuantile {
-            index,
-            quantile: e.quantile.clone(),
-        })?;
+        let quantile =
+            Quantile::parse(&e.quantile).ok_or_else(|| BudgetError::UnknownQuantile {
+                index,
+                quantile: e.quantile.clone(),
+            })?;
         hint_runtime::check_ranges(&[("max_ms", e.max_ms, e.max_ms > 0.0, "> 0 ms")])
             .map_err(|source| BudgetError::Range { index, source })?;
         Ok(Self {
@@ -164,13 +174,29 @@ mod tests {
     #[test]
     fn a_flag_budget_holds_below_and_breaks_above_its_limit() {
         let b = Budget::parse_flag("mocap_to_setpoint:p99=2ms").unwrap();
-        assert_eq!((b.hop, b.quantile, b.max_us), (Hop::MocapToSetpoint, Quantile::P99, 2000.0));
+        assert_eq!(
+            (b.hop, b.quantile, b.max_us),
+            (Hop::MocapToSetpoint, Quantile::P99, 2000.0)
+        );
         assert!(b.check(Some(&q(1999.0))).held);
         let broken = b.check(Some(&q(2500.0)));
         assert!(!broken.held);
-        assert!(broken.describe().contains("mocap_to_setpoint"), "{}", broken.describe());
-        assert!(broken.describe().contains("2.500 ms > 2 ms"), "{}", broken.describe());
-        assert_eq!(Budget::parse_flag("hint_to_estimate:p50=250us").unwrap().max_us, 250.0);
+        assert!(
+            broken.describe().contains("mocap_to_setpoint"),
+            "{}",
+            broken.describe()
+        );
+        assert!(
+            broken.describe().contains("2.500 ms > 2 ms"),
+            "{}",
+            broken.describe()
+        );
+        assert_eq!(
+            Budget::parse_flag("hint_to_estimate:p50=250us")
+                .unwrap()
+                .max_us,
+            250.0
+        );
     }
 
     #[test]
@@ -183,9 +209,15 @@ mod tests {
 
     #[test]
     fn bad_budgets_name_what_is_wrong() {
-        assert!(matches!(Budget::parse_flag("mocap_to_setpoint"), Err(BudgetError::Flag { .. })));
+        assert!(matches!(
+            Budget::parse_flag("mocap_to_setpoint"),
+            Err(BudgetError::Flag { .. })
+        ));
         let e = Budget::parse_flag("mocap_to_moon:p99=2ms").unwrap_err();
-        assert!(e.to_string().contains("mocap_to_setpoint"), "lists the hops: {e}");
+        assert!(
+            e.to_string().contains("mocap_to_setpoint"),
+            "lists the hops: {e}"
+        );
         let e = Budget::parse_flag("mocap_to_setpoint:p95=2ms").unwrap_err();
         assert!(e.to_string().contains("quantile"), "{e}");
         let e = Budget::parse_flag("mocap_to_setpoint:p99=-1ms").unwrap_err();
@@ -200,8 +232,9 @@ mod tests {
         .unwrap();
         let e = cfg.budgets().unwrap_err();
         assert!(e.to_string().starts_with("budget 2:"), "{e}");
-        let err = hint_runtime::parse_toml::<LatencyConfig>("[[budget]]\nhop = \"x\"\nmax_us = 1\n")
-            .unwrap_err();
+        let err =
+            hint_runtime::parse_toml::<LatencyConfig>("[[budget]]\nhop = \"x\"\nmax_us = 1\n")
+                .unwrap_err();
         assert!(err.contains("max_us"), "{err}");
     }
 }

@@ -159,7 +159,13 @@ mod tests {
 
     #[test]
     fn quantile_names_round_trip() {
-        for q in [Quantile::P50, Quantile::P90, Quantile::P99, Quantile::P999, Quantile::Max] {
+        for q in [
+            Quantile::P50,
+            Quantile::P90,
+            Quantile::P99,
+            Quantile::P999,
+            Quantile::Max,
+        ] {
             assert_eq!(Quantile::parse(q.name()), Some(q));
         }
         assert_eq!(Quantile::parse("p95"), None);

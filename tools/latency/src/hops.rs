@@ -11,7 +11,7 @@
 //!   its `estimate_seq` the `seq` of the estimate it flew.
 
 use crate::histogram::{Durations, Quantiles};
-use hint_msgs::{Estimate, EvidenceKind, Header, PushIncrement, Pose, Setpoint};
+use hint_msgs::{Estimate, EvidenceKind, Header, Pose, PushIncrement, Setpoint};
 use serde::Serialize;
 use std::collections::HashMap;
 
@@ -227,16 +227,30 @@ mod tests {
     fn a_push_chain_is_timed_hop_by_hop_and_end_to_end() {
         let mut h = HopLatencies::default();
         let pose_stamp = 100 * MS;
-        h.pose(&stamped(Pose::tracked([0.0; 3], [0.0; 3], 0.0), 1, pose_stamp, pose_stamp - MS));
+        h.pose(&stamped(
+            Pose::tracked([0.0; 3], [0.0; 3], 0.0),
+            1,
+            pose_stamp,
+            pose_stamp - MS,
+        ));
         // The increment is published 2 ms after its newest pose, the estimate
         // 3 ms after the increment, the first setpoint 5 ms after that.
         let inc_stamp = pose_stamp + 2 * MS;
-        h.estimate(&estimate(EvidenceKind::Push, 4, inc_stamp + 3 * MS, inc_stamp, pose_stamp));
+        h.estimate(&estimate(
+            EvidenceKind::Push,
+            4,
+            inc_stamp + 3 * MS,
+            inc_stamp,
+            pose_stamp,
+        ));
         h.setpoint(&setpoint(4, inc_stamp + 8 * MS, pose_stamp + 6 * MS));
         // A second setpoint flying the same estimate does not time it again.
         h.setpoint(&setpoint(4, inc_stamp + 28 * MS, pose_stamp + 26 * MS));
         // HDR keeps three significant figures: compare to 10 µs.
-        let us = |hop| h.quantiles(hop).map(|q| (q.n, (q.p50_us / 10.0).round() as u64 * 10));
+        let us = |hop| {
+            h.quantiles(hop)
+                .map(|q| (q.n, (q.p50_us / 10.0).round() as u64 * 10))
+        };
         assert_eq!(us(Hop::MocapToPose), Some((1, 1000)));
         assert_eq!(us(Hop::IncrementToEstimate), Some((1, 3000)));
         assert_eq!(us(Hop::EstimateToSetpoint), Some((1, 5000)));
@@ -269,7 +283,13 @@ mod tests {
     fn unflown_estimates_are_forgotten_beyond_the_pending_limit() {
         let mut h = HopLatencies::default();
         for seq in 1..=200 {
-            h.estimate(&estimate(EvidenceKind::Push, seq, seq * MS + 1, seq * MS, 0));
+            h.estimate(&estimate(
+                EvidenceKind::Push,
+                seq,
+                seq * MS + 1,
+                seq * MS,
+                0,
+            ));
         }
         assert_eq!(h.pending.len(), PENDING_ESTIMATES);
         assert!(!h.pending.contains_key(&1));

@@ -20,7 +20,10 @@ use std::time::{Duration, Instant};
 const EXIT_BUDGET_BROKEN: u8 = 3;
 
 #[derive(Parser)]
-#[command(version, about, long_about = "\
+#[command(
+    version,
+    about,
+    long_about = "\
 Watches every HINT topic of a domain and times each hop from the message
 headers (CLOCK_MONOTONIC stamps): mocap frame → pose, pose → push increment,
 push increment → estimate, estimate → setpoint, mocap sample → setpoint, the
@@ -31,7 +34,8 @@ stdout. A broken budget names its hop and exits with code 3.
 
 Hops: mocap_to_pose, pose_to_increment, increment_to_estimate,
 estimate_to_setpoint, mocap_to_setpoint, push_to_setpoint, hint_to_estimate,
-hint_to_setpoint. Quantiles: p50, p90, p99, p99.9, max.")]
+hint_to_setpoint. Quantiles: p50, p90, p99, p99.9, max."
+)]
 struct Cli {
     /// iceoryx2 domain to watch (else $HINT_DOMAIN, else the config's, else "lab").
     #[arg(long)]
@@ -83,7 +87,10 @@ fn run(cli: &Cli) -> Result<ExitCode> {
     let domain = cli.domain.as_deref().or(config.domain.as_deref());
     let bus = match cli.domain.as_deref() {
         // An explicit --domain wins over HINT_DOMAIN.
-        Some(d) => Bus::open(&BusConfig::with_fixed_domain("hint-latency", &hint_bus::Domain::new(d)?)),
+        Some(d) => Bus::open(&BusConfig::with_fixed_domain(
+            "hint-latency",
+            &hint_bus::Domain::new(d)?,
+        )),
         None => Bus::open(&BusConfig::new("hint-latency", domain)),
     }
     .context("joining the bus")?;
@@ -126,7 +133,10 @@ fn run(cli: &Cli) -> Result<ExitCode> {
     meter.messages = messages;
     meter.wakeups = wakeups;
     let overhead = meter.read();
-    let verdicts: Vec<_> = budgets.iter().map(|b| b.check(watch.hop(b.hop).as_ref())).collect();
+    let verdicts: Vec<_> = budgets
+        .iter()
+        .map(|b| b.check(watch.hop(b.hop).as_ref()))
+        .collect();
     let summary = Summary::new(bus.domain().name(), &watch, verdicts, overhead);
     print!("{}", summary.render(cli.format));
     let broken: Vec<_> = summary.budgets.iter().filter(|v| !v.held).collect();

@@ -56,7 +56,11 @@ impl OverheadMeter {
         Overhead {
             wall_s,
             cpu_ms,
-            cpu_percent: if wall_s > 0.0 { cpu_ms / 10.0 / wall_s } else { 0.0 },
+            cpu_percent: if wall_s > 0.0 {
+                cpu_ms / 10.0 / wall_s
+            } else {
+                0.0
+            },
             wakeups: self.wakeups,
             messages: self.messages,
         }

@@ -82,7 +82,9 @@ impl Summary {
     pub fn render(&self, format: Format) -> String {
         match format {
             Format::Table => self.table(),
-            Format::Json => serde_json::to_string_pretty(self).expect("a summary is plain data") + "\n",
+            Format::Json => {
+                serde_json::to_string_pretty(self).expect("a summary is plain data") + "\n"
+            }
             Format::Csv => self.csv(),
         }
     }
@@ -90,7 +92,11 @@ impl Summary {
     /// Markdown tables: hops, topics, budgets, overhead.
     pub fn table(&self) -> String {
         let mut out = String::new();
-        let _ = writeln!(out, "hint-latency on domain {} for {:.1} s\n", self.domain, self.duration_s);
+        let _ = writeln!(
+            out,
+            "hint-latency on domain {} for {:.1} s\n",
+            self.domain, self.duration_s
+        );
         out.push_str(&hop_table(&self.hops));
         out.push('\n');
         out.push_str("| topic | n | rate Hz | interval ms | jitter ms | max gap ms | delivery p50 µs | delivery p99 µs | lost | publishers |\n");
@@ -113,12 +119,21 @@ impl Summary {
             );
         }
         if self.invalid > 0 {
-            let _ = writeln!(out, "\n{} invalid message(s) dropped (counted, not timed)", self.invalid);
+            let _ = writeln!(
+                out,
+                "\n{} invalid message(s) dropped (counted, not timed)",
+                self.invalid
+            );
         }
         if !self.budgets.is_empty() {
             out.push('\n');
             for v in &self.budgets {
-                let _ = writeln!(out, "budget {}: {}", if v.held { "held" } else { "BROKEN" }, v.describe());
+                let _ = writeln!(
+                    out,
+                    "budget {}: {}",
+                    if v.held { "held" } else { "BROKEN" },
+                    v.describe()
+                );
             }
         }
         let o = &self.overhead;
@@ -194,7 +209,14 @@ pub fn hop_table(hops: &[HopRow]) -> String {
     }
     for h in hops {
         let q = &h.quantiles;
-        let _ = writeln!(out, "| {} | {} | {} | {} |", h.label, h.hop.id(), q.n, cells(q, " | ", 1));
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} |",
+            h.label,
+            h.hop.id(),
+            q.n,
+            cells(q, " | ", 1)
+        );
     }
     out
 }
@@ -225,7 +247,8 @@ fn cells(q: &Quantiles, sep: &str, decimals: usize) -> String {
 }
 
 fn opt(v: Option<f64>, decimals: usize) -> String {
-    v.map(|v| format!("{v:.decimals$}")).unwrap_or_else(|| "–".into())
+    v.map(|v| format!("{v:.decimals$}"))
+        .unwrap_or_else(|| "–".into())
 }
 
 #[cfg(test)]
@@ -239,10 +262,21 @@ mod tests {
         let mut w = LabWatch::with_topics(["hint/mocap/pose", "hint/cue/direction"]);
         for seq in [0u64, 1, 3] {
             let mut p = Pose::tracked([0.0; 3], [0.0; 3], 0.0);
-            p.header = Header { seq, stamp_ns: 2_000_000 + seq * 8_000_000, source_stamp_ns: 1_000_000 + seq * 8_000_000, publisher_id: 5 };
-            w.observe(Seen::message("hint/mocap/pose", p.header.stamp_ns + 40_000, &p));
+            p.header = Header {
+                seq,
+                stamp_ns: 2_000_000 + seq * 8_000_000,
+                source_stamp_ns: 1_000_000 + seq * 8_000_000,
+                publisher_id: 5,
+            };
+            w.observe(Seen::message(
+                "hint/mocap/pose",
+                p.header.stamp_ns + 40_000,
+                &p,
+            ));
         }
-        let budgets = vec![Budget::parse_flag("mocap_to_pose:p99=0.5ms").unwrap().check(w.hop(Hop::MocapToPose).as_ref())];
+        let budgets = vec![Budget::parse_flag("mocap_to_pose:p99=0.5ms")
+            .unwrap()
+            .check(w.hop(Hop::MocapToPose).as_ref())];
         Summary::new("demo", &w, budgets, Overhead::default())
     }
 
@@ -253,7 +287,10 @@ mod tests {
         assert_eq!(json["hops"][0]["hop"], "mocap_to_pose");
         assert_eq!(json["hops"][0]["n"], 3);
         assert_eq!(json["topics"][0]["lost"], 1);
-        assert_eq!(json["topics"][0]["per_publisher"][0]["publisher_id"], "0000000000000005");
+        assert_eq!(
+            json["topics"][0]["per_publisher"][0]["publisher_id"],
+            "0000000000000005"
+        );
         assert_eq!(json["topics"][1]["received"], 0, "a silent topic is listed");
         assert_eq!(json["budgets"][0]["held"], false);
         assert_eq!(json["budgets"][0]["quantile"], "p99");
@@ -261,11 +298,14 @@ mod tests {
         let csv = s.render(Format::Csv);
         let widths: Vec<usize> = csv.lines().map(|l| l.split(',').count()).collect();
         assert!(widths.iter().all(|w| *w == widths[0]), "ragged CSV:\n{csv}");
-        assert!(csv.contains("\nhop,mocap_to_pose,3,1000.") , "{csv}");
+        assert!(csv.contains("\nhop,mocap_to_pose,3,1000."), "{csv}");
         assert!(csv.contains("\nbudget,mocap_to_pose:p99,"), "{csv}");
 
         let table = s.render(Format::Table);
-        assert!(table.contains("| mocap frame → pose | mocap_to_pose | 3 | 1000."), "{table}");
+        assert!(
+            table.contains("| mocap frame → pose | mocap_to_pose | 3 | 1000."),
+            "{table}"
+        );
         assert!(table.contains("budget BROKEN"), "{table}");
     }
 }

@@ -119,10 +119,7 @@ impl TopicTraffic {
             rate_hz: self.rate_hz(),
             interval_mean_ms: has.then(|| ms(self.intervals.mean_ns())),
             jitter_ms: has.then(|| ms(self.intervals.stdev_ns())),
-            interval_max_ms: self
-                .intervals
-                .quantiles()
-                .map(|q| q.max_us / 1e3),
+            interval_max_ms: self.intervals.quantiles().map(|q| q.max_us / 1e3),
             delivery: self.delivery.quantiles(),
             lost: self.lost(),
             publishers: self.publishers.len(),
@@ -147,7 +144,10 @@ mod tests {
     fn gaps_are_counted_per_publisher_and_a_second_publisher_is_not_a_gap() {
         let mut t = TopicTraffic::default();
         for (i, seq) in [0u64, 1, 2, 5, 6].into_iter().enumerate() {
-            t.observe(&header(1, seq, 1_000 + i as u64 * 10), 2_000 + i as u64 * 10);
+            t.observe(
+                &header(1, seq, 1_000 + i as u64 * 10),
+                2_000 + i as u64 * 10,
+            );
         }
         // Another publisher joining at seq 40 (connected late): not a gap of its own.
         t.observe(&header(2, 40, 1_100), 2_100);

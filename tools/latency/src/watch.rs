@@ -32,8 +32,18 @@ impl<'a> From<&'a Observed> for Seen<'a> {
 
 impl<'a> Seen<'a> {
     /// A valid message of any HINT type, received at `received_ns`.
-    pub fn message<T: hint_msgs::Message>(topic: &'static str, received_ns: u64, msg: &'a T) -> Self {
-        Self { topic, header: msg.header(), received_ns, valid: true, message: msg }
+    pub fn message<T: hint_msgs::Message>(
+        topic: &'static str,
+        received_ns: u64,
+        msg: &'a T,
+    ) -> Self {
+        Self {
+            topic,
+            header: msg.header(),
+            received_ns,
+            valid: true,
+            message: msg,
+        }
     }
 }
 
@@ -58,7 +68,13 @@ impl LabWatch {
     }
 
     pub fn observe(&mut self, seen: Seen<'_>) {
-        let Seen { topic, header, received_ns, valid, message } = seen;
+        let Seen {
+            topic,
+            header,
+            received_ns,
+            valid,
+            message,
+        } = seen;
         self.traffic_mut(topic).observe(header, received_ns);
         if !valid {
             // Bad input is counted, never timed: its stamps may be anything.
@@ -96,7 +112,10 @@ impl LabWatch {
     }
 
     pub fn traffic(&self, topic: &str) -> Option<&TopicTraffic> {
-        self.topics.iter().find(|(n, _)| *n == topic).map(|(_, t)| t)
+        self.topics
+            .iter()
+            .find(|(n, _)| *n == topic)
+            .map(|(_, t)| t)
     }
 
     pub fn hop(&self, hop: Hop) -> Option<crate::histogram::Quantiles> {

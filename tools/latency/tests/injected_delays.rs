@@ -27,7 +27,10 @@ fn estimate(kind: EvidenceKind, evidence_stamp_ns: u64) -> Estimate {
 /// The median of a hop in ms, asserting it lies in [lo, hi].
 fn assert_p50(summary: &Value, id: &str, lo: f64, hi: f64) {
     let p50 = hop(summary, id)["p50_us"].as_f64().unwrap() / 1e3;
-    assert!((lo..=hi).contains(&p50), "{id}: p50 {p50:.3} ms not in [{lo}, {hi}] ms");
+    assert!(
+        (lo..=hi).contains(&p50),
+        "{id}: p50 {p50:.3} ms not in [{lo}, {hi}] ms"
+    );
 }
 
 #[test]
@@ -50,10 +53,18 @@ fn reported_hops_agree_with_injected_delays_and_a_broken_budget_fails_the_run() 
         let estimates = bus.publisher(&topics::ESTIMATE).unwrap();
         let setpoints = bus.publisher(&topics::SETPOINT).unwrap();
         let up = Instant::now();
-        while [poses.subscriber_count(), increments.subscriber_count(), estimates.subscriber_count(), setpoints.subscriber_count()]
-            .contains(&0)
+        while [
+            poses.subscriber_count(),
+            increments.subscriber_count(),
+            estimates.subscriber_count(),
+            setpoints.subscriber_count(),
+        ]
+        .contains(&0)
         {
-            assert!(up.elapsed() < Duration::from_secs(20), "hint-latency did not subscribe");
+            assert!(
+                up.elapsed() < Duration::from_secs(20),
+                "hint-latency did not subscribe"
+            );
             std::thread::sleep(Duration::from_millis(20));
         }
         // A heartbeat first: seq 0 means "no estimate" in a setpoint.
@@ -93,13 +104,20 @@ fn reported_hops_agree_with_injected_delays_and_a_broken_budget_fails_the_run() 
     assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGTERM) }, 0);
     let deadline = Instant::now() + Duration::from_secs(20);
     while child.try_wait().unwrap().is_none() {
-        assert!(Instant::now() < deadline, "hint-latency did not stop on SIGTERM");
+        assert!(
+            Instant::now() < deadline,
+            "hint-latency did not stop on SIGTERM"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
-    let summary: Value = serde_json::from_slice(&out.stdout)
-        .unwrap_or_else(|e| panic!("not JSON ({e}): {}\nstderr: {stderr}", String::from_utf8_lossy(&out.stdout)));
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "not JSON ({e}): {}\nstderr: {stderr}",
+            String::from_utf8_lossy(&out.stdout)
+        )
+    });
 
     // Stamps set back by a known amount: the hop is that amount plus microseconds.
     assert_p50(&summary, "mocap_to_pose", 1.0, 2.0);
@@ -123,7 +141,10 @@ fn reported_hops_agree_with_injected_delays_and_a_broken_budget_fails_the_run() 
     let rate = pose["rate_hz"].as_f64().unwrap();
     assert!((10.0..72.0).contains(&rate), "pose rate {rate}");
     assert_eq!(topic(&summary, topics::ESTIMATE.name)["received"], sent + 1);
-    assert_eq!(topic(&summary, topics::DIRECTIONAL_HINT.name)["received"], 0);
+    assert_eq!(
+        topic(&summary, topics::DIRECTIONAL_HINT.name)["received"],
+        0
+    );
 
     let budgets = summary["budgets"].as_array().unwrap();
     assert_eq!(budgets[0]["held"], false, "{budgets:?}");
@@ -133,7 +154,10 @@ fn reported_hops_agree_with_injected_delays_and_a_broken_budget_fails_the_run() 
         stderr.contains("budget broken") && stderr.contains("estimate_to_setpoint"),
         "the broken hop is named: {stderr}"
     );
-    assert!(!stderr.contains("mocap_to_pose"), "a budget that held is not reported broken: {stderr}");
+    assert!(
+        !stderr.contains("mocap_to_pose"),
+        "a budget that held is not reported broken: {stderr}"
+    );
     assert!(summary["overhead"]["cpu_ms"].as_f64().unwrap() > 0.0);
 
     let left = Bus::sweep(&domain).unwrap();

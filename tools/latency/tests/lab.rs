@@ -14,7 +14,14 @@ use support::{hop, topic};
 fn the_running_lab_shows_its_rates_and_hops() {
     let lab = Lab::start("latency", LabOptions::default());
     let out = Command::new(env!("CARGO_BIN_EXE_hint-latency"))
-        .args(["--domain", lab.domain.name(), "--duration", "8", "--format", "json"])
+        .args([
+            "--domain",
+            lab.domain.name(),
+            "--duration",
+            "8",
+            "--format",
+            "json",
+        ])
         // Generous: a gate, not a benchmark (the figures are in BENCHMARKS.md).
         .args(["--budget", "mocap_to_setpoint:p50=50ms"])
         .env_remove("RUST_LOG")
@@ -25,11 +32,26 @@ fn the_running_lab_shows_its_rates_and_hops() {
     let summary: Value = serde_json::from_slice(&out.stdout).expect("a JSON summary");
     let rate = |name: &str| topic(&summary, name)["rate_hz"].as_f64().unwrap();
     // hint-sim at 120 Hz, the radio at 50 Hz, the filter's 10 Hz heartbeat.
-    assert!((100.0..=135.0).contains(&rate(topics::POSE.name)), "{}", rate(topics::POSE.name));
-    assert!((40.0..=56.0).contains(&rate(topics::SETPOINT.name)), "{}", rate(topics::SETPOINT.name));
-    assert!(rate(topics::ESTIMATE.name) >= 5.0, "{}", rate(topics::ESTIMATE.name));
+    assert!(
+        (100.0..=135.0).contains(&rate(topics::POSE.name)),
+        "{}",
+        rate(topics::POSE.name)
+    );
+    assert!(
+        (40.0..=56.0).contains(&rate(topics::SETPOINT.name)),
+        "{}",
+        rate(topics::SETPOINT.name)
+    );
+    assert!(
+        rate(topics::ESTIMATE.name) >= 5.0,
+        "{}",
+        rate(topics::ESTIMATE.name)
+    );
     let mocap_to_setpoint = hop(&summary, "mocap_to_setpoint");
-    assert!(mocap_to_setpoint["n"].as_u64().unwrap() > 200, "{mocap_to_setpoint}");
+    assert!(
+        mocap_to_setpoint["n"].as_u64().unwrap() > 200,
+        "{mocap_to_setpoint}"
+    );
     hop(&summary, "mocap_to_pose");
     assert_eq!(summary["budgets"][0]["held"], true);
     let cpu = summary["overhead"]["cpu_percent"].as_f64().unwrap();

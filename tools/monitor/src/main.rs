@@ -19,7 +19,10 @@ use std::time::{Duration, Instant};
 const NODE_NAME: &str = "hint-monitor";
 
 #[derive(Parser)]
-#[command(version, about, long_about = "\
+#[command(
+    version,
+    about,
+    long_about = "\
 The lab in a terminal: every service's liveness (iceoryx2's node list; dead
 nodes shown as DEAD), each topic's rate, the goal posterior as bars, the
 committed goal and LDS parameters, the last hints with their source and
@@ -29,7 +32,8 @@ Keys: e (or space) engages the e-stop for every radio, R releases it, q quits.
 
 --snapshot FILE.png|svg watches for --watch seconds, then draws the scene
 (goals, blimp, trail, committed LDS field, hints, posterior bars) and exits;
---print does the same with the screen, as text on stdout.")]
+--print does the same with the screen, as text on stdout."
+)]
 struct Cli {
     /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
     #[arg(long)]
@@ -93,7 +97,13 @@ fn once(cli: &Cli, bus: &Bus, tap: &Tap, state: RefCell<MonitorState>) -> Result
         bus,
         Duration::from_millis(100),
         |o| state.borrow_mut().observe((&o).into()),
-        |_| if start.elapsed() >= watch { ControlFlow::Break(()) } else { ControlFlow::Continue(()) },
+        |_| {
+            if start.elapsed() >= watch {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        },
     )?;
     let mut s = state.into_inner();
     s.refresh_rates(start.elapsed().as_secs_f64());
@@ -143,7 +153,9 @@ fn interactive(bus: &Bus, tap: &Tap, state: &RefCell<MonitorState>) -> Result<()
                 tracing::warn!(error = %e, "serving the e-stop's history");
             }
             while event::poll(Duration::ZERO).unwrap_or(false) {
-                let Ok(Event::Key(key)) = event::read() else { continue };
+                let Ok(Event::Key(key)) = event::read() else {
+                    continue;
+                };
                 if key.kind != KeyEventKind::Press {
                     continue;
                 }
@@ -157,7 +169,9 @@ fn interactive(bus: &Bus, tap: &Tap, state: &RefCell<MonitorState>) -> Result<()
                     Some(a @ (Action::EngageEStop | Action::ReleaseEStop)) => {
                         let engage = a == Action::EngageEStop;
                         s.status = match button.press(engage) {
-                            Ok(()) if engage => "E-STOP ENGAGED for every radio (R releases it)".into(),
+                            Ok(()) if engage => {
+                                "E-STOP ENGAGED for every radio (R releases it)".into()
+                            }
                             Ok(()) => "e-stop released".into(),
                             Err(e) => format!("e-stop NOT sent: {e}"),
                         };

@@ -26,7 +26,10 @@ pub fn figure(s: &MonitorState) -> SceneFigure {
         title: "goal posterior now".into(),
         y_label: "P(goal)".into(),
         categories: posterior.iter().map(|(n, _)| n.clone()).collect(),
-        series: vec![("posterior".into(), posterior.iter().map(|(_, p)| *p).collect())],
+        series: vec![(
+            "posterior".into(),
+            posterior.iter().map(|(_, p)| *p).collect(),
+        )],
         paper: None,
         y_max: 1.15,
         value_text: |v| format!("{v:.2}"),
@@ -58,8 +61,16 @@ pub fn figure(s: &MonitorState) -> SceneFigure {
 }
 
 /// Everything drawn, with a margin, as (x_min, x_max, y_min, y_max).
-fn bounds(goals: &[(String, [f64; 2])], trail: &[[f64; 2]], start: [f64; 2]) -> (f64, f64, f64, f64) {
-    let pts = goals.iter().map(|(_, p)| *p).chain(trail.iter().copied()).chain([start]);
+fn bounds(
+    goals: &[(String, [f64; 2])],
+    trail: &[[f64; 2]],
+    start: [f64; 2],
+) -> (f64, f64, f64, f64) {
+    let pts = goals
+        .iter()
+        .map(|(_, p)| *p)
+        .chain(trail.iter().copied())
+        .chain([start]);
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for p in pts {
         x0 = x0.min(p[0]);

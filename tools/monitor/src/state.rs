@@ -122,7 +122,11 @@ pub struct MonitorState {
 }
 
 impl MonitorState {
-    pub fn new(domain: &str, scene: SceneInfo, topics: impl IntoIterator<Item = &'static str>) -> Self {
+    pub fn new(
+        domain: &str,
+        scene: SceneInfo,
+        topics: impl IntoIterator<Item = &'static str>,
+    ) -> Self {
         let watch = LabWatch::with_topics(topics);
         let rates = watch.topics().map(|(n, _)| (n, 0.0)).collect();
         Self {
@@ -137,13 +141,21 @@ impl MonitorState {
 
     pub fn observe(&mut self, seen: Seen<'_>) {
         self.watch.observe(seen);
-        let Seen { received_ns, valid, message, .. } = seen;
+        let Seen {
+            received_ns,
+            valid,
+            message,
+            ..
+        } = seen;
         if !valid {
             // Counted in the topic's traffic; never shown as the lab's state.
             return;
         }
         if let Some(e) = message.downcast_ref::<Estimate>() {
-            if matches!(e.evidence_kind(), Ok(EvidenceKind::Push | EvidenceKind::Hint)) {
+            if matches!(
+                e.evidence_kind(),
+                Ok(EvidenceKind::Push | EvidenceKind::Hint)
+            ) {
                 self.last_evidence = Some(*e);
             }
             self.estimate = Some(*e);
@@ -281,8 +293,17 @@ pub(crate) mod tests {
     }
 
     /// Hands `msg` to the state as the tap would.
-    pub fn feed<T: Message>(s: &mut MonitorState, topic: &'static str, received_ns: u64, valid: bool, msg: &T) {
-        s.observe(Seen { valid, ..Seen::message(topic, received_ns, msg) });
+    pub fn feed<T: Message>(
+        s: &mut MonitorState,
+        topic: &'static str,
+        received_ns: u64,
+        valid: bool,
+        msg: &T,
+    ) {
+        s.observe(Seen {
+            valid,
+            ..Seen::message(topic, received_ns, msg)
+        });
     }
 
     pub fn committed_to_window() -> Estimate {
@@ -304,18 +325,48 @@ pub(crate) mod tests {
             0.0,
             0.9,
         );
-        feed(&mut s, hint_msgs::topics::DIRECTIONAL_HINT.name, 30, true, &stamped(hint, 0, 25));
+        feed(
+            &mut s,
+            hint_msgs::topics::DIRECTIONAL_HINT.name,
+            30,
+            true,
+            &stamped(hint, 0, 25),
+        );
         let sp = Setpoint::new(SetpointMode::Yielding, [0.0; 3], 0.0, 0);
-        feed(&mut s, hint_msgs::topics::SETPOINT.name, 1_000, true, &stamped(sp, 0, 900));
+        feed(
+            &mut s,
+            hint_msgs::topics::SETPOINT.name,
+            1_000,
+            true,
+            &stamped(sp, 0, 900),
+        );
         for (i, x) in [0.0, 0.005, 0.05, 0.1].into_iter().enumerate() {
             let p = Pose::tracked([x, 0.0, 1.0], [0.1, 0.0, 0.0], 0.0);
-            feed(&mut s, hint_msgs::topics::POSE.name, 40 + i as u64, true, &stamped(p, i as u64, 35 + i as u64));
+            feed(
+                &mut s,
+                hint_msgs::topics::POSE.name,
+                40 + i as u64,
+                true,
+                &stamped(p, i as u64, 35 + i as u64),
+            );
         }
         s.set_nodes(
             vec![
-                NodeSummary { name: Some("hint-radio".into()), pid: Some(12), alive: true },
-                NodeSummary { name: Some("hint-filter".into()), pid: Some(11), alive: false },
-                NodeSummary { name: Some("hint-monitor".into()), pid: Some(13), alive: true },
+                NodeSummary {
+                    name: Some("hint-radio".into()),
+                    pid: Some(12),
+                    alive: true,
+                },
+                NodeSummary {
+                    name: Some("hint-filter".into()),
+                    pid: Some(11),
+                    alive: false,
+                },
+                NodeSummary {
+                    name: Some("hint-monitor".into()),
+                    pid: Some(13),
+                    alive: true,
+                },
             ],
             "hint-monitor",
         );
@@ -337,7 +388,11 @@ pub(crate) mod tests {
         // 5 mm is no new trail point; 5 cm is.
         assert_eq!(s.trail, vec![[0.0, 0.0], [0.05, 0.0], [0.1, 0.0]]);
         let names: Vec<_> = s.nodes.iter().map(|n| n.name.clone().unwrap()).collect();
-        assert_eq!(names, ["hint-filter", "hint-radio"], "sorted, the monitor itself left out");
+        assert_eq!(
+            names,
+            ["hint-filter", "hint-radio"],
+            "sorted, the monitor itself left out"
+        );
     }
 
     #[test]
@@ -348,15 +403,35 @@ pub(crate) mod tests {
         feed(&mut s, hint_msgs::topics::ESTIMATE.name, 20, false, &e);
         assert!(s.estimate.is_none());
         assert_eq!(s.watch.invalid, 1);
-        assert_eq!(s.watch.traffic(hint_msgs::topics::ESTIMATE.name).unwrap().received, 1);
+        assert_eq!(
+            s.watch
+                .traffic(hint_msgs::topics::ESTIMATE.name)
+                .unwrap()
+                .received,
+            1
+        );
     }
 
     #[test]
     fn only_the_newest_hints_are_kept_newest_first() {
         let mut s = MonitorState::new("demo", scene(), hint_msgs::topics::ALL_NAMES);
         for id in 0..10 {
-            let h = DirectionalHint::new(HintSource::Typed, Label::new("d", "typed").unwrap(), id, [1.0, 0.0], [0.0; 2], 0.0, 1.0);
-            feed(&mut s, hint_msgs::topics::DIRECTIONAL_HINT.name, id, true, &stamped(h, id, id + 1));
+            let h = DirectionalHint::new(
+                HintSource::Typed,
+                Label::new("d", "typed").unwrap(),
+                id,
+                [1.0, 0.0],
+                [0.0; 2],
+                0.0,
+                1.0,
+            );
+            feed(
+                &mut s,
+                hint_msgs::topics::DIRECTIONAL_HINT.name,
+                id,
+                true,
+                &stamped(h, id, id + 1),
+            );
         }
         let ids: Vec<u64> = s.hints.iter().map(|h| h.hint_id).collect();
         assert_eq!(ids, [9, 8, 7, 6, 5, 4]);

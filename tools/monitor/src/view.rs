@@ -60,11 +60,17 @@ fn mode_style(mode: RadioMode) -> Style {
 fn title(frame: &mut Frame, area: Rect, s: &MonitorState, now_ns: u64) {
     let mode = s.radio_mode(now_ns);
     let estop = match &s.estop {
-        Some(e) if e.is_engaged() => Span::styled(" e-stop ENGAGED ", Style::default().fg(Color::White).bg(Color::Red)),
+        Some(e) if e.is_engaged() => Span::styled(
+            " e-stop ENGAGED ",
+            Style::default().fg(Color::White).bg(Color::Red),
+        ),
         _ => Span::raw(" e-stop released "),
     };
     let line = Line::from(vec![
-        Span::styled("hint-monitor", Style::default().add_modifier(Modifier::BOLD)),
+        Span::styled(
+            "hint-monitor",
+            Style::default().add_modifier(Modifier::BOLD),
+        ),
         Span::raw(format!(" · domain {} · radio ", s.domain)),
         Span::styled(mode.label(), mode_style(mode)),
         Span::raw(" ·"),
@@ -78,7 +84,10 @@ fn services(frame: &mut Frame, area: Rect, s: &MonitorState) {
         let (state, style) = if n.alive {
             ("alive", Style::default().fg(Color::Green))
         } else {
-            ("DEAD", Style::default().fg(Color::Red).add_modifier(Modifier::BOLD))
+            (
+                "DEAD",
+                Style::default().fg(Color::Red).add_modifier(Modifier::BOLD),
+            )
         };
         Row::new(vec![
             Cell::from(n.name.clone().unwrap_or_else(|| "?".into())),
@@ -86,9 +95,16 @@ fn services(frame: &mut Frame, area: Rect, s: &MonitorState) {
             Cell::from(state).style(style),
         ])
     });
-    let table = Table::new(rows, [Constraint::Min(18), Constraint::Length(8), Constraint::Length(6)])
-        .header(Row::new(["node", "pid", "state"]).style(Style::default().add_modifier(Modifier::BOLD)))
-        .block(boxed("services (iceoryx2 nodes)"));
+    let table = Table::new(
+        rows,
+        [
+            Constraint::Min(18),
+            Constraint::Length(8),
+            Constraint::Length(6),
+        ],
+    )
+    .header(Row::new(["node", "pid", "state"]).style(Style::default().add_modifier(Modifier::BOLD)))
+    .block(boxed("services (iceoryx2 nodes)"));
     frame.render_widget(table, area);
 }
 
@@ -104,9 +120,16 @@ fn topics(frame: &mut Frame, area: Rect, s: &MonitorState) {
     });
     let table = Table::new(
         rows,
-        [Constraint::Min(22), Constraint::Length(8), Constraint::Length(8), Constraint::Length(6)],
+        [
+            Constraint::Min(22),
+            Constraint::Length(8),
+            Constraint::Length(8),
+            Constraint::Length(6),
+        ],
     )
-    .header(Row::new(["topic", "Hz", "n", "lost"]).style(Style::default().add_modifier(Modifier::BOLD)))
+    .header(
+        Row::new(["topic", "Hz", "n", "lost"]).style(Style::default().add_modifier(Modifier::BOLD)),
+    )
     .block(boxed("topics"));
     frame.render_widget(table, area);
 }
@@ -131,7 +154,9 @@ fn posterior(frame: &mut Frame, area: Rect, s: &MonitorState) {
         })
         .collect();
     let n = bars.len().max(1) as u16;
-    let width = ((area.width.saturating_sub(2)) / n).saturating_sub(1).clamp(3, 12);
+    let width = ((area.width.saturating_sub(2)) / n)
+        .saturating_sub(1)
+        .clamp(3, 12);
     let chart = BarChart::default()
         .block(boxed("goal posterior"))
         .data(BarGroup::default().bars(&bars))
@@ -150,8 +175,14 @@ fn committed(frame: &mut Frame, area: Rect, s: &MonitorState, now_ns: u64) {
             let mut lines = vec![
                 Line::from(vec![
                     Span::raw("committed goal "),
-                    Span::styled(s.scene.goal_name(c.goal as usize), Style::default().add_modifier(Modifier::BOLD)),
-                    Span::raw(format!(" at ({:.2}, {:.2}) m", c.goal_position[0], c.goal_position[1])),
+                    Span::styled(
+                        s.scene.goal_name(c.goal as usize),
+                        Style::default().add_modifier(Modifier::BOLD),
+                    ),
+                    Span::raw(format!(
+                        " at ({:.2}, {:.2}) m",
+                        c.goal_position[0], c.goal_position[1]
+                    )),
                 ]),
                 Line::from(format!(
                     "θ₁ {:.1}°  θ₂ {:.1}°  r {:.3}  ς {:.2}",
@@ -160,7 +191,10 @@ fn committed(frame: &mut Frame, area: Rect, s: &MonitorState, now_ns: u64) {
                     c.r,
                     e.varsigma
                 )),
-                Line::from(format!("A = [{:+.3} {:+.3}; {:+.3} {:+.3}]", a[0], a[1], a[2], a[3])),
+                Line::from(format!(
+                    "A = [{:+.3} {:+.3}; {:+.3} {:+.3}]",
+                    a[0], a[1], a[2], a[3]
+                )),
                 Line::from(format!(
                     "step {} · {} commitments · provisional {}",
                     e.step,
@@ -179,7 +213,10 @@ fn committed(frame: &mut Frame, area: Rect, s: &MonitorState, now_ns: u64) {
             lines
         }
     };
-    frame.render_widget(Paragraph::new(lines).block(boxed("committed LDS  ẋ = A(x − x*)")), area);
+    frame.render_widget(
+        Paragraph::new(lines).block(boxed("committed LDS  ẋ = A(x − x*)")),
+        area,
+    );
 }
 
 fn hints(frame: &mut Frame, area: Rect, s: &MonitorState, now_ns: u64) {
@@ -199,16 +236,28 @@ fn hints(frame: &mut Frame, area: Rect, s: &MonitorState, now_ns: u64) {
     }
     let table = Table::new(
         rows,
-        [Constraint::Length(8), Constraint::Length(8), Constraint::Min(12), Constraint::Length(8), Constraint::Length(5)],
+        [
+            Constraint::Length(8),
+            Constraint::Length(8),
+            Constraint::Min(12),
+            Constraint::Length(8),
+            Constraint::Length(5),
+        ],
     )
-    .header(Row::new(["ago", "source", "decoder", "word", "conf"]).style(Style::default().add_modifier(Modifier::BOLD)))
+    .header(
+        Row::new(["ago", "source", "decoder", "word", "conf"])
+            .style(Style::default().add_modifier(Modifier::BOLD)),
+    )
     .block(Block::default().borders(Borders::ALL).title(title));
     frame.render_widget(table, area);
 }
 
 fn radio(frame: &mut Frame, area: Rect, s: &MonitorState, now_ns: u64) {
     let mode = s.radio_mode(now_ns);
-    let mut lines = vec![Line::from(vec![Span::raw("mode "), Span::styled(mode.label(), mode_style(mode))])];
+    let mut lines = vec![Line::from(vec![
+        Span::raw("mode "),
+        Span::styled(mode.label(), mode_style(mode)),
+    ])];
     if let Some((sp, _)) = &s.setpoint {
         let v = sp.velocity;
         lines.push(Line::from(format!(
@@ -219,7 +268,11 @@ fn radio(frame: &mut Frame, area: Rect, s: &MonitorState, now_ns: u64) {
     if let Some(e) = &s.estop {
         lines.push(Line::from(format!(
             "e-stop {} by {}: {}",
-            if e.is_engaged() { "engaged" } else { "released" },
+            if e.is_engaged() {
+                "engaged"
+            } else {
+                "released"
+            },
             e.requester.as_str().unwrap_or("?"),
             e.reason.as_str().unwrap_or("")
         )));
@@ -272,16 +325,27 @@ mod tests {
         let s = state_with_traffic();
         let text = render_text(&s, 1_100, 120, 40);
         for want in [
-            "hint-filter", "DEAD", "hint-radio", "alive", // liveness, the dead node as dead
-            "hint/mocap/pose", "hint/radio/setpoint",       // every topic
-            "70%", "window",                                 // the posterior bars
-            "committed goal window", "A = [-1.000 +0.000; +0.000 -0.500]",
-            "pocketsphinx-en", "voice", "left",               // the last hint
-            "yielding",                                       // the radio's mode
+            "hint-filter",
+            "DEAD",
+            "hint-radio",
+            "alive", // liveness, the dead node as dead
+            "hint/mocap/pose",
+            "hint/radio/setpoint", // every topic
+            "70%",
+            "window", // the posterior bars
+            "committed goal window",
+            "A = [-1.000 +0.000; +0.000 -0.500]",
+            "pocketsphinx-en",
+            "voice",
+            "left",     // the last hint
+            "yielding", // the radio's mode
         ] {
             assert!(text.contains(want), "{want:?} not on screen:\n{text}");
         }
-        assert!(!text.contains("hint-monitor  "), "the monitor's own node is not listed:\n{text}");
+        assert!(
+            !text.contains("hint-monitor  "),
+            "the monitor's own node is not listed:\n{text}"
+        );
     }
 
     #[test]

@@ -21,7 +21,11 @@ fn monitor(lab: &Lab, args: &[&str]) -> String {
         .env_remove("RUST_LOG")
         .output()
         .expect("running hint-monitor");
-    assert!(out.status.success(), "hint-monitor {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "hint-monitor {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8(out.stdout).unwrap()
 }
 
@@ -32,7 +36,10 @@ fn decode_png(path: &std::path::Path) -> (u32, u32, Vec<[u8; 3]>) {
     let mut buf = vec![0; reader.output_buffer_size()];
     let info = reader.next_frame(&mut buf).unwrap();
     assert_eq!(info.color_type, png::ColorType::Rgb, "plotters writes RGB");
-    let px = buf[..info.buffer_size()].chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let px = buf[..info.buffer_size()]
+        .chunks(3)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect();
     (info.width, info.height, px)
 }
 
@@ -49,17 +56,33 @@ fn the_monitor_shows_the_running_lab_draws_its_scene_and_stops_it() {
 
     let screen = monitor(&lab, &["--print", "--watch", "2", "--size", "130x42"]);
     for service in ["hint-sim", "hint-filter", "hint-push", "hint-radio"] {
-        let line = screen.lines().find(|l| l.contains(service)).unwrap_or_else(|| panic!("{service} not listed:\n{screen}"));
+        let line = screen
+            .lines()
+            .find(|l| l.contains(service))
+            .unwrap_or_else(|| panic!("{service} not listed:\n{screen}"));
         assert!(line.contains("alive"), "{service} not alive:\n{screen}");
     }
     assert!(screen.contains("committed goal"), "{screen}");
     for goal in ["door", "window", "desk", "shelf"] {
-        assert!(screen.contains(goal), "posterior bar for {goal} missing:\n{screen}");
+        assert!(
+            screen.contains(goal),
+            "posterior bar for {goal} missing:\n{screen}"
+        );
     }
-    let pose_line = screen.lines().find(|l| l.contains("hint/mocap/pose")).unwrap();
+    let pose_line = screen
+        .lines()
+        .find(|l| l.contains("hint/mocap/pose"))
+        .unwrap();
     let after = &pose_line[pose_line.find("hint/mocap/pose").unwrap() + "hint/mocap/pose".len()..];
-    let hz: f64 = after.split_whitespace().next().and_then(|v| v.parse().ok()).unwrap_or(-1.0);
-    assert!((90.0..=140.0).contains(&hz), "pose rate {hz} in {pose_line:?}");
+    let hz: f64 = after
+        .split_whitespace()
+        .next()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(-1.0);
+    assert!(
+        (90.0..=140.0).contains(&hz),
+        "pose rate {hz} in {pose_line:?}"
+    );
 
     let dir = std::env::temp_dir().join(format!("hint-monitor-snap-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -70,15 +93,30 @@ fn the_monitor_shows_the_running_lab_draws_its_scene_and_stops_it() {
     let (w, h, px) = decode_png(&png);
     assert_eq!((w, h), hint_monitor::snapshot::SIZE);
     let colours: HashSet<[u8; 3]> = px.iter().copied().collect();
-    assert!(colours.len() > 50, "a near-empty picture: {} colours", colours.len());
+    assert!(
+        colours.len() > 50,
+        "a near-empty picture: {} colours",
+        colours.len()
+    );
     let count = |rgb: [u8; 3]| px.iter().filter(|p| **p == rgb).count();
     // The blimp's marker, the committed goal and the field's arrows, in their palette colours.
-    let (blimp, goal, field) = (count([204, 121, 167]), count([0, 158, 115]), count([120, 150, 200]));
+    let (blimp, goal, field) = (
+        count([204, 121, 167]),
+        count([0, 158, 115]),
+        count([120, 150, 200]),
+    );
     let svg_text = std::fs::read_to_string(&svg).unwrap();
-    let names_missing: Vec<&str> = ["door", "window", "desk", "shelf", "goal posterior now", "blimp"]
-        .into_iter()
-        .filter(|n| !svg_text.contains(n))
-        .collect();
+    let names_missing: Vec<&str> = [
+        "door",
+        "window",
+        "desk",
+        "shelf",
+        "goal posterior now",
+        "blimp",
+    ]
+    .into_iter()
+    .filter(|n| !svg_text.contains(n))
+    .collect();
     let ok = blimp > 100 && goal > 50 && field > 200 && names_missing.is_empty();
     if ok && std::env::var_os("HINT_KEEP_SNAPSHOT").is_none() {
         let _ = std::fs::remove_dir_all(&dir);

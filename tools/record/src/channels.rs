@@ -104,7 +104,10 @@ fn encode<T: Encode>(msg: &T) -> Vec<u8> {
 }
 
 fn timestamp(wall_ns: u64) -> Timestamp {
-    Timestamp::new((wall_ns / 1_000_000_000) as u32, (wall_ns % 1_000_000_000) as u32)
+    Timestamp::new(
+        (wall_ns / 1_000_000_000) as u32,
+        (wall_ns % 1_000_000_000) as u32,
+    )
 }
 
 impl Translator {
@@ -122,7 +125,9 @@ impl Translator {
                         format!("{HINT_SCHEMA_PREFIX}{}", T::KIND),
                         &schema,
                     )),
-                    Err(e) => tracing::warn!(topic = topic.name, %e, "topic not shown: no JSON encoding"),
+                    Err(e) => {
+                        tracing::warn!(topic = topic.name, %e, "topic not shown: no JSON encoding")
+                    }
                 }
             }
         }
@@ -136,7 +141,11 @@ impl Translator {
             "type": "object", "title": "observer.Drops",
             "properties": {"topics": {"type": "object"}, "lost": {"type": "integer"}, "invalid": {"type": "integer"}}
         });
-        channels.push(ChannelSpec::json(DROPS, "observer.Drops".into(), &drops_schema));
+        channels.push(ChannelSpec::json(
+            DROPS,
+            "observer.Drops".into(),
+            &drops_schema,
+        ));
         let by_topic = channels
             .iter()
             .enumerate()
@@ -188,7 +197,12 @@ impl Translator {
         let log_time = self.clock.wall(obs.received_ns);
         let publish_time = self.clock.wall(obs.header().stamp_ns);
         if let Ok(value) = obs.message.to_json() {
-            if let Some(f) = self.frame(&format!("/{}", obs.topic), log_time, publish_time, value.to_string().into_bytes()) {
+            if let Some(f) = self.frame(
+                &format!("/{}", obs.topic),
+                log_time,
+                publish_time,
+                value.to_string().into_bytes(),
+            ) {
                 out.push(f);
             }
         }
@@ -199,12 +213,19 @@ impl Translator {
                 out.extend(self.frame(SCENE, log_time, publish_time, encode(&update)));
             }
             if pose.is_tracked() {
-                out.extend(self.frame(BLIMP_POSE, log_time, publish_time, encode(&pose_in_frame(pose, stamp))));
+                out.extend(self.frame(
+                    BLIMP_POSE,
+                    log_time,
+                    publish_time,
+                    encode(&pose_in_frame(pose, stamp)),
+                ));
             }
         } else if let Some(estimate) = obs.downcast::<Estimate>() {
             self.scene.observe_estimate(estimate);
             // Heartbeats repeat the estimate at 10 Hz; redraw only on evidence or once a second.
-            if estimate.evidence_kind != 0 || log_time.saturating_sub(self.last_layout_ns) >= LAYOUT_PERIOD_NS {
+            if estimate.evidence_kind != 0
+                || log_time.saturating_sub(self.last_layout_ns) >= LAYOUT_PERIOD_NS
+            {
                 self.last_layout_ns = log_time;
                 let update = self.scene.layout_update(stamp);
                 out.extend(self.frame(SCENE, log_time, publish_time, encode(&update)));
@@ -229,8 +250,10 @@ impl Translator {
         let topics: serde_json::Map<String, serde_json::Value> = stats
             .iter()
             .map(|s| {
-                (s.topic.name.to_string(),
-                 json!({"received": s.received, "lost": s.lost, "invalid": s.invalid}))
+                (
+                    s.topic.name.to_string(),
+                    json!({"received": s.received, "lost": s.lost, "invalid": s.invalid}),
+                )
             })
             .collect();
         let value = json!({
@@ -250,8 +273,17 @@ fn pose_in_frame(pose: &Pose, stamp: Timestamp) -> PoseInFrame {
         timestamp: Some(stamp),
         frame_id: FRAME.into(),
         pose: Some(foxglove::messages::Pose {
-            position: Some(Vector3 { x: pose.position[0], y: pose.position[1], z: pose.position[2] }),
-            orientation: Some(Quaternion { x: 0.0, y: 0.0, z: (h / 2.0).sin(), w: (h / 2.0).cos() }),
+            position: Some(Vector3 {
+                x: pose.position[0],
+                y: pose.position[1],
+                z: pose.position[2],
+            }),
+            orientation: Some(Quaternion {
+                x: 0.0,
+                y: 0.0,
+                z: (h / 2.0).sin(),
+                w: (h / 2.0).cos(),
+            }),
         }),
     }
 }
@@ -259,7 +291,10 @@ fn pose_in_frame(pose: &Pose, stamp: Timestamp) -> PoseInFrame {
 /// A line for the hint log, for the messages a person wants to read.
 fn log_line(obs: &Observed) -> Option<String> {
     if let Some(h) = obs.downcast::<DirectionalHint>() {
-        let source = h.source().map(|s| format!("{s:?}")).unwrap_or_else(|_| "?".into());
+        let source = h
+            .source()
+            .map(|s| format!("{s:?}"))
+            .unwrap_or_else(|_| "?".into());
         let decoder = h.decoder.as_str().unwrap_or("?");
         return Some(format!(
             "hint {} from {source} ({decoder}): direction ({:.2}, {:.2}) at ({:.2}, {:.2}), heading {:.0}°, confidence {:.2}",
@@ -273,7 +308,11 @@ fn log_line(obs: &Observed) -> Option<String> {
             t.text.as_str().unwrap_or("?"),
             t.decoder.as_str().unwrap_or("?"),
             t.confidence,
-            if t.produced_hint == 1 { ", hint sent" } else { "" }
+            if t.produced_hint == 1 {
+                ", hint sent"
+            } else {
+                ""
+            }
         ));
     }
     if let Some(e) = obs.downcast::<EStop>() {

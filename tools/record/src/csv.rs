@@ -13,7 +13,11 @@ pub fn export(recording: &Recording, dir: &Path) -> std::io::Result<Vec<(PathBuf
     std::fs::create_dir_all(dir)?;
     let mut tables: BTreeMap<&str, (Vec<String>, Vec<Vec<String>>)> = BTreeMap::new();
     for m in &recording.messages {
-        if m.message_encoding != "json" || !m.schema_name.starts_with(crate::channels::HINT_SCHEMA_PREFIX) {
+        if m.message_encoding != "json"
+            || !m
+                .schema_name
+                .starts_with(crate::channels::HINT_SCHEMA_PREFIX)
+        {
             continue;
         }
         let Ok(value) = serde_json::from_slice::<Value>(&m.data) else {
@@ -32,17 +36,38 @@ pub fn export(recording: &Recording, dir: &Path) -> std::io::Result<Vec<(PathBuf
         let row = table
             .0
             .iter()
-            .map(|col| cells.iter().find(|(k, _)| k == col).map(|(_, v)| v.clone()).unwrap_or_default())
+            .map(|col| {
+                cells
+                    .iter()
+                    .find(|(k, _)| k == col)
+                    .map(|(_, v)| v.clone())
+                    .unwrap_or_default()
+            })
             .collect();
         table.1.push(row);
     }
     let mut written = Vec::new();
     for (topic, (columns, rows)) in tables {
-        let path = dir.join(format!("{}.csv", crate::channels::hint_topic(topic).replace('/', "_")));
+        let path = dir.join(format!(
+            "{}.csv",
+            crate::channels::hint_topic(topic).replace('/', "_")
+        ));
         let mut f = std::io::BufWriter::new(std::fs::File::create(&path)?);
-        writeln!(f, "{}", columns.iter().map(|c| quote(c)).collect::<Vec<_>>().join(","))?;
+        writeln!(
+            f,
+            "{}",
+            columns
+                .iter()
+                .map(|c| quote(c))
+                .collect::<Vec<_>>()
+                .join(",")
+        )?;
         for row in &rows {
-            writeln!(f, "{}", row.iter().map(|c| quote(c)).collect::<Vec<_>>().join(","))?;
+            writeln!(
+                f,
+                "{}",
+                row.iter().map(|c| quote(c)).collect::<Vec<_>>().join(",")
+            )?;
         }
         f.flush()?;
         written.push((path, rows.len()));
@@ -54,7 +79,11 @@ fn flatten(prefix: &str, value: &Value, out: &mut Vec<(String, String)>) {
     match value {
         Value::Object(fields) => {
             for (k, v) in fields {
-                let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
                 flatten(&key, v, out);
             }
         }
@@ -85,7 +114,11 @@ mod tests {
     #[test]
     fn nested_fields_become_dotted_and_indexed_columns() {
         let mut out = Vec::new();
-        flatten("", &serde_json::json!({"header": {"seq": 3}, "position": [1.5, 2.0], "text": "go, left"}), &mut out);
+        flatten(
+            "",
+            &serde_json::json!({"header": {"seq": 3}, "position": [1.5, 2.0], "text": "go, left"}),
+            &mut out,
+        );
         let keys: Vec<&str> = out.iter().map(|(k, _)| k.as_str()).collect();
         assert_eq!(keys, ["header.seq", "position[0]", "position[1]", "text"]);
         assert_eq!(quote(&out[3].1), "\"go, left\"");

@@ -2,8 +2,8 @@
 //! one whose recorder was killed: up to the last flushed chunk).
 
 use crate::channels::{ChannelSpec, Frame};
-use mcap::records::{MessageHeader, Metadata, Record};
 use mcap::read::Options;
+use mcap::records::{MessageHeader, Metadata, Record};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
@@ -50,8 +50,14 @@ impl McapRecorder {
         flush_every: Duration,
     ) -> Result<Self, FileError> {
         let name = path.display().to_string();
-        let mcap_err = |source| FileError::Mcap { path: name.clone(), source };
-        let file = File::create(path).map_err(|source| FileError::Io { path: name.clone(), source })?;
+        let mcap_err = |source| FileError::Mcap {
+            path: name.clone(),
+            source,
+        };
+        let file = File::create(path).map_err(|source| FileError::Io {
+            path: name.clone(),
+            source,
+        })?;
         let options = mcap::WriteOptions::new()
             .compression(None)
             .profile("")
@@ -69,7 +75,10 @@ impl McapRecorder {
         }
         for (name, entries) in metadata {
             writer
-                .write_metadata(&Metadata { name: name.clone(), metadata: entries.clone() })
+                .write_metadata(&Metadata {
+                    name: name.clone(),
+                    metadata: entries.clone(),
+                })
                 .map_err(mcap_err)?;
         }
         writer.flush().map_err(mcap_err)?;
@@ -85,7 +94,10 @@ impl McapRecorder {
     }
 
     fn err(&self) -> impl Fn(mcap::McapError) -> FileError + '_ {
-        |source| FileError::Mcap { path: self.path.clone(), source }
+        |source| FileError::Mcap {
+            path: self.path.clone(),
+            source,
+        }
     }
 
     pub fn write(&mut self, frame: &Frame) -> Result<(), FileError> {
@@ -118,9 +130,10 @@ impl McapRecorder {
     /// Writes the closing metadata, the summary and the footer.
     pub fn finish(mut self, metadata: &MetadataMap) -> Result<(), FileError> {
         for (name, entries) in metadata {
-            let result = self
-                .writer
-                .write_metadata(&Metadata { name: name.clone(), metadata: entries.clone() });
+            let result = self.writer.write_metadata(&Metadata {
+                name: name.clone(),
+                metadata: entries.clone(),
+            });
             result.map_err(self.err())?;
         }
         let result = self.writer.finish();
@@ -153,15 +166,26 @@ pub struct Recording {
 /// Reads every message and metadata record of an MCAP file, in file order.
 pub fn read(path: &Path) -> Result<Recording, FileError> {
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| FileError::Io { path: name.clone(), source })?;
+    let bytes = std::fs::read(path).map_err(|source| FileError::Io {
+        path: name.clone(),
+        source,
+    })?;
     let mut recording = Recording::default();
     let stream = mcap::MessageStream::new_with_options(&bytes, Options::IgnoreEndMagic.into())
-        .map_err(|source| FileError::Mcap { path: name.clone(), source })?;
+        .map_err(|source| FileError::Mcap {
+            path: name.clone(),
+            source,
+        })?;
     for message in stream {
         match message {
             Ok(m) => recording.messages.push(RecordedMessage {
                 topic: m.channel.topic.clone(),
-                schema_name: m.channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default(),
+                schema_name: m
+                    .channel
+                    .schema
+                    .as_ref()
+                    .map(|s| s.name.clone())
+                    .unwrap_or_default(),
                 message_encoding: m.channel.message_encoding.clone(),
                 log_time: m.log_time,
                 publish_time: m.publish_time,
@@ -173,7 +197,9 @@ pub fn read(path: &Path) -> Result<Recording, FileError> {
             }
         }
     }
-    if let Ok(records) = mcap::read::LinearReader::new_with_options(&bytes, Options::IgnoreEndMagic.into()) {
+    if let Ok(records) =
+        mcap::read::LinearReader::new_with_options(&bytes, Options::IgnoreEndMagic.into())
+    {
         for record in records {
             match record {
                 Ok(Record::Metadata(m)) => {

@@ -27,7 +27,10 @@ pub fn at_start(
         "clock".into(),
         "log and publish times are wall-clock ns; header stamps are CLOCK_MONOTONIC ns; wall = monotonic + monotonic_to_wall_offset_ns".into(),
     );
-    recording.insert("monotonic_to_wall_offset_ns".into(), clock.offset_ns.to_string());
+    recording.insert(
+        "monotonic_to_wall_offset_ns".into(),
+        clock.offset_ns.to_string(),
+    );
     out.insert("hint.recording".into(), recording);
 
     if let Some(scene) = scene {
@@ -45,7 +48,10 @@ pub fn at_start(
         files.retain(|p| p.extension().is_some_and(|e| e == "toml"));
         files.sort();
         for f in files {
-            let key = f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let key = f
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
             entry.insert(key, read_or_note(&f));
         }
         out.insert("hint.lab".into(), entry);

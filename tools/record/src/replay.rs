@@ -102,7 +102,12 @@ impl Replayer {
                 }
             }
         }
-        let mut open = Open { bus, select, ports: HashMap::new(), error: None };
+        let mut open = Open {
+            bus,
+            select,
+            ports: HashMap::new(),
+            error: None,
+        };
         visit_all(&mut open);
         match open.error {
             Some(e) => Err(e),
@@ -151,7 +156,8 @@ impl Replayer {
         let start = Instant::now();
         for m in messages {
             if let Pace::Rate(rate) = pace {
-                let due = Duration::from_nanos(((m.log_time.saturating_sub(first)) as f64 / rate) as u64);
+                let due =
+                    Duration::from_nanos(((m.log_time.saturating_sub(first)) as f64 / rate) as u64);
                 loop {
                     let now = start.elapsed();
                     if now >= due || bus.stop_requested() {
@@ -174,7 +180,10 @@ impl Replayer {
             };
             if ok {
                 report.published += 1;
-                *report.per_topic.entry(hint_topic(&m.topic).to_string()).or_default() += 1;
+                *report
+                    .per_topic
+                    .entry(hint_topic(&m.topic).to_string())
+                    .or_default() += 1;
             } else {
                 report.refused += 1;
             }
@@ -214,13 +223,20 @@ pub fn compare(recorded: &[Estimate], recomputed: &[Estimate], tolerance: f64) -
         out.push(Difference {
             index: recorded.len().min(recomputed.len()),
             step: 0,
-            what: format!("{} estimates recorded, {} recomputed", recorded.len(), recomputed.len()),
+            what: format!(
+                "{} estimates recorded, {} recomputed",
+                recorded.len(),
+                recomputed.len()
+            ),
         });
     }
     for (index, (a, b)) in recorded.iter().zip(recomputed).enumerate() {
         let mut what = Vec::new();
         if a.committed.goal != b.committed.goal {
-            what.push(format!("committed goal {} → {}", a.committed.goal, b.committed.goal));
+            what.push(format!(
+                "committed goal {} → {}",
+                a.committed.goal, b.committed.goal
+            ));
         }
         let dp = a
             .posterior()
@@ -229,7 +245,11 @@ pub fn compare(recorded: &[Estimate], recomputed: &[Estimate], tolerance: f64) -
             .map(|(x, y)| (x - y).abs())
             .fold(0.0, f64::max);
         if dp > tolerance || a.goal_count != b.goal_count {
-            what.push(format!("posterior {:?} → {:?} (max |Δ| {dp:.4})", rounded(a.posterior()), rounded(b.posterior())));
+            what.push(format!(
+                "posterior {:?} → {:?} (max |Δ| {dp:.4})",
+                rounded(a.posterior()),
+                rounded(b.posterior())
+            ));
         }
         for (name, x, y) in [
             ("theta1", a.committed.theta1, b.committed.theta1),
@@ -241,7 +261,11 @@ pub fn compare(recorded: &[Estimate], recomputed: &[Estimate], tolerance: f64) -
             }
         }
         if !what.is_empty() {
-            out.push(Difference { index, step: a.step, what: what.join("; ") });
+            out.push(Difference {
+                index,
+                step: a.step,
+                what: what.join("; "),
+            });
         }
     }
     out

@@ -3,8 +3,8 @@
 //! a field of arrows on a grid over the scene.
 
 use foxglove::messages::{
-    ArrowPrimitive, Color, CylinderPrimitive, LinePrimitive, Point3, Pose, Quaternion,
-    SceneEntity, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, Vector3,
+    ArrowPrimitive, Color, CylinderPrimitive, LinePrimitive, Point3, Pose, Quaternion, SceneEntity,
+    SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, Vector3,
 };
 use hint_intent::SceneFile;
 use hint_msgs::Estimate;
@@ -39,7 +39,11 @@ fn color(r: f64, g: f64, b: f64, a: f64) -> Option<Color> {
 
 fn yaw_pose(p: [f64; 3], yaw: f64) -> Option<Pose> {
     Some(Pose {
-        position: Some(Vector3 { x: p[0], y: p[1], z: p[2] }),
+        position: Some(Vector3 {
+            x: p[0],
+            y: p[1],
+            z: p[2],
+        }),
         orientation: Some(Quaternion {
             x: 0.0,
             y: 0.0,
@@ -62,7 +66,10 @@ impl SceneView {
     pub fn new(scene: Option<&SceneFile>) -> Self {
         let (goals, obstacles) = match scene {
             Some(s) => (
-                s.goal.iter().map(|g| (g.name.clone(), g.position)).collect(),
+                s.goal
+                    .iter()
+                    .map(|g| (g.name.clone(), g.position))
+                    .collect(),
                 s.obstacle.iter().map(|o| (o.center, o.radius)).collect(),
             ),
             None => (Vec::new(), Vec::new()),
@@ -106,7 +113,11 @@ impl SceneView {
             let d = 2.0 * BLIMP_RADIUS_M;
             blimp.spheres.push(SpherePrimitive {
                 pose: yaw_pose(p, heading),
-                size: Some(Vector3 { x: d, y: d * 0.7, z: d * 0.7 }),
+                size: Some(Vector3 {
+                    x: d,
+                    y: d * 0.7,
+                    z: d * 0.7,
+                }),
                 color: color(0.9, 0.9, 0.95, 0.8),
             });
             blimp.arrows.push(ArrowPrimitive {
@@ -129,7 +140,11 @@ impl SceneView {
                 points: self
                     .trail
                     .iter()
-                    .map(|p| Point3 { x: p[0], y: p[1], z: p[2] })
+                    .map(|p| Point3 {
+                        x: p[0],
+                        y: p[1],
+                        z: p[2],
+                    })
                     .collect(),
                 color: color(0.2, 0.6, 1.0, 0.9),
                 ..Default::default()
@@ -161,7 +176,11 @@ impl SceneView {
             };
             goals.spheres.push(SpherePrimitive {
                 pose: yaw_pose(at, 0.0),
-                size: Some(Vector3 { x: 0.3, y: 0.3, z: 0.3 }),
+                size: Some(Vector3 {
+                    x: 0.3,
+                    y: 0.3,
+                    z: 0.3,
+                }),
                 color: c,
             });
             let label = match posterior.get(i) {
@@ -181,7 +200,11 @@ impl SceneView {
         for (c, r) in &self.obstacles {
             obstacles.cylinders.push(CylinderPrimitive {
                 pose: yaw_pose([c[0], c[1], 1.0], 0.0),
-                size: Some(Vector3 { x: 2.0 * r, y: 2.0 * r, z: 2.0 }),
+                size: Some(Vector3 {
+                    x: 2.0 * r,
+                    y: 2.0 * r,
+                    z: 2.0,
+                }),
                 bottom_scale: 1.0,
                 top_scale: 1.0,
                 color: color(0.8, 0.2, 0.2, 0.5),
@@ -252,7 +275,12 @@ mod tests {
             let to_goal = (0.0 - p.y).atan2(1.0 - p.x);
             let diff = (yaw - to_goal + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
                 - std::f64::consts::PI;
-            assert!(diff.abs() < 1e-9, "arrow at ({}, {}) points {yaw}", p.x, p.y);
+            assert!(
+                diff.abs() < 1e-9,
+                "arrow at ({}, {}) points {yaw}",
+                p.x,
+                p.y
+            );
         }
     }
 }

@@ -20,7 +20,9 @@ impl TopicSelection {
         if let Some(bad) = names.iter().find(|n| !ALL_NAMES.contains(&n.as_str())) {
             return Err(UnknownTopic { name: bad.clone() });
         }
-        Ok(Self { names: names.to_vec() })
+        Ok(Self {
+            names: names.to_vec(),
+        })
     }
 
     pub fn accepts(&self, topic: &str) -> bool {
@@ -43,7 +45,9 @@ mod tests {
     fn a_typo_is_refused_naming_it_and_empty_means_all() {
         let err = TopicSelection::new(&["hint/mocap/poses".into()]).unwrap_err();
         assert!(err.to_string().contains("\"hint/mocap/poses\""), "{err}");
-        assert!(TopicSelection::new(&[]).unwrap().accepts("hint/radio/setpoint"));
+        assert!(TopicSelection::new(&[])
+            .unwrap()
+            .accepts("hint/radio/setpoint"));
         let one = TopicSelection::new(&["hint/radio/setpoint".into()]).unwrap();
         assert!(!one.accepts("hint/mocap/pose"));
     }

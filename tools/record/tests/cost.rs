@@ -24,7 +24,13 @@ fn cpu_seconds(pid: u32) -> f64 {
 #[ignore = "a benchmark: run it by name"]
 fn cost_of_recording_and_serving_live() {
     const SECONDS: u64 = 30;
-    let lab = Lab::start("reccost", LabOptions { targets: Some(vec!["window", "shelf", "door", "desk"]), seed: 1 });
+    let lab = Lab::start(
+        "reccost",
+        LabOptions {
+            targets: Some(vec!["window", "shelf", "door", "desk"]),
+            seed: 1,
+        },
+    );
     let d = lab.domain.name().to_string();
     let scene = repo_root().join("deploy/scenes/sim_lab.toml");
     let out = std::env::temp_dir().join(format!("hint-record-cost-{}.mcap", std::process::id()));
@@ -37,12 +43,27 @@ fn cost_of_recording_and_serving_live() {
             .spawn()
             .unwrap()
     };
-    let mut rec = spawn("hint-record", &["record", "--out", out.to_str().unwrap(), "--scene", scene.to_str().unwrap()]);
-    let mut live = spawn("hint-foxglove", &["--port", "0", "--scene", scene.to_str().unwrap()]);
+    let mut rec = spawn(
+        "hint-record",
+        &[
+            "record",
+            "--out",
+            out.to_str().unwrap(),
+            "--scene",
+            scene.to_str().unwrap(),
+        ],
+    );
+    let mut live = spawn(
+        "hint-foxglove",
+        &["--port", "0", "--scene", scene.to_str().unwrap()],
+    );
     let mut line = String::new();
-    BufReader::new(live.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    BufReader::new(live.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
     let url = line.trim().trim_start_matches("listening on ").to_string();
-    let cache = PathBuf::from(std::env::var("HOME").unwrap_or("/root".into())).join(".cache/hint-record");
+    let cache =
+        PathBuf::from(std::env::var("HOME").unwrap_or("/root".into())).join(".cache/hint-record");
     let client = Command::new("node")
         .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/clients/ws_client.js"))
         .args([url.as_str(), &SECONDS.to_string()])
@@ -51,7 +72,11 @@ fn cost_of_recording_and_serving_live() {
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_secs(1));
-    let (rec0, live0, t0) = (cpu_seconds(rec.id()), cpu_seconds(live.id()), Instant::now());
+    let (rec0, live0, t0) = (
+        cpu_seconds(rec.id()),
+        cpu_seconds(live.id()),
+        Instant::now(),
+    );
     let size0 = std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0);
     let client_out = client.wait_with_output().unwrap();
     let wall = t0.elapsed().as_secs_f64();
@@ -68,9 +93,19 @@ fn cost_of_recording_and_serving_live() {
     lab.finish();
     println!("| tool | CPU (% of one core) | bytes/s |");
     println!("|---|---|---|");
-    println!("| hint-record | {:.1} % | {:.0} (file) |", 100.0 * (rec1 - rec0) / wall, (size1 - size0) as f64 / wall);
-    println!("| hint-foxglove, one client on every channel | {:.1} % | {:.0} (payload to the client) |",
-        100.0 * (live1 - live0) / wall, summary["bytes"].as_f64().unwrap_or(0.0) / wall);
-    println!("messages to the client per channel over {wall:.0} s: {}", summary["got"]);
+    println!(
+        "| hint-record | {:.1} % | {:.0} (file) |",
+        100.0 * (rec1 - rec0) / wall,
+        (size1 - size0) as f64 / wall
+    );
+    println!(
+        "| hint-foxglove, one client on every channel | {:.1} % | {:.0} (payload to the client) |",
+        100.0 * (live1 - live0) / wall,
+        summary["bytes"].as_f64().unwrap_or(0.0) / wall
+    );
+    println!(
+        "messages to the client per channel over {wall:.0} s: {}",
+        summary["got"]
+    );
     let _ = std::fs::remove_file(&out);
 }

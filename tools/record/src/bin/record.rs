@@ -4,12 +4,12 @@
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use hint_bus::{Bus, BusConfig};
+use hint_observe::Tap;
 use hint_record::channels::Translator;
 use hint_record::clock::WallClock;
 use hint_record::file::{self, FileError, McapRecorder, MetadataMap};
 use hint_record::metadata;
 use hint_record::selection::{load_scene, TopicSelection};
-use hint_observe::Tap;
 use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::ops::ControlFlow;
@@ -18,7 +18,11 @@ use std::time::{Duration, Instant};
 use tracing::{info, warn};
 
 #[derive(Parser, Debug)]
-#[command(name = "hint-record", version, about = "Record a HINT lab's topics into MCAP (Foxglove schemas), and read recordings back")]
+#[command(
+    name = "hint-record",
+    version,
+    about = "Record a HINT lab's topics into MCAP (Foxglove schemas), and read recordings back"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -120,7 +124,14 @@ fn record(args: RecordArgs) -> Result<()> {
     let started = Instant::now();
     let deadline = args.duration.map(Duration::from_secs_f64);
     // Both callbacks of the tap write to the file: one owner, borrowed in turn.
-    let session = RefCell::new(Session { translator, recorder, failure: None, written: 0, last_drops: Instant::now(), reported: BTreeMap::new() });
+    let session = RefCell::new(Session {
+        translator,
+        recorder,
+        failure: None,
+        written: 0,
+        last_drops: Instant::now(),
+        reported: BTreeMap::new(),
+    });
     let result = tap.run(
         &bus,
         Duration::from_millis(100),
@@ -135,7 +146,13 @@ fn record(args: RecordArgs) -> Result<()> {
             }
         },
     );
-    let Session { translator, mut recorder, failure, written, .. } = session.into_inner();
+    let Session {
+        translator,
+        mut recorder,
+        failure,
+        written,
+        ..
+    } = session.into_inner();
     if let Some(e) = failure {
         return Err(e).context("writing the recording");
     }
@@ -149,10 +166,18 @@ fn record(args: RecordArgs) -> Result<()> {
     for s in &stats {
         drops.insert(
             s.topic.name.to_string(),
-            format!("received {} lost {} invalid {}", s.received, s.lost, s.invalid),
+            format!(
+                "received {} lost {} invalid {}",
+                s.received, s.lost, s.invalid
+            ),
         );
         if s.lost > 0 || s.invalid > 0 {
-            warn!(topic = s.topic.name, lost = s.lost, invalid = s.invalid, "messages not recorded");
+            warn!(
+                topic = s.topic.name,
+                lost = s.lost,
+                invalid = s.invalid,
+                "messages not recorded"
+            );
         }
     }
     let mut end = MetadataMap::new();
@@ -168,11 +193,23 @@ fn info_command(path: &std::path::Path, as_json: bool) -> Result<()> {
     let recording = file::read(path)?;
     let mut counts: BTreeMap<&str, (u64, &str)> = BTreeMap::new();
     for m in &recording.messages {
-        let e = counts.entry(m.topic.as_str()).or_insert((0, m.schema_name.as_str()));
+        let e = counts
+            .entry(m.topic.as_str())
+            .or_insert((0, m.schema_name.as_str()));
         e.0 += 1;
     }
-    let first = recording.messages.iter().map(|m| m.log_time).min().unwrap_or(0);
-    let last = recording.messages.iter().map(|m| m.log_time).max().unwrap_or(0);
+    let first = recording
+        .messages
+        .iter()
+        .map(|m| m.log_time)
+        .min()
+        .unwrap_or(0);
+    let last = recording
+        .messages
+        .iter()
+        .map(|m| m.log_time)
+        .max()
+        .unwrap_or(0);
     if as_json {
         let value = serde_json::json!({
             "messages": recording.messages.len(),
@@ -184,7 +221,12 @@ fn info_command(path: &std::path::Path, as_json: bool) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&value)?);
         return Ok(());
     }
-    println!("{}: {} messages over {:.1} s", path.display(), recording.messages.len(), (last - first) as f64 / 1e9);
+    println!(
+        "{}: {} messages over {:.1} s",
+        path.display(),
+        recording.messages.len(),
+        (last - first) as f64 / 1e9
+    );
     for (topic, (n, schema)) in &counts {
         println!("  {topic:<28} {n:>8}  {schema}");
     }
@@ -198,7 +240,9 @@ fn info_command(path: &std::path::Path, as_json: bool) -> Result<()> {
         }
     }
     if let Some(why) = &recording.truncated {
-        println!("  the file ends early (recorder killed?): read up to the last complete chunk ({why})");
+        println!(
+            "  the file ends early (recorder killed?): read up to the last complete chunk ({why})"
+        );
     }
     Ok(())
 }
@@ -238,8 +282,12 @@ impl Session {
                 let bad = s.lost + s.invalid;
                 let before = self.reported.insert(s.topic.name, bad).unwrap_or(0);
                 if bad > before {
-                    warn!(topic = s.topic.name, lost = s.lost, invalid = s.invalid,
-                        "messages not recorded (counted in /foxglove/drops)");
+                    warn!(
+                        topic = s.topic.name,
+                        lost = s.lost,
+                        invalid = s.invalid,
+                        "messages not recorded (counted in /foxglove/drops)"
+                    );
                 }
             }
             for frame in self.translator.drops(&stats, clock.now()) {

@@ -12,7 +12,11 @@ use std::time::{Duration, Instant};
 use tracing::{info, warn};
 
 #[derive(Parser, Debug)]
-#[command(name = "hint-replay", version, about = "Republish a hint-record MCAP file on a HINT domain, with its original timing")]
+#[command(
+    name = "hint-replay",
+    version,
+    about = "Republish a hint-record MCAP file on a HINT domain, with its original timing"
+)]
 struct Args {
     /// The MCAP file (from hint-record; a truncated one replays up to its last complete chunk).
     file: PathBuf,
@@ -71,12 +75,21 @@ fn main() -> Result<()> {
     };
     let bus = Bus::open(&BusConfig::new("hint-replay", args.domain.as_deref()))?;
     let replayer = Replayer::open(&bus, |name| selected.iter().any(|t| t == name))?;
-    let estimates = if args.compare { Some(bus.subscriber(&topics::ESTIMATE)?) } else { None };
-    let missing = replayer.wait_for_subscribers(&bus, Duration::from_secs_f64(args.wait_subscribers));
+    let estimates = if args.compare {
+        Some(bus.subscriber(&topics::ESTIMATE)?)
+    } else {
+        None
+    };
+    let missing =
+        replayer.wait_for_subscribers(&bus, Duration::from_secs_f64(args.wait_subscribers));
     if !missing.is_empty() {
         warn!(topics = ?missing, "no subscriber yet on these topics: their messages reach no one");
     }
-    let pace = if args.as_fast_as_possible { Pace::AsFastAsPossible } else { Pace::Rate(args.rate) };
+    let pace = if args.as_fast_as_possible {
+        Pace::AsFastAsPossible
+    } else {
+        Pace::Rate(args.rate)
+    };
     info!(file = %args.file.display(), domain = bus.domain().name(), messages = recording.messages.len(), ?pace, "replaying");
 
     let mut recomputed = Vec::new();
@@ -102,13 +115,22 @@ fn main() -> Result<()> {
     }
     let differences = replay::compare(&recorded, &recomputed, args.tolerance);
     for d in &differences {
-        println!("estimate {} (recorded step {}): {}", d.index + 1, d.step, d.what);
+        println!(
+            "estimate {} (recorded step {}): {}",
+            d.index + 1,
+            d.step,
+            d.what
+        );
     }
     println!(
         "compared {} recorded evidence estimates with {} recomputed: {}",
         recorded.len(),
         recomputed.len(),
-        if differences.is_empty() { "identical".to_string() } else { format!("{} differ", differences.len()) }
+        if differences.is_empty() {
+            "identical".to_string()
+        } else {
+            format!("{} differ", differences.len())
+        }
     );
     if !differences.is_empty() {
         std::process::exit(1);
