@@ -621,3 +621,20 @@ impl Drop for Supervised {
         let _ = self.shutdown();
     }
 }
+
+/// The lock tests/support/lab.rs takes for a whole lab (flock on the same
+/// file): one lab at a time on this machine, so the radio's watchdog bounds
+/// are not eaten by another lab test's load. Released when dropped.
+pub fn one_lab_at_a_time() -> std::fs::File {
+    use std::os::fd::AsRawFd;
+    let path = std::env::temp_dir().join("hint-lab-tests.lock");
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .unwrap();
+    // SAFETY: flock(2) on a descriptor this function owns.
+    assert_eq!(unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) }, 0);
+    file
+}
