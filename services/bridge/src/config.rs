@@ -340,3 +340,29 @@ mod tests {
         assert!(text.contains("/etc/hint/pki/lab-a.pem"), "{text}");
     }
 }
+
+#[cfg(test)]
+mod deploy_tests {
+    use super::*;
+
+    #[test]
+    fn every_bridge_config_in_deploy_is_valid_and_names_the_zenoh_file() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/bridge");
+        let mut seen = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+                continue;
+            }
+            let c: BridgeConfig = hint_runtime::load_toml(&path).unwrap();
+            let routes = c
+                .routes()
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert!(!routes.is_empty(), "{} forwards nothing", path.display());
+            c.zenoh_config(&dir)
+                .unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
+            seen += 1;
+        }
+        assert_eq!(seen, 4, "lab-host-{{a,b}} and sim-host-{{a,b}}");
+    }
+}
