@@ -132,7 +132,7 @@ impl Drop for TerminalGuard {
 }
 
 fn interactive(bus: &Bus, tap: &Tap, state: &RefCell<MonitorState>) -> Result<()> {
-    let button = EStopButton::open(bus).context("opening the e-stop topic")?;
+    let mut button = EStopButton::open(bus).context("opening the e-stop topic")?;
     let mut terminal = ratatui::init();
     let _guard = TerminalGuard;
     let mut last_draw = Instant::now() - Duration::from_secs(1);
@@ -148,6 +148,11 @@ fn interactive(bus: &Bus, tap: &Tap, state: &RefCell<MonitorState>) -> Result<()
                 s.refresh_rates(last_refresh.elapsed().as_secs_f64());
                 last_refresh = Instant::now();
                 s.set_nodes(bus.list_nodes(), NODE_NAME);
+            }
+            if let Some(seen) = s.estop {
+                if let Err(e) = button.follow(&seen) {
+                    tracing::warn!(error = %e, "following an e-stop change");
+                }
             }
             if let Err(e) = button.serve_late_joiners() {
                 tracing::warn!(error = %e, "serving the e-stop's history");

@@ -130,7 +130,7 @@ fn the_monitor_shows_the_running_lab_draws_its_scene_and_stops_it() {
     // The key's e-stop: the radio answers with e-stop setpoints, and runs again on release.
     {
         let bus = lab.bus("test-monitor-estop");
-        let button = EStopButton::open(&bus).unwrap();
+        let mut button = EStopButton::open(&bus).unwrap();
         button.press(true).unwrap();
         assert!(
             wait_until(Duration::from_secs(5), || lab.probe().with(|r| r
