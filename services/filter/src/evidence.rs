@@ -24,8 +24,14 @@ pub struct EvidenceGate {
     push: Option<(PushKey, u32)>,
     /// The push whose last increment was applied.
     finished_push: Option<PushKey>,
-    hints: VecDeque<(u64, u64)>,
+    hints: VecDeque<HintKey>,
 }
+
+/// A hint as its decoder names it, under the publisher that delivered it:
+/// hint ids restart with their decoder (a new publisher id), and one
+/// publisher may deliver several decoders' hints (a `hint-bridge` from
+/// another host), so neither the id nor the publisher alone names a hint.
+type HintKey = (u64, hint_msgs::Label, u64);
 
 impl EvidenceGate {
     pub fn increment(&mut self, m: &PushIncrement) -> Verdict {
@@ -65,7 +71,7 @@ impl EvidenceGate {
     }
 
     pub fn hint(&mut self, m: &DirectionalHint) -> Verdict {
-        let key = (m.header.publisher_id, m.hint_id);
+        let key = (m.header.publisher_id, m.decoder, m.hint_id);
         if self.hints.contains(&key) {
             return Verdict::Drop("hint already applied");
         }
@@ -137,5 +143,27 @@ mod tests {
         assert_eq!(g.hint(&h), Verdict::Apply);
         h.header.publisher_id = 10; // another decoder's hint 2
         assert_eq!(g.hint(&h), Verdict::Apply);
+    }
+
+    #[test]
+    fn two_decoders_hints_through_one_publisher_are_both_heard() {
+        // A hint-bridge republishes every remote decoder's hints under its own publisher id.
+        let mut g = EvidenceGate::default();
+        let hint = |decoder: &str| {
+            let mut h = DirectionalHint::new(
+                hint_msgs::HintSource::Voice,
+                Label::new("decoder", decoder).unwrap(),
+                1,
+                [0.0, 1.0],
+                [0.0; 2],
+                0.0,
+                1.0,
+            );
+            h.header.publisher_id = 77;
+            h
+        };
+        assert_eq!(g.hint(&hint("sim-voice")), Verdict::Apply);
+        assert_eq!(g.hint(&hint("typed-on-b")), Verdict::Apply);
+        assert!(matches!(g.hint(&hint("typed-on-b")), Verdict::Drop(_)));
     }
 }

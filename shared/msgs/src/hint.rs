@@ -37,9 +37,11 @@ impl HintSource {
 pub struct DirectionalHint {
     /// `source_stamp_ns`: the stamp of the pose at the hint.
     pub header: Header,
-    /// Unique per decoder (e.g. the utterance counter): (decoder, hint_id) is
-    /// what the filter deduplicates on, so a hint reaches it exactly once even
-    /// while two decoders run during a hot swap.
+    /// Unique per decoder instance (e.g. the utterance counter, from 1):
+    /// (publisher id, decoder, hint_id) is what the filter deduplicates on, so
+    /// a repeated hint counts once, a restarted decoder (new publisher id) is
+    /// heard, and several decoders' hints behind one publisher (a bridge from
+    /// another host) are all heard.
     pub hint_id: u64,
     /// Command frame, need not be unit length but not zero.
     pub direction: [f64; 2],
