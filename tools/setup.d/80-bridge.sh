@@ -7,12 +7,9 @@
 #  - supervisord: tools/setup.sh installs it already (the test runs one per host).
 # Idempotent: checks first. Logs to stderr.
 set -euo pipefail
-log() { echo "setup(bridge): $*" >&2; }
+cd "$(dirname "$0")/../.."
+setup_area="setup(bridge)"
+source tools/setup-lib.sh
 
-missing=()
-command -v ip >/dev/null || missing+=(iproute2)
-command -v openssl >/dev/null || missing+=(openssl)
-[ ${#missing[@]} -eq 0 ] && exit 0
-log "apt-get install ${missing[*]}"
-DEBIAN_FRONTEND=noninteractive apt-get update -qq
-DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+command -v ip >/dev/null || apt_install iproute2
+command -v openssl >/dev/null || apt_install openssl
