@@ -4,6 +4,7 @@
 //! drop (also when the test fails) shuts supervisord down, kills whatever of
 //! its domain is still alive and sweeps the domain's shared memory.
 
+use crate::supervisor::{one_lab_at_a_time, Supervisorctl};
 use crate::{bin, repo_root};
 use hint_bus::{Bus, BusConfig, Domain};
 use hint_msgs::{monotonic_ns, topics, Estimate, Pose, PushState, Setpoint};
@@ -148,29 +149,13 @@ pub fn wait_until(timeout: Duration, mut cond: impl FnMut() -> bool) -> bool {
 pub struct Lab {
     pub domain: Domain,
     pub run_dir: PathBuf,
-    socket: PathBuf,
+    supervisor: Supervisorctl,
     supervisord: Option<Child>,
     probe: Option<Probe>,
     finished: bool,
     /// Held while the lab runs: one lab at a time on this machine, so the
     /// watchdog bounds the tests check are not eaten by a second lab's load.
     _one_at_a_time: std::fs::File,
-}
-
-/// Taken with flock(2) for a lab's lifetime (released when the process dies).
-fn one_lab_at_a_time() -> std::fs::File {
-    let path = std::env::temp_dir().join("hint-lab-tests.lock");
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
-        .expect("opening the lab lock file");
-    use std::os::fd::AsRawFd;
-    // SAFETY: flock(2) on a file descriptor this function owns.
-    let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) };
-    assert_eq!(rc, 0, "locking {}", path.display());
-    file
 }
 
 static COUNTER: AtomicU32 = AtomicU32::new(0);
@@ -226,7 +211,7 @@ impl Lab {
             .spawn()
             .expect("starting supervisord (python3 -m supervisor.supervisord; run tools/setup.sh)");
         let mut lab = Self {
-            socket: run_dir.join("supervisor.sock"),
+            supervisor: Supervisorctl::new(run_dir.join("supervisor.sock")),
             domain: domain.clone(),
             run_dir,
             supervisord: Some(child),
@@ -257,32 +242,17 @@ impl Lab {
 
     /// `supervisorctl <args>` against this lab: (success, stdout).
     pub fn ctl(&self, args: &[&str]) -> (bool, String) {
-        let out = Command::new("python3")
-            .args(["-m", "supervisor.supervisorctl", "-s"])
-            .arg(format!("unix://{}", self.socket.display()))
-            .args(args)
-            .stdin(Stdio::null())
-            .output()
-            .expect("running supervisorctl");
-        (
-            out.status.success(),
-            String::from_utf8_lossy(&out.stdout).into_owned(),
-        )
+        self.supervisor.ctl(args)
     }
 
     /// supervisord's state of one program: RUNNING, STARTING, EXITED, ...
     pub fn state(&self, program: &str) -> String {
-        let (_, out) = self.ctl(&["status", program]);
-        out.split_whitespace()
-            .nth(1)
-            .unwrap_or("UNKNOWN")
-            .to_string()
+        self.supervisor.state(program)
     }
 
     /// The program's pid, if it runs.
     pub fn pid(&self, program: &str) -> Option<i32> {
-        let (_, out) = self.ctl(&["pid", program]);
-        out.trim().parse().ok().filter(|&p| p > 0)
+        self.supervisor.pid(program)
     }
 
     /// The pids of every service, in [`SERVICES`] order.

@@ -16,6 +16,9 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 pub use hint_system_tests::lab::wait_until;
+#[allow(unused_imports)] // not every test binary takes the lock
+pub use hint_system_tests::supervisor::one_lab_at_a_time;
+use hint_system_tests::supervisor::Supervisorctl;
 
 /// A host of the test: A (the filter's), B (the world's and the
 /// participant's), C (the intruders').
@@ -468,6 +471,7 @@ pub fn hint(label: &str, id: u64) -> hint_msgs::DirectionalHint {
 pub struct Supervised {
     pub run_dir: PathBuf,
     pub domain: Domain,
+    supervisor: Supervisorctl,
     child: Option<Child>,
 }
 
@@ -504,6 +508,7 @@ impl Supervised {
             .spawn()
             .expect("starting supervisord (tools/setup.sh installs it)");
         let s = Self {
+            supervisor: Supervisorctl::new(run_dir.join("supervisor.sock")),
             run_dir,
             domain: domain.clone(),
             child: Some(child),
@@ -519,36 +524,17 @@ impl Supervised {
     }
 
     pub fn ctl(&self, args: &[&str]) -> (bool, String) {
-        let out = Command::new("python3")
-            .args(["-m", "supervisor.supervisorctl", "-s"])
-            .arg(format!(
-                "unix://{}",
-                self.run_dir.join("supervisor.sock").display()
-            ))
-            .args(args)
-            .stdin(Stdio::null())
-            .output()
-            .expect("running supervisorctl");
-        (
-            out.status.success(),
-            String::from_utf8_lossy(&out.stdout).into_owned(),
-        )
+        self.supervisor.ctl(args)
     }
 
     pub fn state(&self, program: &str) -> String {
-        let (_, out) = self.ctl(&["status", program]);
-        out.split_whitespace()
-            .nth(1)
-            .unwrap_or("UNKNOWN")
-            .to_string()
+        self.supervisor.state(program)
     }
 
     pub fn pid(&self, program: &str) -> Option<i32> {
-        let (_, out) = self.ctl(&["pid", program]);
-        out.trim().parse().ok().filter(|&p| p > 0)
+        self.supervisor.pid(program)
     }
 
-    /// kill -9 `program`, then wait until supervisord runs it again.
     pub fn kill9_and_wait_restart(&self, program: &str) -> (i32, i32) {
         let old = self
             .pid(program)
@@ -620,21 +606,4 @@ impl Drop for Supervised {
     fn drop(&mut self) {
         let _ = self.shutdown();
     }
-}
-
-/// The lock tests/support/lab.rs takes for a whole lab (flock on the same
-/// file): one lab at a time on this machine, so the radio's watchdog bounds
-/// are not eaten by another lab test's load. Released when dropped.
-pub fn one_lab_at_a_time() -> std::fs::File {
-    use std::os::fd::AsRawFd;
-    let path = std::env::temp_dir().join("hint-lab-tests.lock");
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
-        .unwrap();
-    // SAFETY: flock(2) on a descriptor this function owns.
-    assert_eq!(unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) }, 0);
-    file
 }

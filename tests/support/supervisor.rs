@@ -1,0 +1,66 @@
+//! Talking to a test's supervisord, and the one-lab-at-a-time lock, for
+//! every test that runs services under supervisord (this crate's lab, the
+//! tools' lab tests, the bridge's two hosts).
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+/// `supervisorctl` against one supervisord's unix socket.
+#[derive(Debug, Clone)]
+pub struct Supervisorctl {
+    socket: PathBuf,
+}
+
+impl Supervisorctl {
+    pub fn new(socket: PathBuf) -> Self {
+        Self { socket }
+    }
+
+    /// `supervisorctl <args>`: (success, stdout).
+    pub fn ctl(&self, args: &[&str]) -> (bool, String) {
+        let out = Command::new("python3")
+            .args(["-m", "supervisor.supervisorctl", "-s"])
+            .arg(format!("unix://{}", self.socket.display()))
+            .args(args)
+            .stdin(Stdio::null())
+            .output()
+            .expect("running supervisorctl");
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+        )
+    }
+
+    /// supervisord's state of one program: RUNNING, STARTING, EXITED, ...
+    pub fn state(&self, program: &str) -> String {
+        let (_, out) = self.ctl(&["status", program]);
+        out.split_whitespace()
+            .nth(1)
+            .unwrap_or("UNKNOWN")
+            .to_string()
+    }
+
+    /// The program's pid, if it runs.
+    pub fn pid(&self, program: &str) -> Option<i32> {
+        let (_, out) = self.ctl(&["pid", program]);
+        out.trim().parse().ok().filter(|&p| p > 0)
+    }
+}
+
+/// Taken with flock(2) for a lab's lifetime (released when dropped or when
+/// the process dies): one lab at a time on this machine, so the watchdog
+/// bounds the tests check are not eaten by a second lab's load.
+pub fn one_lab_at_a_time() -> std::fs::File {
+    let path = std::env::temp_dir().join("hint-lab-tests.lock");
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .expect("opening the lab lock file");
+    use std::os::fd::AsRawFd;
+    // SAFETY: flock(2) on a file descriptor this function owns.
+    let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) };
+    assert_eq!(rc, 0, "locking {}", path.display());
+    file
+}
