@@ -65,7 +65,11 @@ impl EStopButton {
         };
         self.publisher.publish(msg)?;
         self.holds = Some(engaged);
-        tracing::info!(engaged, by, "e-stop changed elsewhere; the monitor's history follows");
+        tracing::info!(
+            engaged,
+            by,
+            "e-stop changed elsewhere; the monitor's history follows"
+        );
         Ok(true)
     }
 
