@@ -240,49 +240,9 @@ impl Lab {
         self.probe.as_ref().expect("the probe runs until finish")
     }
 
-    /// `supervisorctl <args>` against this lab: (success, stdout).
-    pub fn ctl(&self, args: &[&str]) -> (bool, String) {
-        self.supervisor.ctl(args)
-    }
-
-    /// supervisord's state of one program: RUNNING, STARTING, EXITED, ...
-    pub fn state(&self, program: &str) -> String {
-        self.supervisor.state(program)
-    }
-
-    /// The program's pid, if it runs.
-    pub fn pid(&self, program: &str) -> Option<i32> {
-        self.supervisor.pid(program)
-    }
-
     /// The pids of every service, in [`SERVICES`] order.
     pub fn service_pids(&self) -> Vec<Option<i32>> {
         SERVICES.iter().map(|s| self.pid(s)).collect()
-    }
-
-    /// kill -9 the program; returns its pid.
-    pub fn kill9(&self, program: &str) -> i32 {
-        let pid = self
-            .pid(program)
-            .unwrap_or_else(|| panic!("{program} is not running"));
-        // SAFETY: a plain kill(2) of a pid supervisord reports as its child.
-        let rc = unsafe { libc::kill(pid, libc::SIGKILL) };
-        assert_eq!(rc, 0, "kill -9 {pid} ({program})");
-        pid
-    }
-
-    /// Waits until supervisord runs `program` under a pid other than `old`.
-    pub fn wait_restarted(&self, program: &str, old: i32, timeout: Duration) -> i32 {
-        let mut new = None;
-        assert!(
-            wait_until(timeout, || {
-                new = self.pid(program).filter(|&p| p != old);
-                new.is_some() && self.state(program) == "RUNNING"
-            }),
-            "supervisord did not restart {program} (was pid {old}): {}",
-            self.ctl(&["status"]).1
-        );
-        new.unwrap()
     }
 
     pub fn log_path(&self, program: &str) -> PathBuf {
@@ -422,5 +382,14 @@ fn kill_domain_processes(domain: &Domain) {
             // SAFETY: kill(2) of a process of this lab's own domain.
             unsafe { libc::kill(pid, libc::SIGKILL) };
         }
+    }
+}
+
+/// supervisorctl against this lab: `lab.ctl(..)`, `lab.state(..)`,
+/// `lab.pid(..)`, `lab.kill9(..)`, `lab.wait_restarted(..)`.
+impl std::ops::Deref for Lab {
+    type Target = Supervisorctl;
+    fn deref(&self) -> &Supervisorctl {
+        &self.supervisor
     }
 }

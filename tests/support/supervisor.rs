@@ -2,8 +2,10 @@
 //! every test that runs services under supervisord (this crate's lab, the
 //! tools' lab tests, the bridge's two hosts).
 
+use crate::lab::wait_until;
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
+use std::time::Duration;
 
 /// `supervisorctl` against one supervisord's unix socket.
 #[derive(Debug, Clone)]
@@ -44,6 +46,31 @@ impl Supervisorctl {
     pub fn pid(&self, program: &str) -> Option<i32> {
         let (_, out) = self.ctl(&["pid", program]);
         out.trim().parse().ok().filter(|&p| p > 0)
+    }
+
+    /// kill -9 the program; returns its pid.
+    pub fn kill9(&self, program: &str) -> i32 {
+        let pid = self
+            .pid(program)
+            .unwrap_or_else(|| panic!("{program} is not running"));
+        // SAFETY: a plain kill(2) of a pid supervisord reports as its child.
+        let rc = unsafe { libc::kill(pid, libc::SIGKILL) };
+        assert_eq!(rc, 0, "kill -9 {pid} ({program})");
+        pid
+    }
+
+    /// Waits until supervisord runs `program` under a pid other than `old`.
+    pub fn wait_restarted(&self, program: &str, old: i32, timeout: Duration) -> i32 {
+        let mut new = None;
+        assert!(
+            wait_until(timeout, || {
+                new = self.pid(program).filter(|&p| p != old);
+                new.is_some() && self.state(program) == "RUNNING"
+            }),
+            "supervisord did not restart {program} (was pid {old}): {}",
+            self.ctl(&["status"]).1
+        );
+        new.unwrap()
     }
 }
 

@@ -523,34 +523,12 @@ impl Supervised {
         s
     }
 
-    pub fn ctl(&self, args: &[&str]) -> (bool, String) {
-        self.supervisor.ctl(args)
-    }
-
-    pub fn state(&self, program: &str) -> String {
-        self.supervisor.state(program)
-    }
-
-    pub fn pid(&self, program: &str) -> Option<i32> {
-        self.supervisor.pid(program)
-    }
-
     pub fn kill9_and_wait_restart(&self, program: &str) -> (i32, i32) {
-        let old = self
-            .pid(program)
-            .unwrap_or_else(|| panic!("{program} is not running"));
-        // SAFETY: kill(2) of a pid supervisord reports as its child.
-        assert_eq!(unsafe { libc::kill(old, libc::SIGKILL) }, 0);
-        let mut new = None;
-        assert!(
-            wait_until(Duration::from_secs(20), || {
-                new = self.pid(program).filter(|&p| p != old);
-                new.is_some() && self.state(program) == "RUNNING"
-            }),
-            "supervisord did not restart {program}: {}",
-            self.ctl(&["status"]).1
-        );
-        (old, new.unwrap())
+        let old = self.kill9(program);
+        (
+            old,
+            self.wait_restarted(program, old, Duration::from_secs(20)),
+        )
     }
 
     pub fn log(&self, program: &str) -> String {
@@ -605,5 +583,13 @@ impl Supervised {
 impl Drop for Supervised {
     fn drop(&mut self) {
         let _ = self.shutdown();
+    }
+}
+
+/// supervisorctl against this host's supervisord.
+impl std::ops::Deref for Supervised {
+    type Target = Supervisorctl;
+    fn deref(&self) -> &Supervisorctl {
+        &self.supervisor
     }
 }
