@@ -261,13 +261,7 @@ impl Lab {
 
     /// Waits until the participant has exited and written its outcomes.
     pub fn wait_trials(&self, timeout: Duration) -> serde_json::Value {
-        assert!(
-            wait_until(timeout, || matches!(
-                self.state("participant").as_str(),
-                "EXITED" | "FATAL" | "STOPPED"
-            )),
-            "the participant did not finish within {timeout:?}"
-        );
+        self.wait_ended("participant", timeout);
         self.trials().unwrap_or_else(|| {
             panic!(
                 "the participant wrote no trials.json; its log:\n{}",

@@ -48,6 +48,18 @@ impl Supervisorctl {
         out.trim().parse().ok().filter(|&p| p > 0)
     }
 
+    /// Waits until `program` has ended (exited, failed or been stopped);
+    /// panics naming it if it is still running after `timeout`.
+    pub fn wait_ended(&self, program: &str, timeout: Duration) {
+        assert!(
+            wait_until(timeout, || matches!(
+                self.state(program).as_str(),
+                "EXITED" | "FATAL" | "STOPPED"
+            )),
+            "the {program} did not finish within {timeout:?}"
+        );
+    }
+
     /// kill -9 the program; returns its pid.
     pub fn kill9(&self, program: &str) -> i32 {
         let pid = self

@@ -538,13 +538,7 @@ impl Supervised {
 
     /// The participant's outcomes, once it exited.
     pub fn wait_trials(&self, timeout: Duration) -> serde_json::Value {
-        assert!(
-            wait_until(timeout, || matches!(
-                self.state("participant").as_str(),
-                "EXITED" | "FATAL" | "STOPPED"
-            )),
-            "the participant did not finish within {timeout:?}"
-        );
+        self.wait_ended("participant", timeout);
         let text = std::fs::read_to_string(self.run_dir.join("trials.json")).unwrap_or_else(|_| {
             panic!(
                 "no trials.json; participant log:\n{}",
