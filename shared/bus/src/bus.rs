@@ -2,7 +2,7 @@
 
 use crate::domain::BusConfig;
 use crate::{BusError, Domain, Ipc, TopicPublisher, TopicSubscriber};
-use hint_msgs::{Message, Topic};
+use hint_msgs::{BlimpId, Message, Topic};
 use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeBuilder, NodeState, NodeView};
 use iceoryx2::prelude::{
@@ -28,6 +28,8 @@ pub struct NodeSummary {
 
 pub struct Bus {
     domain: Domain,
+    /// The blimp this process serves: its per-blimp topics are this blimp's.
+    blimp: BlimpId,
     node: Node<Ipc>,
     config: Config,
     last_cleanup: Cell<Instant>,
@@ -38,6 +40,7 @@ impl Bus {
     /// what dead predecessors left.
     pub fn open(config: &BusConfig) -> Result<Self, BusError> {
         let domain = config.resolve_domain()?;
+        let blimp = config.resolve_blimp()?;
         let mut iox_config = match &config.iceoryx2_config {
             Some(path) => {
                 let err = |cause: String| BusError::Config {
@@ -74,6 +77,7 @@ impl Bus {
             })?;
         let bus = Self {
             domain,
+            blimp,
             node,
             config: iox_config,
             last_cleanup: Cell::new(Instant::now()),
@@ -84,7 +88,7 @@ impl Bus {
         // on the spot, like SIGKILL, and its shared memory stays behind.
         let _ = bus.stop_requested();
         info!(domain = %bus.domain, node = %config.node_name, prefix = %bus.domain.prefix(),
-            "joined the bus");
+            blimp = %bus.blimp, "joined the bus");
         Ok(bus)
     }
 
@@ -104,12 +108,39 @@ impl Bus {
         &self.node
     }
 
-    pub fn publisher<T: Message>(&self, topic: &Topic<T>) -> Result<TopicPublisher<T>, BusError> {
-        TopicPublisher::open(&self.node, topic)
+    /// The blimp whose per-blimp topics [`Self::publisher`] and
+    /// [`Self::subscriber`] open.
+    pub fn blimp(&self) -> &BlimpId {
+        &self.blimp
     }
 
+    /// A publisher on `topic`; a per-blimp topic is this process's blimp's.
+    pub fn publisher<T: Message>(&self, topic: &Topic<T>) -> Result<TopicPublisher<T>, BusError> {
+        TopicPublisher::open(&self.node, topic, &self.blimp)
+    }
+
+    /// A subscriber on `topic`; a per-blimp topic is this process's blimp's.
     pub fn subscriber<T: Message>(&self, topic: &Topic<T>) -> Result<TopicSubscriber<T>, BusError> {
-        TopicSubscriber::open(&self.node, topic)
+        TopicSubscriber::open(&self.node, topic, &self.blimp)
+    }
+
+    /// A publisher on `blimp`'s `topic`, for a process that serves several
+    /// blimps (the simulated world, mocap, the cue router, the monitor).
+    pub fn publisher_for<T: Message>(
+        &self,
+        topic: &Topic<T>,
+        blimp: &BlimpId,
+    ) -> Result<TopicPublisher<T>, BusError> {
+        TopicPublisher::open(&self.node, topic, blimp)
+    }
+
+    /// A subscriber on `blimp`'s `topic`.
+    pub fn subscriber_for<T: Message>(
+        &self,
+        topic: &Topic<T>,
+        blimp: &BlimpId,
+    ) -> Result<TopicSubscriber<T>, BusError> {
+        TopicSubscriber::open(&self.node, topic, blimp)
     }
 
     /// A WaitSet for waiting on several topics (attach subscribers with

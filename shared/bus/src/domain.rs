@@ -81,6 +81,9 @@ pub struct BusConfig {
     /// [`BusConfig::new`] takes it from `HINT_ICEORYX2_CONFIG`.
     /// Its `prefix` is replaced by the domain's.
     pub iceoryx2_config: Option<PathBuf>,
+    /// The blimp this process serves (`--blimp`); `None`: `$HINT_BLIMP`,
+    /// else [`hint_msgs::DEFAULT_BLIMP`].
+    pub blimp: Option<String>,
 }
 
 impl BusConfig {
@@ -92,7 +95,25 @@ impl BusConfig {
             iceoryx2_config: std::env::var_os(ICEORYX2_CONFIG_ENV)
                 .filter(|p| !p.is_empty())
                 .map(PathBuf::from),
+            blimp: None,
         }
+    }
+
+    /// Serve `blimp` (a `--blimp` argument); `None` keeps the default.
+    pub fn for_blimp(mut self, blimp: Option<&str>) -> Self {
+        self.blimp = blimp.map(str::to_string);
+        self
+    }
+
+    pub fn resolve_blimp(&self) -> Result<hint_msgs::BlimpId, BusError> {
+        hint_msgs::BlimpId::resolve(self.blimp.as_deref()).map_err(|e| BusError::InvalidBlimp {
+            blimp: self
+                .blimp
+                .clone()
+                .or_else(|| std::env::var(hint_msgs::BLIMP_ENV).ok())
+                .unwrap_or_default(),
+            cause: e.to_string(),
+        })
     }
 
     /// Exactly `domain`, whatever `HINT_DOMAIN` says.

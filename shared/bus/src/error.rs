@@ -6,6 +6,8 @@ use thiserror::Error;
 pub enum BusError {
     #[error("HINT domain {domain:?} is invalid: {why}")]
     InvalidDomain { domain: String, why: &'static str },
+    #[error("blimp id {blimp:?} is invalid: {cause}")]
+    InvalidBlimp { blimp: String, cause: String },
     #[error("node name {name:?} is invalid for iceoryx2")]
     InvalidNodeName { name: String },
     #[error("reading the iceoryx2 config {path}: {cause}")]

@@ -2,7 +2,7 @@
 
 use crate::events;
 use crate::{BusError, Ipc};
-use hint_msgs::{Message, Topic, TopicQos};
+use hint_msgs::{BlimpId, Message, Topic, TopicQos};
 use iceoryx2::node::Node;
 use iceoryx2::prelude::ServiceName;
 use iceoryx2::service::builder::event::{EventCreateError, EventOpenError, EventOpenOrCreateError};
@@ -24,20 +24,46 @@ const MAX_BACKOFF: Duration = Duration::from_millis(250);
 pub(crate) struct TopicServices<T: Message> {
     pub pubsub: publish_subscribe::PortFactory<Ipc, T, ()>,
     pub event: event::PortFactory<Ipc>,
+    /// The service name (with the blimp id for a per-blimp topic).
+    pub name: &'static str,
+}
+
+/// The service name of `topic` for `blimp`, kept for the life of the
+/// process: ports and errors hold names as `&'static str`, and a process
+/// opens a bounded set of them (topics × blimps), each stored once.
+pub(crate) fn service_name<T: Message>(topic: &Topic<T>, blimp: &BlimpId) -> &'static str {
+    use std::collections::HashSet;
+    use std::sync::{Mutex, OnceLock};
+    static NAMES: OnceLock<Mutex<HashSet<&'static str>>> = OnceLock::new();
+    if topic.scope == hint_msgs::Scope::Lab {
+        return topic.name;
+    }
+    let name = topic.service_name(blimp);
+    let mut names = NAMES
+        .get_or_init(Default::default)
+        .lock()
+        .unwrap_or_else(|p| p.into_inner());
+    if let Some(known) = names.get(name.as_str()) {
+        return known;
+    }
+    let leaked: &'static str = Box::leak(name.into_boxed_str());
+    names.insert(leaked);
+    leaked
 }
 
 pub(crate) fn open_topic<T: Message>(
     node: &Node<Ipc>,
     topic: &Topic<T>,
+    blimp: &BlimpId,
 ) -> Result<TopicServices<T>, BusError> {
-    let name: ServiceName = topic
-        .name
+    let service = service_name(topic, blimp);
+    let name: ServiceName = service
         .try_into()
         .map_err(|_| BusError::InvalidTopicName {
-            name: topic.name.to_string(),
+            name: service.to_string(),
         })?;
     let q = topic.qos;
-    let pubsub = with_retry(node, topic.name, "publish-subscribe", || {
+    let pubsub = with_retry(node, service, "publish-subscribe", || {
         node.service_builder(&name)
             .publish_subscribe::<T>()
             .enable_safe_overflow(TopicQos::SAFE_OVERFLOW)
@@ -50,7 +76,7 @@ pub(crate) fn open_topic<T: Message>(
             .open_or_create()
             .map_err(|e| (pubsub_is_transient(&e), format!("{e:?}")))
     })?;
-    let event = with_retry(node, topic.name, "event", || {
+    let event = with_retry(node, service, "event", || {
         node.service_builder(&name)
             .event()
             .max_notifiers(q.event_max_notifiers())
@@ -63,7 +89,11 @@ pub(crate) fn open_topic<T: Message>(
             .open_or_create()
             .map_err(|e| (event_is_transient(&e), format!("{e:?}")))
     })?;
-    Ok(TopicServices { pubsub, event })
+    Ok(TopicServices {
+        pubsub,
+        event,
+        name: service,
+    })
 }
 
 /// Runs `attempt` until it succeeds, fails permanently, or the budget is

@@ -3,7 +3,7 @@
 use crate::events;
 use crate::open::{open_topic, TopicServices};
 use crate::{BusError, Ipc};
-use hint_msgs::{monotonic_ns, Message, Topic};
+use hint_msgs::{BlimpId, monotonic_ns, Message, Topic};
 use iceoryx2::node::Node;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -27,10 +27,15 @@ pub struct TopicPublisher<T: Message> {
 }
 
 impl<T: Message> TopicPublisher<T> {
-    pub(crate) fn open(node: &Node<Ipc>, topic: &Topic<T>) -> Result<Self, BusError> {
-        let services = open_topic(node, topic)?;
+    pub(crate) fn open(
+        node: &Node<Ipc>,
+        topic: &Topic<T>,
+        blimp: &BlimpId,
+    ) -> Result<Self, BusError> {
+        let services = open_topic(node, topic, blimp)?;
+        let name = services.name;
         let port_err = |port, e: &dyn std::fmt::Debug| BusError::CreatePort {
-            topic: topic.name,
+            topic: name,
             port,
             cause: format!("{e:?}"),
         };
@@ -39,7 +44,7 @@ impl<T: Message> TopicPublisher<T> {
         let notifier = create_with_cleanup(node, || services.event.notifier_builder().create())
             .map_err(|e| port_err("notifier", &e))?;
         Ok(Self {
-            topic: topic.name,
+            topic: name,
             publisher_id: publisher_id(publisher.id().value()),
             services,
             publisher,

@@ -4,7 +4,7 @@ use crate::events::TopicEvents;
 use crate::open::{open_topic, TopicServices};
 use crate::publisher::create_with_cleanup;
 use crate::{BusError, Ipc};
-use hint_msgs::{Message, Topic};
+use hint_msgs::{BlimpId, Message, Topic};
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::subscriber::Subscriber;
@@ -35,10 +35,15 @@ pub struct TopicSubscriber<T: Message> {
 }
 
 impl<T: Message> TopicSubscriber<T> {
-    pub(crate) fn open(node: &Node<Ipc>, topic: &Topic<T>) -> Result<Self, BusError> {
-        let services = open_topic(node, topic)?;
+    pub(crate) fn open(
+        node: &Node<Ipc>,
+        topic: &Topic<T>,
+        blimp: &BlimpId,
+    ) -> Result<Self, BusError> {
+        let services = open_topic(node, topic, blimp)?;
+        let name = services.name;
         let port_err = |port, e: &dyn std::fmt::Debug| BusError::CreatePort {
-            topic: topic.name,
+            topic: name,
             port,
             cause: format!("{e:?}"),
         };
@@ -55,7 +60,7 @@ impl<T: Message> TopicSubscriber<T> {
         })
         .map_err(|e| port_err("subscriber", &e))?;
         Ok(Self {
-            topic: topic.name,
+            topic: name,
             services,
             subscriber,
             listener,

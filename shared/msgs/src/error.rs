@@ -20,6 +20,11 @@ pub enum CapacityError {
     },
     #[error("{what} is empty")]
     Empty { what: &'static str },
+    #[error("{what}: {why}")]
+    Invalid {
+        what: &'static str,
+        why: &'static str,
+    },
 }
 
 /// A received message that a service must drop (and log) rather than act on.

@@ -12,6 +12,8 @@
 //! invalid bit pattern in shared memory is undefined behaviour, a `u8` is just
 //! a value that `validate()` can refuse.
 
+mod attention;
+mod blimp;
 mod clock;
 mod error;
 mod estimate;
@@ -30,6 +32,8 @@ mod text;
 pub mod topics;
 mod transcript;
 
+pub use attention::{Attention, AttentionReason};
+pub use blimp::{BlimpId, BlimpName, BLIMP_ENV, BLIMP_ID_CAPACITY, DEFAULT_BLIMP};
 pub use clock::monotonic_ns;
 pub use error::{CapacityError, InvalidMessage};
 pub use estimate::{Estimate, EvidenceKind, Intent, MAX_GOALS};
@@ -40,7 +44,7 @@ pub use impulse::Impulse;
 pub use message::Message;
 pub use pose::{Pose, MAX_POSITION_M, MAX_SPEED_M_S};
 pub use push::{PushIncrement, PushPhase, PushSample, PushState, MAX_PUSH_SAMPLES};
-pub use qos::{Topic, TopicQos};
+pub use qos::{Scope, Topic, TopicQos};
 pub use setpoint::{Setpoint, SetpointMode, MAX_SETPOINT_SPEED_M_S};
 pub use text::{FixedText, Label, LABEL_CAPACITY};
 pub use transcript::{Transcript, TRANSCRIPT_CAPACITY};

@@ -43,21 +43,58 @@ impl TopicQos {
     }
 }
 
+/// Whether a topic exists once per lab or once per blimp.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scope {
+    /// One stream for the whole lab: what people say, the e-stop, the cue
+    /// router's attention. Its service name is the topic's name.
+    Lab,
+    /// One stream per blimp: its poses, pushes, estimate, setpoints. The
+    /// service name puts the blimp id after `hint/`: `hint/two/mocap/pose`.
+    Blimp,
+}
+
 /// A topic carrying messages of type `T`. Typed, so a service cannot open
 /// `hint/filter/estimate` as anything but an [`Estimate`](crate::Estimate).
 pub struct Topic<T: Message> {
-    /// `hint/<service>/<stream>`.
+    /// `hint/<service>/<stream>`; for a [`Scope::Blimp`] topic the blimp id
+    /// is inserted after `hint/` (see [`Topic::service_name`]).
     pub name: &'static str,
+    pub scope: Scope,
     pub qos: TopicQos,
     _message: PhantomData<fn() -> T>,
 }
 
 impl<T: Message> Topic<T> {
+    /// A lab-wide topic.
     pub const fn new(name: &'static str, qos: TopicQos) -> Self {
         Self {
             name,
+            scope: Scope::Lab,
             qos,
             _message: PhantomData,
+        }
+    }
+
+    /// A topic of which every blimp has its own.
+    pub const fn per_blimp(name: &'static str, qos: TopicQos) -> Self {
+        Self {
+            name,
+            scope: Scope::Blimp,
+            qos,
+            _message: PhantomData,
+        }
+    }
+
+    /// The iceoryx2 service name of this topic for `blimp` (ignored for a
+    /// lab-wide topic): `hint/mocap/pose` → `hint/two/mocap/pose`.
+    pub fn service_name(&self, blimp: &crate::BlimpId) -> String {
+        match self.scope {
+            Scope::Lab => self.name.to_string(),
+            Scope::Blimp => match self.name.strip_prefix("hint/") {
+                Some(rest) => format!("hint/{blimp}/{rest}"),
+                None => format!("hint/{blimp}/{}", self.name),
+            },
         }
     }
 }
@@ -73,6 +110,7 @@ impl<T: Message> core::fmt::Debug for Topic<T> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("Topic")
             .field("name", &self.name)
+            .field("scope", &self.scope)
             .field("message", &T::KIND)
             .field("qos", &self.qos)
             .finish()

@@ -1,5 +1,11 @@
 //! Every HINT topic, with its message type and its QoS, and why.
 //!
+//! Scope: what belongs to one blimp (its poses, pushes, routed cues,
+//! estimate, setpoints, simulated shoves) is [`Topic::per_blimp`], one
+//! service per blimp named `hint/<blimp>/<service>/<stream>`; what belongs
+//! to the room (what people say or point, the cue router's attention, the
+//! e-stop, which stops every blimp) is lab-wide.
+//!
 //! Shared reasoning behind the numbers:
 //! - Safe overflow is on everywhere ([`TopicQos::SAFE_OVERFLOW`]).
 //! - History only on *state* topics, where a late joiner (a restarted radio,
@@ -17,8 +23,8 @@
 //!   publisher's data segment), so they are generous but not unbounded.
 
 use crate::{
-    DirectionalHint, EStop, Estimate, Impulse, Pose, PushIncrement, PushState, Setpoint, Topic,
-    TopicQos, Transcript,
+    Attention, DirectionalHint, EStop, Estimate, Impulse, Pose, PushIncrement, PushState, Setpoint,
+    Topic, TopicQos, Transcript,
 };
 
 /// Node slots per service: lab services (≈7) + tools (≈6) + bridge + taps, with room to spare.
@@ -32,7 +38,7 @@ const BORROWED: usize = 2;
 /// pose is 8 ms away, and a stale one would look fresh to a late joiner that
 /// did not check its stamp. Publishers: the mocap service or the simulator,
 /// a replay, a test injector, one spare.
-pub const POSE: Topic<Pose> = Topic::new(
+pub const POSE: Topic<Pose> = Topic::per_blimp(
     "hint/mocap/pose",
     TopicQos {
         history: 0,
@@ -47,7 +53,7 @@ pub const POSE: Topic<Pose> = Topic::new(
 /// Push increments at the filter step rate (10 Hz) during a push. Buffer 16
 /// ≈ 1.6 s: every increment is evidence and must reach the filter. No history
 /// (evidence; see the module doc).
-pub const PUSH_INCREMENT: Topic<PushIncrement> = Topic::new(
+pub const PUSH_INCREMENT: Topic<PushIncrement> = Topic::per_blimp(
     "hint/push/increment",
     TopicQos {
         history: 0,
@@ -61,7 +67,7 @@ pub const PUSH_INCREMENT: Topic<PushIncrement> = Topic::new(
 
 /// Push detector state, on change and at a low steady rate. History 1: a
 /// radio restarted mid-push must know at once that it has to yield.
-pub const PUSH_STATE: Topic<PushState> = Topic::new(
+pub const PUSH_STATE: Topic<PushState> = Topic::per_blimp(
     "hint/push/state",
     TopicQos {
         history: 1,
@@ -74,10 +80,11 @@ pub const PUSH_STATE: Topic<PushState> = Topic::new(
 );
 
 /// Directional hints from every cue source (voice decoders, gestures, the
-/// simulated participant, typed input); "cue" is the logical producer.
-/// Rare, but a burst must not be lost: buffer 16. No history (evidence).
-/// Publishers 8: two voice decoders during a hot swap, gesture, participant,
-/// typed, replay, two spare.
+/// simulated participant, typed input), addressed to a blimp or not; "cue"
+/// is the logical producer. `hint-attention` reads them and gives each to one
+/// blimp on [`ROUTED_HINT`]. Rare, but a burst must not be lost: buffer 16.
+/// No history (evidence). Publishers 8: two voice decoders during a hot
+/// swap, gesture, participant, typed, replay, two spare.
 pub const DIRECTIONAL_HINT: Topic<DirectionalHint> = Topic::new(
     "hint/cue/direction",
     TopicQos {
@@ -85,6 +92,36 @@ pub const DIRECTIONAL_HINT: Topic<DirectionalHint> = Topic::new(
         subscriber_buffer: 16,
         subscriber_max_borrowed: BORROWED,
         max_publishers: 8,
+        max_subscribers: SUBSCRIBERS,
+        max_nodes: NODES,
+    },
+);
+
+/// The hints `hint-attention` gave to this blimp, with this blimp's pose:
+/// what its filter takes as evidence. As for [`DIRECTIONAL_HINT`]: buffer
+/// 16, no history. Publishers: the router, a replay, a test, spares.
+pub const ROUTED_HINT: Topic<DirectionalHint> = Topic::per_blimp(
+    "hint/cue/routed",
+    TopicQos {
+        history: 0,
+        subscriber_buffer: 16,
+        subscriber_max_borrowed: BORROWED,
+        max_publishers: 4,
+        max_subscribers: SUBSCRIBERS,
+        max_nodes: NODES,
+    },
+);
+
+/// Which blimp an unaddressed cue goes to, and why (named, pushed, the only
+/// one). History 1: a monitor that starts shows it at once. (A restarted
+/// router starts with nobody: history lives in the publisher that died.)
+pub const ATTENTION: Topic<Attention> = Topic::new(
+    "hint/cue/attention",
+    TopicQos {
+        history: 1,
+        subscriber_buffer: 16,
+        subscriber_max_borrowed: BORROWED,
+        max_publishers: 4,
         max_subscribers: SUBSCRIBERS,
         max_nodes: NODES,
     },
@@ -107,7 +144,7 @@ pub const TRANSCRIPT: Topic<Transcript> = Topic::new(
 /// The filter's estimate after every evidence step (≤ 10 Hz). History 1: the
 /// radio, restarted, must steer by the last committed estimate without
 /// waiting for new evidence. Publishers: the filter, a replay, spares.
-pub const ESTIMATE: Topic<Estimate> = Topic::new(
+pub const ESTIMATE: Topic<Estimate> = Topic::per_blimp(
     "hint/filter/estimate",
     TopicQos {
         history: 1,
@@ -121,7 +158,7 @@ pub const ESTIMATE: Topic<Estimate> = Topic::new(
 
 /// What the radio commanded, every radio tick (50 Hz). Buffer 64 ≈ 1.3 s.
 /// History 1 for the monitor's mode display.
-pub const SETPOINT: Topic<Setpoint> = Topic::new(
+pub const SETPOINT: Topic<Setpoint> = Topic::per_blimp(
     "hint/radio/setpoint",
     TopicQos {
         history: 1,
@@ -151,7 +188,7 @@ pub const ESTOP: Topic<EStop> = Topic::new(
 
 /// The simulated participant's pushes to `hint-sim` (simulation only). Rare;
 /// buffer 8, no history (a replayed shove would push twice).
-pub const SIM_IMPULSE: Topic<Impulse> = Topic::new(
+pub const SIM_IMPULSE: Topic<Impulse> = Topic::per_blimp(
     "hint/sim/impulse",
     TopicQos {
         history: 0,
@@ -164,11 +201,13 @@ pub const SIM_IMPULSE: Topic<Impulse> = Topic::new(
 );
 
 /// Every topic's name, for tools that list or record them all.
-pub const ALL_NAMES: [&str; 9] = [
+pub const ALL_NAMES: [&str; 11] = [
     POSE.name,
     PUSH_INCREMENT.name,
     PUSH_STATE.name,
     DIRECTIONAL_HINT.name,
+    ROUTED_HINT.name,
+    ATTENTION.name,
     TRANSCRIPT.name,
     ESTIMATE.name,
     SETPOINT.name,
@@ -190,6 +229,8 @@ pub fn visit_all<V: TopicVisitor>(visitor: &mut V) {
     visitor.visit(&PUSH_INCREMENT);
     visitor.visit(&PUSH_STATE);
     visitor.visit(&DIRECTIONAL_HINT);
+    visitor.visit(&ROUTED_HINT);
+    visitor.visit(&ATTENTION);
     visitor.visit(&TRANSCRIPT);
     visitor.visit(&ESTIMATE);
     visitor.visit(&SETPOINT);
@@ -220,6 +261,8 @@ mod tests {
         check(&PUSH_INCREMENT);
         check(&PUSH_STATE);
         check(&DIRECTIONAL_HINT);
+        check(&ROUTED_HINT);
+        check(&ATTENTION);
         check(&TRANSCRIPT);
         check(&ESTIMATE);
         check(&SETPOINT);
@@ -253,5 +296,19 @@ mod tests {
         assert_eq!(PUSH_STATE.qos.history, 1);
         assert_eq!(PUSH_INCREMENT.qos.history, 0);
         assert_eq!(DIRECTIONAL_HINT.qos.history, 0);
+        assert_eq!(ROUTED_HINT.qos.history, 0);
+        assert_eq!(ATTENTION.qos.history, 1);
+    }
+
+    #[test]
+    fn a_blimps_topics_carry_its_id_and_the_rooms_do_not() {
+        use crate::{BlimpId, Scope};
+        let two = BlimpId::new("two").unwrap();
+        assert_eq!(POSE.service_name(&two), "hint/two/mocap/pose");
+        assert_eq!(ROUTED_HINT.service_name(&two), "hint/two/cue/routed");
+        assert_eq!(DIRECTIONAL_HINT.service_name(&two), "hint/cue/direction");
+        assert_eq!(ESTOP.scope, Scope::Lab);
+        assert_eq!(ESTIMATE.scope, Scope::Blimp);
+        assert_eq!(SETPOINT.scope, Scope::Blimp);
     }
 }

@@ -1,4 +1,8 @@
-//! What every HINT binary does the same way: read TOML configs, start logging.
+//! What every HINT binary does the same way: read TOML configs, start logging,
+//! know the lab's blimps.
+
+mod roster;
+pub use roster::{Roster, RosterBlimp, RosterError};
 
 use serde::de::DeserializeOwned;
 use std::path::{Path, PathBuf};

@@ -1,0 +1,200 @@
+//! `hint-attention`: the cue router. Every spoken or pointed cue of the lab
+//! arrives on `hint/cue/direction`; this gives it to one blimp on
+//! `hint/<blimp>/cue/routed` (named, else last interacted with; see the
+//! policy in the library) with that blimp's pose, and publishes who holds
+//! the attention on `hint/cue/attention` for the monitor.
+
+use anyhow::{Context, Result};
+use clap::Parser;
+use hint_attention::{for_blimp, Policy, Restamped};
+use hint_bus::iceoryx2::prelude::CallbackProgression;
+use hint_bus::iceoryx2::waitset::WaitSetRunResult;
+use hint_bus::{Bus, BusConfig, TopicPublisher, TopicSubscriber};
+use hint_msgs::{monotonic_ns, topics, Attention, BlimpId, DirectionalHint, Pose, PushState};
+use hint_runtime::Roster;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+use tracing::{info, warn};
+
+/// Routes each cue to the blimp that was named, or else to the one the
+/// person last pushed or named. One per lab.
+#[derive(Parser, Debug)]
+#[command(version, about, long_about = None)]
+struct Args {
+    /// The lab's blimps (`deploy/lab/multi/blimps.toml`); without it the lab
+    /// flies one blimp, "one", and every cue is for it.
+    #[arg(long)]
+    roster: Option<PathBuf>,
+    /// The attention is republished at this rate when nothing changes.
+    #[arg(long, default_value_t = 2.0)]
+    heartbeat_hz: f64,
+    /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
+    #[arg(long)]
+    domain: Option<String>,
+}
+
+/// One blimp's ports (the WaitSet's guards borrow them, so they live apart
+/// from the router's state).
+struct Lane {
+    id: BlimpId,
+    poses: TopicSubscriber<Pose>,
+    pushes: TopicSubscriber<PushState>,
+    routed: TopicPublisher<DirectionalHint>,
+}
+
+struct Router {
+    policy: Policy,
+    /// The newest tracked pose of each lane's blimp.
+    poses: Vec<Option<Pose>>,
+    attention: TopicPublisher<Attention>,
+    last_publish: Instant,
+}
+
+impl Router {
+    fn publish_attention(&mut self) -> Result<()> {
+        self.attention.publish(self.policy.snapshot())?;
+        self.last_publish = Instant::now();
+        Ok(())
+    }
+
+    fn drain_pushes(&mut self, lanes: &[Lane]) -> Result<bool> {
+        let mut moved = false;
+        for lane in lanes {
+            lane.pushes.take_events()?;
+            while let Some(s) = lane.pushes.receive()? {
+                if self.policy.on_push_state(&lane.id, &s, monotonic_ns()) {
+                    info!(blimp = %lane.id, push = s.push_id, "attention: pushed");
+                    moved = true;
+                }
+            }
+        }
+        Ok(moved)
+    }
+
+    fn on_hint(&mut self, lanes: &[Lane], hint: &DirectionalHint) -> Result<()> {
+        let before = self.policy.holder().cloned();
+        let to = match self.policy.route(hint, monotonic_ns()) {
+            Ok(b) => b,
+            Err(why) => {
+                warn!(hint = hint.hint_id, decoder = hint.decoder.as_str().unwrap_or("?"),
+                    %why, "cue dropped");
+                return self.publish_attention();
+            }
+        };
+        let i = lanes
+            .iter()
+            .position(|l| l.id == to)
+            .expect("the policy routes only to the roster's blimps");
+        let lane = &lanes[i];
+        if let Some(p) = lane.poses.latest()?.filter(|p| p.is_tracked()) {
+            self.poses[i] = Some(p);
+        }
+        match for_blimp(hint, &to, self.poses[i].as_ref()) {
+            Restamped::AsIs(h) | Restamped::Moved(h) => {
+                lane.routed.publish(h)?;
+                info!(hint = hint.hint_id, decoder = h.decoder.as_str().unwrap_or("?"),
+                    blimp = %to, named = !hint.addressee.is_empty(), direction = ?h.direction,
+                    "cue routed");
+            }
+            Restamped::NoPose => {
+                self.policy.undelivered();
+                warn!(hint = hint.hint_id, blimp = %to,
+                    "cue dropped: no tracked pose of the blimp yet to express it in");
+            }
+        }
+        if self.policy.holder() != before.as_ref() {
+            info!(blimp = %to, "attention: named");
+        }
+        self.publish_attention()
+    }
+
+    /// Keep the newest pose of each blimp (poses come at 120 Hz; only the
+    /// last matters).
+    fn refresh_poses(&mut self, lanes: &[Lane]) -> Result<()> {
+        for (lane, pose) in lanes.iter().zip(&mut self.poses) {
+            if let Some(p) = lane.poses.latest()?.filter(|p| p.is_tracked()) {
+                *pose = Some(p);
+            }
+        }
+        Ok(())
+    }
+}
+
+fn main() -> Result<()> {
+    hint_runtime::init_logging();
+    let args = Args::parse();
+    anyhow::ensure!(
+        args.heartbeat_hz > 0.0 && args.heartbeat_hz.is_finite(),
+        "--heartbeat-hz must be > 0"
+    );
+    let roster = Roster::load_or_single(args.roster.as_deref())?;
+    let ids: Vec<&str> = roster.ids().map(BlimpId::as_str).collect();
+    info!(blimps = ?ids, "hint-attention: configured");
+    let bus = Bus::open(&BusConfig::new("hint-attention", args.domain.as_deref()))
+        .context("opening the bus")?;
+    let hints = bus.subscriber(&topics::DIRECTIONAL_HINT)?;
+    let mut lanes = Vec::new();
+    for b in &roster.blimps {
+        lanes.push(Lane {
+            poses: bus.subscriber_for(&topics::POSE, &b.id)?,
+            pushes: bus.subscriber_for(&topics::PUSH_STATE, &b.id)?,
+            routed: bus.publisher_for(&topics::ROUTED_HINT, &b.id)?,
+            id: b.id.clone(),
+        });
+    }
+    let mut router = Router {
+        policy: Policy::new(roster),
+        poses: vec![None; lanes.len()],
+        attention: bus.publisher(&topics::ATTENTION)?,
+        last_publish: Instant::now(),
+    };
+    router.publish_attention()?;
+    let waitset = bus.waitset()?;
+    let mut guards = vec![hints.attach_to(&waitset)?];
+    for lane in &lanes {
+        guards.push(lane.pushes.attach_to(&waitset)?);
+    }
+    let heartbeat = Duration::from_secs_f64(1.0 / args.heartbeat_hz);
+    info!(domain = bus.domain().name(), "hint-attention: routing cues");
+    loop {
+        let mut failure = None;
+        let outcome = waitset.wait_and_process_once_with_timeout(
+            |_| {
+                // Pushes first: a push and a cue in one wake-up are taken in
+                // that order, so "push two, then say left" goes to two.
+                let r = router.drain_pushes(&lanes).and_then(|moved| {
+                    if moved {
+                        router.publish_attention()?;
+                    }
+                    hints.take_events()?;
+                    while let Some(h) = hints.receive()? {
+                        router.on_hint(&lanes, &h)?;
+                    }
+                    Ok(())
+                });
+                if let Err(e) = r {
+                    failure = Some(e);
+                    return CallbackProgression::Stop;
+                }
+                CallbackProgression::Continue
+            },
+            heartbeat,
+        );
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        match outcome {
+            Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => {
+                info!("hint-attention: stopping");
+                return Ok(());
+            }
+            Ok(_) => {}
+            Err(e) => anyhow::bail!("waiting for cues: {e:?}"),
+        }
+        router.refresh_poses(&lanes)?;
+        if router.last_publish.elapsed() >= heartbeat {
+            router.publish_attention()?;
+        }
+        bus.maintain();
+    }
+}
