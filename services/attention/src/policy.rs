@@ -1,8 +1,6 @@
 //! Who gets a cue: named, else last interacted with.
 
-use hint_msgs::{
-    Attention, AttentionReason, BlimpId, DirectionalHint, PushPhase, PushState,
-};
+use hint_msgs::{Attention, AttentionReason, BlimpId, DirectionalHint, PushPhase, PushState};
 use hint_runtime::Roster;
 use std::collections::HashMap;
 use thiserror::Error;

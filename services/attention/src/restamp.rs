@@ -82,9 +82,11 @@ mod tests {
 
     #[test]
     fn a_spoken_right_stays_the_addressees_right_from_its_own_pose() {
-        let Restamped::Moved(h) =
-            for_blimp(&right_from_one(HintSource::Voice), &id("two"), Some(&two_facing_y()))
-        else {
+        let Restamped::Moved(h) = for_blimp(
+            &right_from_one(HintSource::Voice),
+            &id("two"),
+            Some(&two_facing_y()),
+        ) else {
             panic!("expected a moved cue")
         };
         assert_eq!(h.direction, [0.0, 1.0]);
@@ -98,27 +100,41 @@ mod tests {
     fn a_pointed_way_stays_the_same_way_across_the_room() {
         // Pointed "right" of one (facing +x) is world −y. Two faces +y, so
         // world −y is straight behind it: command (−1, 0).
-        let Restamped::Moved(h) =
-            for_blimp(&right_from_one(HintSource::Gesture), &id("two"), Some(&two_facing_y()))
-        else {
+        let Restamped::Moved(h) = for_blimp(
+            &right_from_one(HintSource::Gesture),
+            &id("two"),
+            Some(&two_facing_y()),
+        ) else {
             panic!("expected a moved cue")
         };
-        assert!((h.direction[0] + 1.0).abs() < 1e-12 && h.direction[1].abs() < 1e-12, "{h:?}");
+        assert!(
+            (h.direction[0] + 1.0).abs() < 1e-12 && h.direction[1].abs() < 1e-12,
+            "{h:?}"
+        );
     }
 
     #[test]
     fn a_cue_with_the_addressees_own_pose_or_no_blimps_pose_is_kept() {
         let h = right_from_one(HintSource::Gesture);
-        assert_eq!(for_blimp(&h, &id("one"), None), Restamped::AsIs(h.addressed_to(&id("one"))));
+        assert_eq!(
+            for_blimp(&h, &id("one"), None),
+            Restamped::AsIs(h.addressed_to(&id("one")))
+        );
         let mut typed = h;
         typed.pose_of = Default::default();
-        assert!(matches!(for_blimp(&typed, &id("two"), None), Restamped::AsIs(_)));
+        assert!(matches!(
+            for_blimp(&typed, &id("two"), None),
+            Restamped::AsIs(_)
+        ));
     }
 
     #[test]
     fn without_a_tracked_pose_of_the_addressee_the_cue_cannot_be_moved() {
         let h = right_from_one(HintSource::Voice);
         assert_eq!(for_blimp(&h, &id("two"), None), Restamped::NoPose);
-        assert_eq!(for_blimp(&h, &id("two"), Some(&Pose::lost())), Restamped::NoPose);
+        assert_eq!(
+            for_blimp(&h, &id("two"), Some(&Pose::lost())),
+            Restamped::NoPose
+        );
     }
 }

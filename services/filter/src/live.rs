@@ -33,6 +33,10 @@ pub struct RunArgs {
     /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
     #[arg(long)]
     pub domain: Option<String>,
+    /// The blimp this process serves: its per-blimp topics are
+    /// `hint/<blimp>/...` (else $HINT_BLIMP, else "one").
+    #[arg(long)]
+    pub blimp: Option<String>,
 }
 
 struct Live {
@@ -232,10 +236,13 @@ pub fn run(args: RunArgs) -> Result<()> {
         config = ?resolved.config, checkpoint = %args.checkpoint.display(), "hint-filter run: configured");
     let checkpoint = CheckpointFile::new(args.checkpoint.clone())?;
     let filter = start_filter(&args, resolved, &checkpoint)?;
-    let bus = Bus::open(&BusConfig::new("hint-filter", args.domain.as_deref()))
-        .context("opening the bus")?;
+    let bus = Bus::open(
+        &BusConfig::new("hint-filter", args.domain.as_deref()).for_blimp(args.blimp.as_deref()),
+    )
+    .context("opening the bus")?;
     let increments = bus.subscriber(&topics::PUSH_INCREMENT)?;
-    let hints = bus.subscriber(&topics::DIRECTIONAL_HINT)?;
+    // Cues come routed to this blimp by hint-attention, with its pose.
+    let hints = bus.subscriber(&topics::ROUTED_HINT)?;
     let estimates = bus.publisher(&topics::ESTIMATE)?;
     let mut live = Live {
         gate: EvidenceGate::default(),

@@ -28,6 +28,10 @@ struct Args {
     /// The bus domain (HINT_DOMAIN wins).
     #[arg(long)]
     domain: Option<String>,
+    /// The blimp this process serves: its per-blimp topics are
+    /// `hint/<blimp>/...` (else $HINT_BLIMP, else "one").
+    #[arg(long)]
+    blimp: Option<String>,
     /// Overrides the config's source: a camera index, a video file or an
     /// image-sequence pattern (`frames/%03d.jpg`).
     #[arg(long)]
@@ -68,10 +72,13 @@ fn main() -> Result<()> {
         return detect_offline(&cfg, &args.detect);
     }
     info!(config = %serde_json::to_string(&cfg)?, "hint-gesture starting");
-    let bus = Bus::open(&BusConfig::new(
-        "hint-gesture",
-        args.domain.as_deref().or(cfg.domain.as_deref()),
-    ))?;
+    let bus = Bus::open(
+        &BusConfig::new(
+            "hint-gesture",
+            args.domain.as_deref().or(cfg.domain.as_deref()),
+        )
+        .for_blimp(args.blimp.as_deref()),
+    )?;
     let mut publisher = GesturePublisher::open(&bus, &cfg.decoder_id)?;
     let Some(mut detector) = open_detector_until_stopped(&bus, &cfg)? else {
         return Ok(());

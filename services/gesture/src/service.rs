@@ -5,7 +5,7 @@ use crate::calibration::world_to_command;
 use crate::hold::Held;
 use anyhow::{Context, Result};
 use hint_bus::{Bus, TopicPublisher, TopicSubscriber};
-use hint_msgs::{topics, DirectionalHint, HintSource, Label, Pose};
+use hint_msgs::{topics, BlimpId, DirectionalHint, HintSource, Label, Pose};
 use std::collections::VecDeque;
 use tracing::{info, warn};
 
@@ -51,6 +51,8 @@ pub struct GesturePublisher {
     hints: TopicPublisher<DirectionalHint>,
     poses: TopicSubscriber<Pose>,
     history: PoseHistory,
+    /// The blimp whose pose turns a pointed way into a command direction.
+    blimp: BlimpId,
     next_id: u64,
     pub published: u64,
 }
@@ -62,6 +64,7 @@ impl GesturePublisher {
             hints: bus.publisher(&topics::DIRECTIONAL_HINT)?,
             poses: bus.subscriber(&topics::POSE)?,
             history: PoseHistory::default(),
+            blimp: bus.blimp().clone(),
             next_id: 1,
             published: 0,
         })
@@ -103,6 +106,7 @@ impl GesturePublisher {
             confidence.clamp(0.0, 1.0),
         );
         hint.header.source_stamp_ns = pose.header.source_stamp_ns;
+        let hint = hint.with_pose_of(&self.blimp);
         self.hints.publish(hint)?;
         self.published += 1;
         info!(

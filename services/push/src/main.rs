@@ -23,6 +23,10 @@ struct Args {
     /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
     #[arg(long)]
     domain: Option<String>,
+    /// The blimp this process serves: its per-blimp topics are
+    /// `hint/<blimp>/...` (else $HINT_BLIMP, else "one").
+    #[arg(long)]
+    blimp: Option<String>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -50,8 +54,10 @@ fn main() -> Result<()> {
     let cfg: FileConfig = hint_runtime::load_toml_or_default(args.config.as_deref())?;
     let mut det = PushDetector::new(cfg.detector.clone())?;
     info!(config = ?cfg.detector, window_len = det.window_len(), "hint-push: configured");
-    let bus = Bus::open(&BusConfig::new("hint-push", args.domain.as_deref()))
-        .context("opening the bus")?;
+    let bus = Bus::open(
+        &BusConfig::new("hint-push", args.domain.as_deref()).for_blimp(args.blimp.as_deref()),
+    )
+    .context("opening the bus")?;
     let poses = bus.subscriber(&topics::POSE)?;
     let setpoints = bus.subscriber(&topics::SETPOINT)?;
     let increments = bus.publisher(&topics::PUSH_INCREMENT)?;

@@ -25,6 +25,10 @@ struct Args {
     /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
     #[arg(long, global = true)]
     domain: Option<String>,
+    /// The blimp this process serves: its per-blimp topics are
+    /// `hint/<blimp>/...` (else $HINT_BLIMP, else "one").
+    #[arg(long, global = true)]
+    blimp: Option<String>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -113,8 +117,10 @@ fn main() -> Result<()> {
         return serve_fake(*listen);
     }
     let file: RadioConfig = hint_runtime::load_toml_or_default(args.config.as_deref())?;
-    let bus = Bus::open(&BusConfig::new("hint-radio", args.domain.as_deref()))
-        .context("opening the bus")?;
+    let bus = Bus::open(
+        &BusConfig::new("hint-radio", args.domain.as_deref()).for_blimp(args.blimp.as_deref()),
+    )
+    .context("opening the bus")?;
     if let Some(Cmd::Estop { reset, reason }) = &args.command {
         return send_estop(&bus, *reset, reason);
     }

@@ -39,6 +39,15 @@ struct Args {
     /// The bus domain (HINT_DOMAIN wins).
     #[arg(long)]
     domain: Option<String>,
+    /// The blimp this process serves: its per-blimp topics are
+    /// `hint/<blimp>/...` (else $HINT_BLIMP, else "one").
+    #[arg(long)]
+    blimp: Option<String>,
+    /// The lab's blimps (deploy/lab/multi/blimps.toml): their spoken names
+    /// join the vocabulary ("two, go left"), unless the config's
+    /// `[vocabulary.blimps]` names them already.
+    #[arg(long)]
+    roster: Option<PathBuf>,
     /// Input: lines of text on stdin (the default for the typed engine).
     #[arg(long)]
     typed: bool,
@@ -196,6 +205,15 @@ fn main() -> Result<()> {
     if let Some(id) = &args.decoder_id {
         cfg.decoder_id = Some(id.clone());
     }
+    if let Some(path) = &args.roster {
+        let roster = hint_runtime::Roster::load(path)?;
+        cfg.vocabulary.name_blimps(
+            roster
+                .blimps
+                .iter()
+                .map(|b| (b.id.as_str(), b.names.as_slice())),
+        );
+    }
     cfg.validate()
         .map_err(anyhow::Error::msg)
         .context("the voice config")?;
@@ -208,8 +226,10 @@ fn main() -> Result<()> {
         return offline::decode_files(decoder.as_mut(), &cfg, &args.decode);
     }
 
-    let bus = Bus::open(&BusConfig::new("hint-voice", args.domain.as_deref()))
-        .context("opening the bus")?;
+    let bus = Bus::open(
+        &BusConfig::new("hint-voice", args.domain.as_deref()).for_blimp(args.blimp.as_deref()),
+    )
+    .context("opening the bus")?;
     let (rx, input) = spawn_input(&mut args, &cfg)?;
     let typed_input = input.starts_with("typed");
     let source = if typed_input {

@@ -20,7 +20,7 @@ use crate::vocab::{Command, Vocabulary};
 use anyhow::{Context, Result};
 use hint_bus::{Bus, TopicPublisher, TopicSubscriber};
 use hint_msgs::{
-    monotonic_ns, topics, DirectionalHint, EStop, HintSource, Label, Pose, Transcript,
+    monotonic_ns, topics, BlimpId, DirectionalHint, EStop, HintSource, Label, Pose, Transcript,
 };
 use std::collections::VecDeque;
 use tracing::{debug, info, warn};
@@ -57,6 +57,9 @@ pub struct VoicePublisher {
     poses: TopicSubscriber<Pose>,
     others: TopicSubscriber<Transcript>,
     last_pose: Option<Pose>,
+    /// The blimp whose pose stamps the cues (hint-attention re-expresses a
+    /// cue for another blimp when the person names one).
+    blimp: BlimpId,
     held: VecDeque<(u64, DirectionalHint)>,
     last_other_stamp: u64,
     opened: std::time::Instant,
@@ -85,6 +88,7 @@ impl VoicePublisher {
             poses: bus.subscriber(&topics::POSE)?,
             others: bus.subscriber(&topics::TRANSCRIPT)?,
             last_pose: None,
+            blimp: bus.blimp().clone(),
             held: VecDeque::new(),
             last_other_stamp: 0,
             opened: std::time::Instant::now(),
@@ -173,11 +177,15 @@ impl VoicePublisher {
             ))
         } else {
             self.vocabulary
-                .classify(&heard.text)
+                .parse(&heard.text)
                 .map_err(|e| e.to_string())
         };
+        let mut addressee = None;
         let command = match verdict {
-            Ok(c) => Some(c),
+            Ok(u) => {
+                addressee = u.addressee;
+                Some(u.command)
+            }
             Err(why) => {
                 info!(utterance = id, text = %heard.text, confidence = heard.confidence, why = %why, "dropped");
                 None
@@ -213,6 +221,11 @@ impl VoicePublisher {
                         heard.confidence.clamp(0.0, 1.0),
                     );
                     hint.header.source_stamp_ns = p.header.source_stamp_ns;
+                    hint = hint.with_pose_of(&self.blimp);
+                    if let Some(id) = addressee.as_deref() {
+                        // Checked when the vocabulary was validated.
+                        hint = hint.addressed_to(&BlimpId::new(id)?);
+                    }
                     produced = true;
                     match self.role {
                         Role::Active => {

@@ -3,6 +3,11 @@
 //! A transcript is a command only if every word in it is known (a command
 //! word or a filler such as "go") and exactly one command word is in it:
 //! "go right" is right, "go banana" and "left right" are nothing.
+//!
+//! In a lab of several blimps the first word may name one: "two, go left"
+//! is left for blimp two (the `[vocabulary.blimps]` table, or the roster's
+//! names). Without a name the cue is for whichever blimp `hint-attention`
+//! says the person is attending to.
 
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -54,6 +59,17 @@ pub struct Vocabulary {
     pub fillers: Vec<String>,
     /// Command → the words that mean it.
     pub commands: BTreeMap<Command, Vec<String>>,
+    /// Blimp id → the words that name it in this language ("two", "둘").
+    /// A name may only come first.
+    #[serde(default)]
+    pub blimps: BTreeMap<String, Vec<String>>,
+}
+
+/// A command, and the blimp it names (its id) if it names one.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Utterance {
+    pub addressee: Option<String>,
+    pub command: Command,
 }
 
 /// Why a transcript is not a command (logged, then dropped).
@@ -90,7 +106,33 @@ impl Vocabulary {
                 (Command::Back, words(&["back"])),
                 (Command::Stop, words(&["stop"])),
             ]),
+            blimps: BTreeMap::new(),
         }
+    }
+
+    /// Adds names for blimps this vocabulary does not name yet (the lab
+    /// roster's spoken names).
+    pub fn name_blimps<'a>(&mut self, names: impl IntoIterator<Item = (&'a str, &'a [String])>) {
+        for (id, words) in names {
+            self.blimps
+                .entry(id.to_string())
+                .or_insert_with(|| words.to_vec());
+        }
+    }
+
+    fn blimp_named(&self, word: &str) -> Option<&str> {
+        self.blimps
+            .iter()
+            .find(|(_, ws)| ws.iter().any(|w| normalise(w) == word))
+            .map(|(id, _)| id.as_str())
+    }
+
+    fn name_words(&self) -> Vec<String> {
+        self.blimps
+            .values()
+            .flatten()
+            .map(|w| normalise(w))
+            .collect()
     }
 
     /// Checks that no word means two things and none is empty.
@@ -114,6 +156,26 @@ impl Vocabulary {
         if seen.is_empty() {
             return Err("the vocabulary has no command words".into());
         }
+        let mut names: BTreeMap<String, &str> = BTreeMap::new();
+        for (id, words) in &self.blimps {
+            if hint_msgs::BlimpId::new(id).is_err() {
+                return Err(format!("blimps: {id:?} is not a blimp id"));
+            }
+            for w in words {
+                let w = normalise(w);
+                if w.is_empty() || w.contains(' ') {
+                    return Err(format!("blimp {id}: {w:?} is not one word"));
+                }
+                if seen.contains_key(&w) || self.fillers.iter().any(|f| normalise(f) == w) {
+                    return Err(format!(
+                        "blimp {id}: {w:?} is also a command word or filler"
+                    ));
+                }
+                if let Some(other) = names.insert(w.clone(), id) {
+                    return Err(format!("{w:?} names both blimp {other} and blimp {id}"));
+                }
+            }
+        }
         for f in &self.fillers {
             if seen.contains_key(&normalise(f)) {
                 return Err(format!("filler {f:?} is also a command word"));
@@ -129,11 +191,25 @@ impl Vocabulary {
             .map(|(c, _)| *c)
     }
 
+    /// The command alone (a leading blimp name is allowed and ignored).
     pub fn classify(&self, transcript: &str) -> Result<Command, NotACommand> {
+        self.parse(transcript).map(|u| u.command)
+    }
+
+    /// The command and the blimp it names.
+    pub fn parse(&self, transcript: &str) -> Result<Utterance, NotACommand> {
         let text = normalise(transcript);
+        let mut words = text.split_whitespace().peekable();
+        let addressee = words
+            .peek()
+            .and_then(|w| self.blimp_named(w))
+            .map(str::to_string);
+        if addressee.is_some() {
+            words.next();
+        }
         let mut found: Option<Command> = None;
         let mut any = false;
-        for word in text.split_whitespace() {
+        for word in words {
             any = true;
             if let Some(c) = self.command_of(word) {
                 match found {
@@ -145,14 +221,16 @@ impl Vocabulary {
             }
         }
         match (any, found) {
+            (false, None) if addressee.is_some() => Err(NotACommand::NoCommandWord),
             (false, _) => Err(NotACommand::Empty),
             (true, None) => Err(NotACommand::NoCommandWord),
-            (true, Some(c)) => Ok(c),
+            (true, Some(command)) => Ok(Utterance { addressee, command }),
         }
     }
 
     /// Every phrase the grammar allows: each command word alone and after
-    /// each filler ("right", "go right").
+    /// each filler ("right", "go right"), each also after each blimp name
+    /// ("two go right").
     pub fn phrases(&self) -> Vec<String> {
         let mut out = Vec::new();
         for words in self.commands.values() {
@@ -162,6 +240,10 @@ impl Vocabulary {
                     out.push(format!("{} {}", normalise(f), normalise(w)));
                 }
             }
+        }
+        let bare = out.clone();
+        for name in self.name_words() {
+            out.extend(bare.iter().map(|p| format!("{name} {p}")));
         }
         out
     }
@@ -180,8 +262,14 @@ impl Vocabulary {
         } else {
             format!("[{}] ", fillers.join(" | "))
         };
+        let names = self.name_words();
+        let name = if names.is_empty() {
+            String::new()
+        } else {
+            format!("[{}] ", names.join(" | "))
+        };
         format!(
-            "#JSGF V1.0;\ngrammar hint;\npublic <command> = {filler}( {} );\n",
+            "#JSGF V1.0;\ngrammar hint;\npublic <command> = {name}{filler}( {} );\n",
             words.join(" | ")
         )
     }
@@ -314,6 +402,60 @@ mod tests {
         let mut v = Vocabulary::english();
         v.commands.insert(Command::Back, vec!["right".into()]);
         assert!(v.validate().unwrap_err().contains("right"));
+    }
+
+    fn three_blimps() -> Vocabulary {
+        let mut v = Vocabulary::english();
+        let names = [
+            ("one", vec!["one".to_string()]),
+            ("two", vec!["two".into(), "blue".into()]),
+            ("three", vec!["three".into()]),
+        ];
+        v.name_blimps(names.iter().map(|(id, w)| (*id, w.as_slice())));
+        v.validate().unwrap();
+        v
+    }
+
+    #[test]
+    fn a_leading_name_addresses_a_blimp() {
+        let v = three_blimps();
+        let u = v.parse("Two, go left").unwrap();
+        assert_eq!(
+            (u.addressee.as_deref(), u.command),
+            (Some("two"), Command::Left)
+        );
+        assert_eq!(
+            v.parse("blue right").unwrap().addressee.as_deref(),
+            Some("two")
+        );
+        assert_eq!(v.parse("go left").unwrap().addressee, None);
+        assert_eq!(v.classify("three stop"), Ok(Command::Stop));
+        // A name elsewhere, or a name alone, is not a command.
+        assert_eq!(
+            v.parse("go left two"),
+            Err(NotACommand::UnknownWord("two".into()))
+        );
+        assert_eq!(v.parse("two"), Err(NotACommand::NoCommandWord));
+        assert!(v.phrases().contains(&"two go right".to_string()));
+        assert!(
+            v.jsgf().contains("[one | two | blue | three] [go] ("),
+            "{}",
+            v.jsgf()
+        );
+    }
+
+    #[test]
+    fn a_blimp_name_that_is_a_command_word_or_names_two_blimps_is_refused() {
+        let mut v = Vocabulary::english();
+        v.blimps.insert("one".into(), vec!["left".into()]);
+        assert!(v.validate().unwrap_err().contains("left"));
+        let mut v = Vocabulary::english();
+        v.blimps.insert("one".into(), vec!["uno".into()]);
+        v.blimps.insert("two".into(), vec!["uno".into()]);
+        assert!(v.validate().unwrap_err().contains("both"));
+        let mut v = Vocabulary::english();
+        v.blimps.insert("Not An Id".into(), vec!["x".into()]);
+        assert!(v.validate().is_err());
     }
 
     #[test]

@@ -57,11 +57,9 @@ pub(crate) fn open_topic<T: Message>(
     blimp: &BlimpId,
 ) -> Result<TopicServices<T>, BusError> {
     let service = service_name(topic, blimp);
-    let name: ServiceName = service
-        .try_into()
-        .map_err(|_| BusError::InvalidTopicName {
-            name: service.to_string(),
-        })?;
+    let name: ServiceName = service.try_into().map_err(|_| BusError::InvalidTopicName {
+        name: service.to_string(),
+    })?;
     let q = topic.qos;
     let pubsub = with_retry(node, service, "publish-subscribe", || {
         node.service_builder(&name)

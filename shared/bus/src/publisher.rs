@@ -3,7 +3,7 @@
 use crate::events;
 use crate::open::{open_topic, TopicServices};
 use crate::{BusError, Ipc};
-use hint_msgs::{BlimpId, monotonic_ns, Message, Topic};
+use hint_msgs::{monotonic_ns, BlimpId, Message, Topic};
 use iceoryx2::node::Node;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;

@@ -86,10 +86,12 @@ impl BlimpId {
         if s.is_empty() {
             return Ok(None);
         }
-        Self::new(s).map(Some).map_err(|_| InvalidMessage::Inconsistent {
-            field: "blimp id",
-            why: "not a valid blimp id",
-        })
+        Self::new(s)
+            .map(Some)
+            .map_err(|_| InvalidMessage::Inconsistent {
+                field: "blimp id",
+                why: "not a valid blimp id",
+            })
     }
 }
 

@@ -117,12 +117,18 @@ impl Roster {
                 e.names.iter().map(|n| n.trim().to_lowercase()).collect()
             };
             names.dedup();
-            if names.iter().any(|n| n.is_empty() || n.contains(char::is_whitespace)) {
+            if names
+                .iter()
+                .any(|n| n.is_empty() || n.contains(char::is_whitespace))
+            {
                 return Err(invalid(i, "`names`: each name is one word".into()));
             }
             if let Some([x, y, h]) = e.start {
                 if !(x.is_finite() && y.is_finite() && h.is_finite()) {
-                    return Err(invalid(i, "`start` must be finite [x_m, y_m, heading_deg]".into()));
+                    return Err(invalid(
+                        i,
+                        "`start` must be finite [x_m, y_m, heading_deg]".into(),
+                    ));
                 }
             }
             for other in &blimps {
@@ -196,13 +202,20 @@ id = "three"
 
     #[test]
     fn a_bad_roster_names_the_blimp_and_the_field() {
-        let e = Roster::parse("[[blimp]]\nid = \"Two\"").unwrap_err().to_string();
+        let e = Roster::parse("[[blimp]]\nid = \"Two\"")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("blimp 1") && e.contains("`id`"), "{e}");
         let e = Roster::parse("[[blimp]]\nid = \"a\"\n[[blimp]]\nid = \"b\"\nnames = [\"a\"]")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("blimp 2") && e.contains("also names blimp a"), "{e}");
-        let e = Roster::parse("[[blimp]]\nid = \"a\"\nspeed = 3").unwrap_err().to_string();
+        assert!(
+            e.contains("blimp 2") && e.contains("also names blimp a"),
+            "{e}"
+        );
+        let e = Roster::parse("[[blimp]]\nid = \"a\"\nspeed = 3")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("speed"), "{e}");
         assert!(Roster::parse("blimp = []").is_err());
     }

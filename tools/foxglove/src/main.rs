@@ -26,6 +26,10 @@ struct Args {
     /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
     #[arg(long)]
     domain: Option<String>,
+    /// The blimp this process serves: its per-blimp topics are
+    /// `hint/<blimp>/...` (else $HINT_BLIMP, else "one").
+    #[arg(long)]
+    blimp: Option<String>,
     /// Address to listen on (0.0.0.0 to let other machines connect).
     #[arg(long, default_value = "127.0.0.1")]
     host: String,
@@ -49,7 +53,9 @@ fn main() -> Result<()> {
     let selection = TopicSelection::new(&args.topics)?;
     let select = |name: &str| selection.accepts(name);
     let scene = load_scene(args.scene.as_deref())?;
-    let bus = Bus::open(&BusConfig::new("hint-foxglove", args.domain.as_deref()))?;
+    let bus = Bus::open(
+        &BusConfig::new("hint-foxglove", args.domain.as_deref()).for_blimp(args.blimp.as_deref()),
+    )?;
     let clock = WallClock::measure();
     let mut translator = Translator::new(scene.as_ref(), clock, select);
 

@@ -57,6 +57,10 @@ struct RecordArgs {
     /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
     #[arg(long)]
     domain: Option<String>,
+    /// The blimp this process serves: its per-blimp topics are
+    /// `hint/<blimp>/...` (else $HINT_BLIMP, else "one").
+    #[arg(long)]
+    blimp: Option<String>,
     /// The lab's scene TOML (goals and obstacles drawn in the 3D scene; stored in the file).
     #[arg(long)]
     scene: Option<PathBuf>,
@@ -99,7 +103,9 @@ fn record(args: RecordArgs) -> Result<()> {
     let selection = TopicSelection::new(&args.topics)?;
     let select = |name: &str| selection.accepts(name);
     let scene = load_scene(args.scene.as_deref())?;
-    let bus = Bus::open(&BusConfig::new("hint-record", args.domain.as_deref()))?;
+    let bus = Bus::open(
+        &BusConfig::new("hint-record", args.domain.as_deref()).for_blimp(args.blimp.as_deref()),
+    )?;
     let clock = WallClock::measure();
     let mut translator = Translator::new(scene.as_ref(), clock, select);
     let start_metadata = metadata::at_start(

@@ -23,6 +23,10 @@ struct Args {
     /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
     #[arg(long)]
     domain: Option<String>,
+    /// The blimp this process serves: its per-blimp topics are
+    /// `hint/<blimp>/...` (else $HINT_BLIMP, else "one").
+    #[arg(long)]
+    blimp: Option<String>,
     /// Speed factor on the recorded timing (2 = twice as fast).
     #[arg(long, default_value_t = 1.0, conflicts_with = "as_fast_as_possible")]
     rate: f64,
@@ -73,7 +77,9 @@ fn main() -> Result<()> {
     } else {
         topics::ALL_NAMES.iter().map(|s| s.to_string()).collect()
     };
-    let bus = Bus::open(&BusConfig::new("hint-replay", args.domain.as_deref()))?;
+    let bus = Bus::open(
+        &BusConfig::new("hint-replay", args.domain.as_deref()).for_blimp(args.blimp.as_deref()),
+    )?;
     let replayer = Replayer::open(&bus, |name| selected.iter().any(|t| t == name))?;
     let estimates = if args.compare {
         Some(bus.subscriber(&topics::ESTIMATE)?)
