@@ -1,6 +1,7 @@
 //! `hint-mocap`'s TOML: the knobs a lab turns.
 
 use crate::axes::UpAxis;
+use hint_msgs::BlimpId;
 use serde::Deserialize;
 use std::net::Ipv4Addr;
 
@@ -26,10 +27,14 @@ pub struct MocapConfig {
     pub data_port: u16,
     pub multicast_group: Ipv4Addr,
     pub mode: StreamMode,
-    /// The tracked body by its Motive name (resolved from the model definitions)...
+    /// One tracked body, for the bus's blimp (`--blimp`): by its Motive name
+    /// (resolved from the model definitions)...
     pub rigid_body: Option<String>,
-    /// ...or by its streaming id.
+    /// ...or by its streaming id. Leave both out when `[[body]]` lists the bodies.
     pub rigid_body_id: Option<i32>,
+    /// Several bodies of one NatNet stream, each for its own blimp
+    /// (`[[body]]` tables; TOML's plural is the repeated table).
+    pub body: Vec<BodyConfig>,
     pub up_axis: UpAxis,
     /// Warn while the measured frame rate is outside [min, max] Hz.
     pub rate_band_hz: [f64; 2],
@@ -56,6 +61,7 @@ impl Default for MocapConfig {
             mode: StreamMode::Multicast,
             rigid_body: None,
             rigid_body_id: None,
+            body: Vec::new(),
             up_axis: UpAxis::Y,
             rate_band_hz: [100.0, 140.0],
             velocity_window: 7,
@@ -67,10 +73,51 @@ impl Default for MocapConfig {
     }
 }
 
+/// One `[[body]]`: a rigid body of the stream and the blimp it is.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyConfig {
+    /// The blimp id whose `hint/<blimp>/mocap/pose` gets this body's poses.
+    pub blimp: String,
+    /// Its Motive name...
+    pub rigid_body: Option<String>,
+    /// ...or its streaming id.
+    pub rigid_body_id: Option<i32>,
+}
+
+/// How a body is picked out of the frames.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum BodySelector {
+    /// By Motive name, resolved to an id from the model definitions.
+    Name(String),
+    /// By streaming id.
+    Id(i32),
+}
+
+impl std::fmt::Display for BodySelector {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Name(n) => write!(f, "rigid body {n:?}"),
+            Self::Id(id) => write!(f, "rigid body id {id}"),
+        }
+    }
+}
+
+/// A validated body: which blimp, which rigid body.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Body {
+    pub blimp: BlimpId,
+    pub selector: BodySelector,
+}
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConfigError {
-    #[error("set exactly one of `rigid_body` (a Motive name) or `rigid_body_id`")]
+    #[error("set exactly one of `rigid_body` (a Motive name) or `rigid_body_id`, or list the bodies as `[[body]]` tables")]
     NoBody,
+    #[error("set either the top-level `rigid_body`/`rigid_body_id` (one body, for --blimp) or `[[body]]` tables, not both")]
+    BothForms,
+    #[error("`{field}`: {why}")]
+    BadBody { field: String, why: String },
     #[error("`{field}` = {value} is out of range: expected {expected}")]
     OutOfRange {
         field: &'static str,
@@ -79,11 +126,80 @@ pub enum ConfigError {
     },
 }
 
+/// The selector of a body given by `rigid_body` or `rigid_body_id`; `at`
+/// prefixes the field names in errors (`body[2].`).
+fn selector(
+    at: &str,
+    name: &Option<String>,
+    id: &Option<i32>,
+) -> Result<BodySelector, ConfigError> {
+    let bad = |why: &str| ConfigError::BadBody {
+        field: format!("{at}rigid_body"),
+        why: why.into(),
+    };
+    match (name, id) {
+        (Some(_), Some(_)) => Err(bad("set `rigid_body` or `rigid_body_id`, not both")),
+        (None, None) => Err(bad("set `rigid_body` (a Motive name) or `rigid_body_id`")),
+        (Some(n), None) if n.trim().is_empty() => Err(bad("an empty Motive name")),
+        (Some(n), None) => Ok(BodySelector::Name(n.clone())),
+        (None, Some(id)) => Ok(BodySelector::Id(*id)),
+    }
+}
+
 impl MocapConfig {
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        if self.rigid_body.is_some() == self.rigid_body_id.is_some() {
-            return Err(ConfigError::NoBody);
+    /// The tracked bodies: the `[[body]]` tables, or the top-level
+    /// `rigid_body`/`rigid_body_id` as one body for `default_blimp` (the
+    /// bus's blimp). A blimp or a rigid body listed twice is an error naming
+    /// the later entry's field.
+    pub fn bodies(&self, default_blimp: &BlimpId) -> Result<Vec<Body>, ConfigError> {
+        let top = self.rigid_body.is_some() || self.rigid_body_id.is_some();
+        if self.body.is_empty() {
+            if !top {
+                return Err(ConfigError::NoBody);
+            }
+            return match selector("", &self.rigid_body, &self.rigid_body_id) {
+                Ok(selector) => Ok(vec![Body {
+                    blimp: default_blimp.clone(),
+                    selector,
+                }]),
+                Err(_) => Err(ConfigError::NoBody),
+            };
         }
+        if top {
+            return Err(ConfigError::BothForms);
+        }
+        let mut out: Vec<Body> = Vec::with_capacity(self.body.len());
+        for (i, b) in self.body.iter().enumerate() {
+            // 1-based, as people count the tables in the file.
+            let at = format!("body[{}].", i + 1);
+            let blimp = BlimpId::new(&b.blimp).map_err(|e| ConfigError::BadBody {
+                field: format!("{at}blimp"),
+                why: format!("{:?}: {e}", b.blimp),
+            })?;
+            let selector = selector(&at, &b.rigid_body, &b.rigid_body_id)?;
+            if out.iter().any(|o| o.blimp == blimp) {
+                return Err(ConfigError::BadBody {
+                    field: format!("{at}blimp"),
+                    why: format!("blimp {blimp} is listed twice"),
+                });
+            }
+            if out.iter().any(|o| o.selector == selector) {
+                let field = match selector {
+                    BodySelector::Name(_) => "rigid_body",
+                    BodySelector::Id(_) => "rigid_body_id",
+                };
+                return Err(ConfigError::BadBody {
+                    field: format!("{at}{field}"),
+                    why: format!("{selector} is listed twice"),
+                });
+            }
+            out.push(Body { blimp, selector });
+        }
+        Ok(out)
+    }
+
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.bodies(&BlimpId::default_blimp())?;
         let bad = |field, value: String, expected| {
             Err(ConfigError::OutOfRange {
                 field,

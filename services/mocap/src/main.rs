@@ -1,4 +1,5 @@
-//! `hint-mocap`: OptiTrack Motive (NatNet) → `hint/mocap/pose`.
+//! `hint-mocap`: OptiTrack Motive (NatNet) → `hint/<blimp>/mocap/pose`, one
+//! stream per tracked rigid body.
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -13,15 +14,19 @@ use std::sync::mpsc::RecvTimeoutError;
 use std::time::{Duration, Instant};
 use tracing::info;
 
-/// Streams the tracked rigid body's pose from OptiTrack Motive (NatNet 3.x/4.x)
-/// to `hint/mocap/pose`, in our z-up world with an estimated velocity.
+/// Streams tracked rigid bodies' poses from OptiTrack Motive (NatNet 3.x/4.x)
+/// to `hint/<blimp>/mocap/pose`, one stream per body, in our z-up world with
+/// an estimated velocity.
 ///
 /// The config (TOML) sets: server_address (Motive; omit to discover it),
 /// local_address, command_port (1510), data_port (1511), multicast_group
-/// (239.255.42.99), mode ("multicast" | "unicast"), rigid_body (a Motive name)
-/// or rigid_body_id, up_axis ("y" = Motive's default | "z"), rate_band_hz
-/// ([100, 140]), velocity_window (7 frames), stale_after_ms (50),
-/// max_gap_frames (5), keepalive_ms (1000), connect_retry_ms (1000).
+/// (239.255.42.99), mode ("multicast" | "unicast"), up_axis ("y" = Motive's
+/// default | "z"), rate_band_hz ([100, 140]), velocity_window (7 frames),
+/// stale_after_ms (50), max_gap_frames (5), keepalive_ms (1000),
+/// connect_retry_ms (1000); and the bodies: either rigid_body (a Motive name)
+/// or rigid_body_id, one body for --blimp, or one `[[body]]` table per blimp:
+/// `{ blimp = "two", rigid_body = "Blimp2" }` or `{ blimp = "two",
+/// rigid_body_id = 2 }`.
 #[derive(Parser, Debug)]
 #[command(version, about, long_about)]
 struct Args {
@@ -33,6 +38,11 @@ struct Args {
     /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
     #[arg(long, global = true)]
     domain: Option<String>,
+    /// The blimp of a top-level `rigid_body`/`rigid_body_id`: its poses go to
+    /// `hint/<blimp>/mocap/pose` (else $HINT_BLIMP, else "one"). `[[body]]`
+    /// tables name their own blimps.
+    #[arg(long, global = true)]
+    blimp: Option<String>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -65,9 +75,19 @@ fn main() -> Result<()> {
         .with_context(|| format!("in {}", path.display()))?;
     info!(config = ?cfg, "hint-mocap: configured");
 
-    let bus = Bus::open(&BusConfig::new("hint-mocap", args.domain.as_deref()))
-        .context("opening the bus")?;
-    let poses = bus.publisher(&topics::POSE)?;
+    let bus = Bus::open(
+        &BusConfig::new("hint-mocap", args.domain.as_deref()).for_blimp(args.blimp.as_deref()),
+    )
+    .context("opening the bus")?;
+    let mut session = Session::new(cfg.clone(), bus.blimp(), Instant::now())
+        .with_context(|| format!("in {}", path.display()))?;
+    // One publisher per body, on its blimp's topic, in the session's body order.
+    let mut poses = Vec::new();
+    for b in session.bodies() {
+        info!(blimp = %b.blimp, body = %b.selector, topic = topics::POSE.service_name(&b.blimp),
+            "hint-mocap: publishing");
+        poses.push(bus.publisher_for(&topics::POSE, &b.blimp)?);
+    }
     let sockets = NatNetSockets::open(&cfg)?;
     info!(domain = bus.domain().name(), command_socket = ?sockets.local_command_addr(),
         mode = ?cfg.mode, server = ?cfg.server_address, "hint-mocap: connecting");
@@ -75,7 +95,6 @@ fn main() -> Result<()> {
     let server = cfg
         .server_address
         .map(|ip| std::net::SocketAddr::from((ip, cfg.command_port)));
-    let mut session = Session::new(cfg, Instant::now());
     // Timers run at least this often; a datagram wakes the loop at once.
     let tick = Duration::from_millis(5);
     let mut next_tick = Instant::now();
@@ -101,19 +120,22 @@ fn main() -> Result<()> {
                 tracing::debug!(%to, error = %e, "NatNet send failed");
             }
         }
-        for pose in step.poses {
-            poses.publish(pose)?;
+        for p in step.poses {
+            poses[p.body].publish(p.pose)?;
         }
         bus.maintain();
     }
-    let s = &session.tracker.stats;
-    info!(
-        frames = s.frames,
-        dropped = s.dropped,
-        lost = s.lost,
-        malformed = session.counters.malformed,
-        "hint-mocap: stopping"
-    );
+    for b in session.bodies() {
+        let s = &b.tracker.stats;
+        info!(
+            blimp = %b.blimp,
+            frames = s.frames,
+            dropped = s.dropped,
+            lost = s.lost,
+            malformed = session.counters.malformed,
+            "hint-mocap: stopping"
+        );
+    }
     if let (true, Some(server)) = (unicast, server) {
         let _ = sockets.send(&natnet::request::disconnect(), server);
     }

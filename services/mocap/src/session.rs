@@ -1,16 +1,17 @@
 //! One NatNet client session: the handshake (discovery, connect, server
-//! info, model definitions), keep-alives, and frames in, poses out. Sans
+//! info, model definitions), keep-alives, and frames in, poses out, one
+//! stream per tracked body (each for its own blimp). Sans
 //! sockets: datagrams and clock ticks in, datagrams to send and poses out,
 //! so it is tested without a network; `sockets` moves the bytes.
 
-use crate::config::{MocapConfig, StreamMode};
+use crate::config::{BodySelector, ConfigError, MocapConfig, StreamMode};
 use crate::natnet::{self, request, Message, ServerInfo, Version};
 use crate::rate::RateMonitor;
 use crate::tracker::{FrameVerdict, PoseTracker};
-use hint_msgs::Pose;
+use hint_msgs::{BlimpId, Pose};
 use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4};
 use std::time::{Duration, Instant};
-use tracing::{debug, info, warn};
+use tracing::{debug, info, info_span, warn};
 
 /// The NatNet version we say we speak in connect requests.
 pub const CLIENT_NATNET: Version = Version::new(3, 1);
@@ -32,11 +33,32 @@ pub struct Datagram {
     pub arrival_ns: u64,
 }
 
+/// A pose for one tracked body: `body` indexes [`Session::bodies`].
+#[derive(Debug, Clone)]
+pub struct BodyPose {
+    pub body: usize,
+    pub pose: Pose,
+}
+
 /// What one step asks for: datagrams to send, and poses to publish.
 #[derive(Debug, Default)]
 pub struct Step {
     pub send: Vec<(Vec<u8>, SocketAddr)>,
-    pub poses: Vec<Pose>,
+    pub poses: Vec<BodyPose>,
+}
+
+/// One tracked rigid body: its blimp, how it is picked out of the frames,
+/// and its own tracker (velocity fit, gaps, tracking loss) and silence timer.
+#[derive(Debug, Clone)]
+pub struct TrackedBody {
+    pub blimp: BlimpId,
+    pub selector: BodySelector,
+    pub tracker: PoseTracker,
+    /// Its Motive name is resolved to a streaming id (always, for an id).
+    resolved: bool,
+    /// When a frame last held this body.
+    last_seen: Option<Instant>,
+    last_lost_pose: Option<Instant>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -53,50 +75,86 @@ pub struct Session {
     server: Option<Ipv4Addr>,
     info: Option<ServerInfo>,
     version: Option<Version>,
-    models_resolved: bool,
     last_connect: Option<Instant>,
     last_model_request: Option<Instant>,
     last_keepalive: Option<Instant>,
     last_from_server: Option<Instant>,
+    /// The first and the latest frame of any body (a body never seen is
+    /// silent since the first).
+    first_frame: Option<Instant>,
     last_frame: Option<Instant>,
-    last_lost_pose: Option<Instant>,
     last_rate_warn: Option<Instant>,
     rate_in_band: bool,
     last_summary: Instant,
     last_latency_ns: u64,
     last_hz: f64,
-    pub tracker: PoseTracker,
+    bodies: Vec<TrackedBody>,
     rate: RateMonitor,
     pub counters: Counters,
 }
 
 impl Session {
-    pub fn new(cfg: MocapConfig, now: Instant) -> Self {
-        let mut tracker = PoseTracker::new(cfg.up_axis, cfg.velocity_window, cfg.max_gap_frames);
-        if let Some(id) = cfg.rigid_body_id {
-            tracker.set_body_id(id);
-        }
-        Self {
+    /// A session for the config's bodies; the top-level `rigid_body` /
+    /// `rigid_body_id` is one body for `blimp` (the bus's).
+    pub fn new(cfg: MocapConfig, blimp: &BlimpId, now: Instant) -> Result<Self, ConfigError> {
+        cfg.validate()?;
+        let bodies = cfg
+            .bodies(blimp)?
+            .into_iter()
+            .map(|b| {
+                let mut tracker =
+                    PoseTracker::new(cfg.up_axis, cfg.velocity_window, cfg.max_gap_frames);
+                let resolved = match b.selector {
+                    BodySelector::Id(id) => {
+                        tracker.set_body_id(id);
+                        true
+                    }
+                    BodySelector::Name(_) => false,
+                };
+                TrackedBody {
+                    blimp: b.blimp,
+                    selector: b.selector,
+                    tracker,
+                    resolved,
+                    last_seen: None,
+                    last_lost_pose: None,
+                }
+            })
+            .collect();
+        Ok(Self {
             server: cfg.server_address,
             rate: RateMonitor::new(cfg.rate_band_hz, RATE_WINDOW),
             cfg,
             info: None,
             version: None,
-            models_resolved: false,
             last_connect: None,
             last_model_request: None,
             last_keepalive: None,
             last_from_server: None,
+            first_frame: None,
             last_frame: None,
-            last_lost_pose: None,
             last_rate_warn: None,
             rate_in_band: true,
             last_summary: now,
             last_latency_ns: 0,
             last_hz: 0.0,
-            tracker,
+            bodies,
             counters: Counters::default(),
-        }
+        })
+    }
+
+    /// The tracked bodies, in config order ([`BodyPose::body`] indexes them).
+    pub fn bodies(&self) -> &[TrackedBody] {
+        &self.bodies
+    }
+
+    /// The body tracked for `blimp`, if any.
+    pub fn body(&self, blimp: &str) -> Option<&TrackedBody> {
+        self.bodies.iter().find(|b| b.blimp.as_str() == blimp)
+    }
+
+    fn models_resolved(&self) -> bool {
+        self.bodies.iter().all(|b| b.resolved)
     }
 
     pub fn server_info(&self) -> Option<&ServerInfo> {
@@ -142,7 +200,7 @@ impl Session {
             self.last_connect = Some(now);
         }
         if let (Some(_), Some(addr)) = (&self.info, self.command_addr()) {
-            if !self.models_resolved && due(self.last_model_request, MODEL_RETRY) {
+            if !self.models_resolved() && due(self.last_model_request, MODEL_RETRY) {
                 step.send.push((request::request_model_definitions(), addr));
                 self.last_model_request = Some(now);
             }
@@ -157,26 +215,42 @@ impl Session {
                 self.last_keepalive = Some(now);
             }
         }
+        // Each body on its own: one away from the frames for `stale_after_ms`
+        // (or all of them, when frames stop) is published as lost, once per
+        // period, while the others go on.
         let stale = Duration::from_secs_f64(self.cfg.stale_after_ms / 1000.0);
-        if let Some(last) = self.last_frame {
-            if now - last >= stale && due(self.last_lost_pose, stale) {
-                step.poses.push(self.tracker.on_silence(now_ns));
-                self.rate.restart();
-                self.last_lost_pose = Some(now);
+        if let Some(first) = self.first_frame {
+            for (i, b) in self.bodies.iter_mut().enumerate() {
+                let last = b.last_seen.unwrap_or(first);
+                if now - last >= stale && due(b.last_lost_pose, stale) {
+                    let _span = info_span!("body", blimp = %b.blimp).entered();
+                    step.poses.push(BodyPose {
+                        body: i,
+                        pose: b.tracker.on_silence(now_ns),
+                    });
+                    b.last_lost_pose = Some(now);
+                }
             }
+        }
+        if self.last_frame.is_some_and(|t| now - t >= stale) {
+            self.rate.restart();
         }
         if now - self.last_summary >= SUMMARY_EVERY {
             self.last_summary = now;
-            let s = &self.tracker.stats;
-            info!(
-                frames = s.frames,
-                rate_hz = format!("{:.1}", self.last_hz),
-                dropped = s.dropped,
-                lost = s.lost,
-                malformed = self.counters.malformed,
-                latency_ms = format!("{:.2}", self.last_latency_ns as f64 / 1e6),
-                "mocap summary"
-            );
+            for b in &self.bodies {
+                let s = &b.tracker.stats;
+                info!(
+                    blimp = %b.blimp,
+                    body = b.tracker.body_id(),
+                    frames = s.frames,
+                    rate_hz = format!("{:.1}", self.last_hz),
+                    dropped = s.dropped,
+                    lost = s.lost,
+                    malformed = self.counters.malformed,
+                    latency_ms = format!("{:.2}", self.last_latency_ns as f64 / 1e6),
+                    "mocap summary"
+                );
+            }
         }
         step
     }
@@ -274,7 +348,9 @@ impl Session {
             warn!(natnet = %version, "untested NatNet version; decoding as the nearest known one");
         }
         self.version = Some(version);
-        self.tracker.set_clock_hz(info.high_res_clock_frequency);
+        for b in &mut self.bodies {
+            b.tracker.set_clock_hz(info.high_res_clock_frequency);
+        }
         self.info = Some(info);
         self.last_from_server = Some(now);
         if first {
@@ -283,23 +359,41 @@ impl Session {
         }
     }
 
+    /// Resolves the named bodies to streaming ids. A name that resolves to
+    /// the id another body tracks is refused (two blimps cannot be one body).
     fn on_models(&mut self, models: &natnet::ModelDefinitions) {
-        let Some(name) = self.cfg.rigid_body.clone() else {
-            self.models_resolved = true;
-            return;
-        };
-        match models.rigid_body_id(&name) {
-            Some(id) => {
-                if self.tracker.body_id() != Some(id) || !self.models_resolved {
-                    info!(rigid_body = %name, id, "tracking rigid body");
-                }
-                self.tracker.set_body_id(id);
-                self.models_resolved = true;
-            }
-            None => {
+        let wanted: Vec<Option<i32>> = self
+            .bodies
+            .iter()
+            .map(|b| match &b.selector {
+                BodySelector::Id(id) => Some(*id),
+                BodySelector::Name(name) => models.rigid_body_id(name),
+            })
+            .collect();
+        let blimps: Vec<BlimpId> = self.bodies.iter().map(|b| b.blimp.clone()).collect();
+        for (i, b) in self.bodies.iter_mut().enumerate() {
+            let BodySelector::Name(name) = &b.selector else {
+                continue;
+            };
+            let Some(id) = wanted[i] else {
                 let known: Vec<&str> = models.rigid_bodies().map(|rb| rb.name.as_str()).collect();
-                warn!(rigid_body = %name, ?known, "Motive has no rigid body of that name (yet)");
+                warn!(blimp = %b.blimp, rigid_body = %name, ?known,
+                    "Motive has no rigid body of that name (yet)");
+                continue;
+            };
+            let others = (0..wanted.len()).filter(|&j| j != i && wanted[j] == Some(id));
+            let others: Vec<&str> = others.map(|j| blimps[j].as_str()).collect();
+            if !others.is_empty() {
+                warn!(blimp = %b.blimp, rigid_body = %name, id, also_for = ?others,
+                    "that rigid body is also another blimp's: not tracked; fix the `[[body]]` tables");
+                b.resolved = false;
+                continue;
             }
+            if b.tracker.body_id() != Some(id) || !b.resolved {
+                info!(blimp = %b.blimp, rigid_body = %name, id, "tracking rigid body");
+            }
+            b.tracker.set_body_id(id);
+            b.resolved = true;
         }
     }
 
@@ -310,19 +404,33 @@ impl Session {
         now: Instant,
         step: &mut Step,
     ) {
-        if frame.tracked_models_changed() && self.cfg.rigid_body.is_some() {
-            self.models_resolved = false;
+        let mut fresh = false;
+        for (i, b) in self.bodies.iter_mut().enumerate() {
+            if frame.tracked_models_changed() && matches!(b.selector, BodySelector::Name(_)) {
+                b.resolved = false;
+            }
+            let _span = info_span!("body", blimp = %b.blimp).entered();
+            let (pose, verdict) = b.tracker.on_frame(frame, arrival_ns);
+            match verdict {
+                FrameVerdict::Stale => continue,
+                FrameVerdict::Missing => {}
+                FrameVerdict::Tracked | FrameVerdict::Lost => {
+                    b.last_seen = Some(now);
+                    b.last_lost_pose = None;
+                }
+            }
+            fresh = true;
+            if let Some(p) = pose {
+                self.last_latency_ns = p.mocap_latency_ns;
+                step.poses.push(BodyPose { body: i, pose: p });
+            }
         }
-        let (pose, verdict) = self.tracker.on_frame(frame, arrival_ns);
-        if verdict == FrameVerdict::Stale {
+        // Every tracker saw the same frame numbers: stale for all, or for none.
+        if !fresh {
             return;
         }
+        self.first_frame.get_or_insert(now);
         self.last_frame = Some(now);
-        self.last_lost_pose = None;
-        if let Some(p) = pose {
-            self.last_latency_ns = p.mocap_latency_ns;
-            step.poses.push(p);
-        }
         if let Some(r) = self.rate.on_frame(now) {
             self.last_hz = r.hz;
             if !r.in_band {
@@ -330,8 +438,9 @@ impl Session {
                     .last_rate_warn
                     .is_none_or(|t| now - t >= RATE_WARN_EVERY)
                 {
+                    let dropped = self.bodies[0].tracker.stats.dropped;
                     warn!(rate_hz = format!("{:.1}", r.hz), band = ?self.cfg.rate_band_hz,
-                        dropped = self.tracker.stats.dropped, "mocap rate outside its band");
+                        dropped, "mocap rate outside its band");
                     self.last_rate_warn = Some(now);
                 }
             } else if !self.rate_in_band {

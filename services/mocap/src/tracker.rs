@@ -1,4 +1,4 @@
-//! From NatNet frames to poses of the one tracked body: selection, axes,
+//! From NatNet frames to poses of one tracked body: selection, axes,
 //! velocity, tracking loss, frame gaps and drop counting. Pure: frames in,
 //! poses out; the sockets live in `session`.
 
@@ -90,8 +90,8 @@ impl PoseTracker {
         }
     }
 
-    /// The pose for one frame (`None` for a stale datagram), stamped with
-    /// its arrival time on our monotonic clock.
+    /// The pose for one frame (`None` for a stale datagram, or when the body
+    /// is not in the frame), stamped with its arrival time on our monotonic clock.
     pub fn on_frame(
         &mut self,
         frame: &FrameOfData,
@@ -121,41 +121,45 @@ impl PoseTracker {
             pose.mocap_latency_ns = self.ticks_to_ns(c.system_latency_ticks());
             pose.mocap_exposure_ns = self.ticks_to_ns(c.mid_exposure);
         }
-        let Some(id) = self.body_id else {
-            return (Some(pose), FrameVerdict::Missing);
-        };
-        pose.rigid_body_id = id;
-        let verdict = match frame.rigid_body(id) {
-            None => FrameVerdict::Missing,
-            Some(rb) => {
-                let finite = rb
-                    .position
-                    .iter()
-                    .chain(&rb.orientation)
-                    .all(|v| v.is_finite());
-                if rb.tracking_valid() && finite {
-                    let p = position_to_world(self.up, rb.position);
-                    let q = orientation_to_world(self.up, rb.orientation);
-                    pose.velocity = self.velocity.push(self.frame_time_s(frame), p);
-                    pose.position = p;
-                    pose.heading = heading(q);
-                    pose.valid = 1;
-                    FrameVerdict::Tracked
-                } else {
-                    FrameVerdict::Lost
-                }
+        // Not in this frame (or not resolved yet): no pose. The session
+        // publishes the body as lost once it has been away for
+        // `stale_after_ms`, as when frames stop; other bodies go on.
+        let Some(rb) = self.body_id.and_then(|id| frame.rigid_body(id)) else {
+            if self.body_id.is_some() {
+                self.note(FrameVerdict::Missing, frame.frame_number);
             }
+            return (None, FrameVerdict::Missing);
+        };
+        pose.rigid_body_id = rb.id;
+        let finite = rb
+            .position
+            .iter()
+            .chain(&rb.orientation)
+            .all(|v| v.is_finite());
+        let verdict = if rb.tracking_valid() && finite {
+            let p = position_to_world(self.up, rb.position);
+            let q = orientation_to_world(self.up, rb.orientation);
+            pose.velocity = self.velocity.push(self.frame_time_s(frame), p);
+            pose.position = p;
+            pose.heading = heading(q);
+            pose.valid = 1;
+            FrameVerdict::Tracked
+        } else {
+            FrameVerdict::Lost
         };
         self.note(verdict, frame.frame_number);
         (Some(pose), verdict)
     }
 
-    /// No frame for too long: an untracked pose, so nobody steers on the
-    /// last good one; the velocity fit restarts.
+    /// No frame with this body for too long: an untracked pose, so nobody
+    /// steers on the last good one; the velocity fit restarts.
     pub fn on_silence(&mut self, now_ns: u64) -> Pose {
         self.velocity.reset();
         if self.tracked {
-            warn!("no mocap frames: publishing the pose as lost");
+            warn!(
+                body = self.body_id,
+                "no mocap frames with this body: publishing its pose as lost"
+            );
         }
         self.tracked = false;
         let mut pose = Pose::lost();
@@ -173,6 +177,12 @@ impl PoseTracker {
         if tracked != self.tracked {
             if tracked {
                 info!(frame, body = self.body_id, "rigid body tracked");
+            } else if verdict == FrameVerdict::Missing {
+                warn!(
+                    frame,
+                    body = self.body_id,
+                    "rigid body not in the frames: lost once away for stale_after_ms"
+                );
             } else {
                 warn!(
                     frame,

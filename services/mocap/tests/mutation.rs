@@ -4,7 +4,7 @@
 
 mod support;
 
-use hint_mocap::config::{MocapConfig, StreamMode};
+use hint_mocap::config::{BodyConfig, MocapConfig, StreamMode};
 use hint_mocap::natnet::{decode, Version};
 use hint_mocap::session::{Datagram, Session};
 use proptest::prelude::*;
@@ -120,14 +120,23 @@ fn apply(p: &mut Vec<u8>, m: &Mutation) {
     }
 }
 
+/// Two bodies, by name and by id, so every tracker path sees the mutants.
 fn session() -> Session {
+    let body = |blimp: &str, name: Option<&str>, id: Option<i32>| BodyConfig {
+        blimp: blimp.into(),
+        rigid_body: name.map(str::to_string),
+        rigid_body_id: id,
+    };
     let cfg = MocapConfig {
         server_address: Some("127.0.0.1".parse().unwrap()),
         mode: StreamMode::Unicast,
-        rigid_body: Some("RaceQuad".into()),
+        body: vec![
+            body("one", Some("RaceQuad"), None),
+            body("two", None, Some(7)),
+        ],
         ..MocapConfig::default()
     };
-    Session::new(cfg, Instant::now())
+    Session::new(cfg, &hint_msgs::BlimpId::default_blimp(), Instant::now()).unwrap()
 }
 
 proptest! {

@@ -6,6 +6,7 @@ mod support;
 use hint_mocap::config::{MocapConfig, StreamMode};
 use hint_mocap::natnet::{id, split_header};
 use hint_mocap::session::{Datagram, Session};
+use hint_msgs::BlimpId;
 use std::net::SocketAddr;
 use std::time::{Duration, Instant};
 
@@ -39,7 +40,7 @@ fn ids(sends: &[(Vec<u8>, SocketAddr)]) -> Vec<u16> {
 
 /// A connected session tracking RaceQuad.
 fn connected(mode: StreamMode, t0: Instant) -> Session {
-    let mut s = Session::new(config(mode), t0);
+    let mut s = Session::new(config(mode), &BlimpId::default_blimp(), t0).unwrap();
     s.on_datagram(&dgram(support::packet("serverinfo_packet_v3.bin"), 1), t0);
     s.on_datagram(&dgram(support::packet("modeldef_packet_v3.bin"), 2), t0);
     s
@@ -62,7 +63,7 @@ fn frame(number: i32, tracked: bool) -> Vec<u8> {
 #[test]
 fn the_handshake_connects_asks_for_models_and_keeps_a_unicast_stream_alive() {
     let t0 = Instant::now();
-    let mut s = Session::new(config(StreamMode::Unicast), t0);
+    let mut s = Session::new(config(StreamMode::Unicast), &BlimpId::default_blimp(), t0).unwrap();
     let step = s.on_tick(t0, 0);
     assert_eq!(ids(&step.send), [id::CONNECT]);
     assert_eq!(step.send[0].1, server());
@@ -77,7 +78,7 @@ fn the_handshake_connects_asks_for_models_and_keeps_a_unicast_stream_alive() {
     let step = s.on_datagram(&dgram(support::packet("serverinfo_packet_v3.bin"), 1), t0);
     assert_eq!(ids(&step.send), [id::REQUEST_MODELDEF, id::KEEPALIVE]);
     s.on_datagram(&dgram(support::packet("modeldef_packet_v3.bin"), 2), t0);
-    assert_eq!(s.tracker.body_id(), Some(2));
+    assert_eq!(s.bodies()[0].tracker.body_id(), Some(2));
     let later = t0 + Duration::from_millis(1500);
     s.on_datagram(&dgram(frame(10, true), 3), later);
     assert_eq!(ids(&s.on_tick(later, 0).send), [id::KEEPALIVE]);
@@ -99,12 +100,15 @@ fn a_cleared_valid_bit_publishes_an_untracked_pose() {
     let t0 = Instant::now();
     let mut s = connected(StreamMode::Multicast, t0);
     let good = s.on_datagram(&dgram(frame(100, true), 10), t0).poses;
-    assert!(good[0].is_tracked() && good[0].rigid_body_id == 2);
+    assert!(good[0].pose.is_tracked() && good[0].pose.rigid_body_id == 2);
     let lost = s.on_datagram(&dgram(frame(101, false), 11), t0).poses;
     assert_eq!(lost.len(), 1);
-    assert!(!lost[0].is_tracked());
-    assert_eq!((lost[0].position, lost[0].mocap_frame_id), ([0.0; 3], 101));
-    assert_eq!(s.tracker.stats.lost, 1);
+    assert!(!lost[0].pose.is_tracked());
+    assert_eq!(
+        (lost[0].pose.position, lost[0].pose.mocap_frame_id),
+        ([0.0; 3], 101)
+    );
+    assert_eq!(s.bodies()[0].tracker.stats.lost, 1);
 }
 
 #[test]
@@ -115,15 +119,15 @@ fn gaps_are_counted_duplicates_dropped_and_silence_published_as_lost() {
     let after_gap = s
         .on_datagram(&dgram(frame(104, true), 11), t0 + Duration::from_millis(33))
         .poses;
-    assert!(after_gap[0].is_tracked());
-    assert_eq!(s.tracker.stats.dropped, 3);
+    assert!(after_gap[0].pose.is_tracked());
+    assert_eq!(s.bodies()[0].tracker.stats.dropped, 3);
     assert!(
         s.on_datagram(&dgram(frame(103, true), 12), t0)
             .poses
             .is_empty(),
         "a late datagram is not a pose"
     );
-    assert_eq!(s.tracker.stats.stale, 1);
+    assert_eq!(s.bodies()[0].tracker.stats.stale, 1);
     // 50 ms of silence (the default): a lost pose, then one per period.
     assert!(s
         .on_tick(t0 + Duration::from_millis(60), 99)
@@ -131,7 +135,7 @@ fn gaps_are_counted_duplicates_dropped_and_silence_published_as_lost() {
         .is_empty());
     let silent = s.on_tick(t0 + Duration::from_millis(84), 99).poses;
     assert_eq!(silent.len(), 1);
-    assert!(!silent[0].is_tracked());
+    assert!(!silent[0].pose.is_tracked());
     assert!(s
         .on_tick(t0 + Duration::from_millis(90), 99)
         .poses
@@ -145,7 +149,7 @@ fn gaps_are_counted_duplicates_dropped_and_silence_published_as_lost() {
 #[test]
 fn frames_before_the_server_info_are_not_guessed_at() {
     let t0 = Instant::now();
-    let mut s = Session::new(config(StreamMode::Multicast), t0);
+    let mut s = Session::new(config(StreamMode::Multicast), &BlimpId::default_blimp(), t0).unwrap();
     assert!(s
         .on_datagram(&dgram(frame(1, true), 1), t0)
         .poses
