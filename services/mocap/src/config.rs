@@ -276,4 +276,112 @@ mod tests {
         };
         assert_eq!(both.validate(), Err(ConfigError::NoBody));
     }
+
+    fn error_of(text: &str) -> String {
+        let c: MocapConfig = hint_runtime::parse_toml(text).unwrap();
+        c.validate().unwrap_err().to_string()
+    }
+
+    #[test]
+    fn body_tables_give_each_blimp_its_rigid_body() {
+        let text = r#"
+            [[body]]
+            blimp = "one"
+            rigid_body = "Blimp1"
+            [[body]]
+            blimp = "two"
+            rigid_body_id = 2
+        "#;
+        let c: MocapConfig = hint_runtime::parse_toml(text).unwrap();
+        let bodies = c.bodies(&BlimpId::new("seven").unwrap()).unwrap();
+        let got: Vec<(&str, &BodySelector)> = bodies
+            .iter()
+            .map(|b| (b.blimp.as_str(), &b.selector))
+            .collect();
+        assert_eq!(
+            got,
+            [
+                ("one", &BodySelector::Name("Blimp1".into())),
+                ("two", &BodySelector::Id(2))
+            ]
+        );
+        // The top-level form is one body for the bus's blimp.
+        let one = MocapConfig {
+            rigid_body_id: Some(4),
+            ..MocapConfig::default()
+        };
+        let b = one.bodies(&BlimpId::new("seven").unwrap()).unwrap();
+        assert_eq!((b.len(), b[0].blimp.as_str()), (1, "seven"));
+        assert_eq!(b[0].selector, BodySelector::Id(4));
+    }
+
+    #[test]
+    fn a_bad_body_table_names_its_field() {
+        let both_forms = "rigid_body = \"A\"\n[[body]]\nblimp = \"two\"\nrigid_body = \"B\"";
+        assert!(
+            error_of(both_forms).contains("not both"),
+            "{}",
+            error_of(both_forms)
+        );
+        for (text, field, why) in [
+            (
+                "[[body]]\nblimp = \"one\"\nrigid_body = \"A\"\n[[body]]\nblimp = \"one\"\nrigid_body = \"B\"",
+                "`body[2].blimp`",
+                "listed twice",
+            ),
+            (
+                "[[body]]\nblimp = \"one\"\nrigid_body = \"A\"\n[[body]]\nblimp = \"two\"\nrigid_body = \"A\"",
+                "`body[2].rigid_body`",
+                "listed twice",
+            ),
+            (
+                "[[body]]\nblimp = \"one\"\nrigid_body_id = 3\n[[body]]\nblimp = \"two\"\nrigid_body_id = 3",
+                "`body[2].rigid_body_id`",
+                "listed twice",
+            ),
+            (
+                "[[body]]\nblimp = \"Two\"\nrigid_body_id = 3",
+                "`body[1].blimp`",
+                "lowercase",
+            ),
+            (
+                "[[body]]\nblimp = \"two\"",
+                "`body[1].rigid_body`",
+                "set `rigid_body`",
+            ),
+            (
+                "[[body]]\nblimp = \"two\"\nrigid_body = \"A\"\nrigid_body_id = 1",
+                "`body[1].rigid_body`",
+                "not both",
+            ),
+        ] {
+            let e = error_of(text);
+            assert!(e.contains(field) && e.contains(why), "{text}: {e}");
+        }
+        // Unknown keys in a table are refused by name too.
+        let e =
+            hint_runtime::parse_toml::<MocapConfig>("[[body]]\nblimp = \"two\"\nrigidbody = \"A\"")
+                .unwrap_err();
+        assert!(e.contains("rigidbody"), "{e}");
+    }
+
+    #[test]
+    fn the_deploy_files_parse_with_their_bodies() {
+        let deploy = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/lab");
+        let load =
+            |name: &str| -> MocapConfig { hint_runtime::load_toml(&deploy.join(name)).unwrap() };
+        let one = BlimpId::default_blimp();
+        let real = load("real/mocap.toml").bodies(&one).unwrap();
+        assert_eq!(real.len(), 1);
+        assert_eq!(real[0].blimp, one);
+        let multi = load("multi/mocap.toml");
+        multi.validate().unwrap();
+        let blimps: Vec<String> = multi
+            .bodies(&one)
+            .unwrap()
+            .iter()
+            .map(|b| b.blimp.to_string())
+            .collect();
+        assert_eq!(blimps, ["one", "two", "three"]);
+    }
 }
