@@ -205,3 +205,59 @@ pub fn printout() -> BTreeMap<i64, PrintedFrame> {
 pub fn prints_as(decoded: f64, printed: f64) -> bool {
     (decoded - printed).abs() <= 0.005 + 1e-9
 }
+
+/// Bytes of one rigid body in a NatNet 3 frame: id, position, orientation,
+/// mean error, params.
+const RIGID_BODY_V3_LEN: usize = 38;
+
+fn i32_at(d: &[u8], o: usize) -> i32 {
+    i32::from_le_bytes(d[o..o + 4].try_into().unwrap())
+}
+
+/// Where a NatNet 3 frame packet's rigid-body count is: after the header,
+/// the frame number, the marker sets (name, count, xyz each) and the other
+/// markers (count, xyz each).
+fn rigid_body_section(p: &[u8]) -> usize {
+    let mut o = 8;
+    let sets = i32_at(p, o);
+    o += 4;
+    for _ in 0..sets {
+        o += p[o..].iter().position(|&b| b == 0).unwrap() + 1;
+        o += 4 + 12 * i32_at(p, o) as usize;
+    }
+    o + 4 + 12 * i32_at(p, o) as usize
+}
+
+/// A NatNet 3 frame packet edited in place: its rigid bodies are those
+/// `edit` leaves of the recorded ones (their bytes);
+/// the rest of the frame and the header's size follow.
+pub fn with_rigid_bodies(p: &[u8], edit: impl FnOnce(&mut Vec<Vec<u8>>)) -> Vec<u8> {
+    let o = rigid_body_section(p);
+    let n = i32_at(p, o) as usize;
+    let start = o + 4;
+    let end = start + n * RIGID_BODY_V3_LEN;
+    let mut bodies: Vec<Vec<u8>> = p[start..end]
+        .chunks(RIGID_BODY_V3_LEN)
+        .map(<[u8]>::to_vec)
+        .collect();
+    edit(&mut bodies);
+    let mut out = p[..o].to_vec();
+    out.extend((bodies.len() as i32).to_le_bytes());
+    out.extend(bodies.concat());
+    out.extend(&p[end..]);
+    let size = u16::try_from(out.len() - 4).unwrap();
+    out[2..4].copy_from_slice(&size.to_le_bytes());
+    out
+}
+
+/// The recorded body's bytes again, as body `id` moved by `offset` (Motive's axes).
+pub fn moved_copy(recorded: &[u8], id: i32, offset: [f32; 3]) -> Vec<u8> {
+    let f = |k: usize| f32::from_le_bytes(recorded[k..k + 4].try_into().unwrap());
+    let mut b = recorded.to_vec();
+    b[..4].copy_from_slice(&id.to_le_bytes());
+    for (k, d) in offset.iter().enumerate() {
+        let at = 4 + 4 * k;
+        b[at..at + 4].copy_from_slice(&(f(at) + d).to_le_bytes());
+    }
+    b
+}
