@@ -1,5 +1,5 @@
-//! `hint-mocap`: an OptiTrack NatNet client that publishes the tracked
-//! body's pose on `hint/mocap/pose`.
+//! `hint-mocap`: an OptiTrack NatNet client that publishes each tracked
+//! body's pose on its blimp's `hint/<blimp>/mocap/pose` (`config::Body`).
 //!
 //! - [`natnet`]: the wire protocol, one module per message type.
 //! - [`axes`], [`velocity`], [`tracker`]: frames to z-up poses with a velocity.

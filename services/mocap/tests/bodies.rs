@@ -92,8 +92,8 @@ fn the_edited_frame_decodes_with_both_bodies() {
     assert_eq!(ids, [2, TWO]);
     assert_eq!((f.end_of_data, f.trailing_bytes), (Some(0), 0));
     let (a, b) = (&f.rigid_bodies[0], &f.rigid_bodies[1]);
-    for k in 0..3 {
-        assert!((b.position[k] - a.position[k] - OFFSET[k]).abs() < 1e-6);
+    for ((pb, pa), d) in b.position.iter().zip(&a.position).zip(&OFFSET) {
+        assert!((pb - pa - d).abs() < 1e-6);
     }
     assert_eq!(a.orientation, b.orientation);
 }
