@@ -386,6 +386,7 @@ impl Session {
             if !others.is_empty() {
                 warn!(blimp = %b.blimp, rigid_body = %name, id, also_for = ?others,
                     "that rigid body is also another blimp's: not tracked; fix the `[[body]]` tables");
+                b.tracker.clear_body_id();
                 b.resolved = false;
                 continue;
             }

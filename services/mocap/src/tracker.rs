@@ -69,6 +69,12 @@ impl PoseTracker {
         }
     }
 
+    /// Tracks nothing until told an id again (a body refused by the session).
+    pub fn clear_body_id(&mut self) {
+        self.body_id = None;
+        self.velocity.reset();
+    }
+
     /// The server's camera clock (SERVERINFO), for latency and timestamps.
     pub fn set_clock_hz(&mut self, hz: Option<u64>) {
         self.clock_hz = hz.filter(|&f| f > 0);
