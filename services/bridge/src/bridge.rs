@@ -6,8 +6,12 @@
 //!   thread decodes, validates and publishes it locally.
 //! - **Outbound** (local → Zenoh, this thread): a WaitSet over the local
 //!   subscribers; every message is wrapped and put on Zenoh, unless this
-//!   bridge published it (it came from Zenoh: no echo), or no remote peer
-//!   subscribes its key (link down: dropped and counted). Puts use
+//!   bridge published it on that stream (it came from Zenoh: no echo), or
+//!   no remote peer subscribes its key (link down: dropped and counted).
+//!
+//! Everything is per stream (a route: one topic, of one blimp if per
+//! blimp): its local port, its Zenoh key, its own-publisher id for the
+//! no-echo rule, its counters. Puts use
 //!   congestion control `Drop`, so a stalled link never stalls the bridge,
 //!   and local publishers never wait on the bridge (safe overflow).
 //!
@@ -15,12 +19,12 @@
 //! scouting finds peers again.
 
 use crate::config::Route;
-use crate::counters::BridgeCounters;
+use crate::counters::{BridgeCounters, StreamCounters};
 use crate::ports::{open_ports, Side};
 use anyhow::{anyhow, Context, Result};
 use hint_bus::iceoryx2::prelude::CallbackProgression;
 use hint_bus::{Bus, BusConfig};
-use std::collections::{BTreeSet, HashSet};
+use std::collections::BTreeSet;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError};
 use std::sync::Arc;
@@ -45,7 +49,7 @@ pub struct BridgeOptions {
     pub summary_every: Duration,
 }
 
-/// An envelope from Zenoh and the index of its route.
+/// An envelope from Zenoh and the index of its route (stream).
 type Arrival = (usize, Vec<u8>);
 
 /// One key this bridge puts on, and whether a remote peer subscribes it.
@@ -70,7 +74,7 @@ pub fn run(opts: BridgeOptions) -> Result<()> {
         .context("opening the Zenoh session")?;
     let origin = origin_id(&session.zid().to_string());
     info!(zid = %session.zid(), origin, "hint-bridge: Zenoh session open");
-    let counters = Arc::new(BridgeCounters::default());
+    let counters = Arc::new(BridgeCounters::new(routes.iter().map(|r| r.stream.clone())));
     let stop = Arc::new(AtomicBool::new(false));
 
     let (queue, arrivals) = sync_channel::<Arrival>(inbound_queue);
@@ -79,18 +83,20 @@ pub fn run(opts: BridgeOptions) -> Result<()> {
         if !route.direction.receives() {
             continue;
         }
-        let (queue, counters, topic) = (queue.clone(), counters.clone(), route.topic);
+        let (queue, counters) = (queue.clone(), counters.clone());
+        let stream = route.stream.clone();
         let subscriber = session
             .declare_subscriber(route.key.clone())
             // Our own puts are delivered to our own session too: never take them.
             .allowed_origin(Locality::Remote)
             .callback(move |sample| {
-                counters.received.bump();
+                let counts = counters.stream(index);
+                counts.received.bump();
                 let bytes = sample.payload().to_bytes().into_owned();
-                if queue.try_send((index, bytes)).is_err() && counters.dropped_queue_full.bump() {
+                if queue.try_send((index, bytes)).is_err() && counts.dropped_queue_full.bump() {
                     warn!(
-                        topic,
-                        dropped_so_far = counters.dropped_queue_full.get(),
+                        stream = %stream,
+                        dropped_so_far = counts.dropped_queue_full.get(),
                         "local side behind: dropped a message from Zenoh"
                     );
                 }
@@ -102,9 +108,9 @@ pub fn run(opts: BridgeOptions) -> Result<()> {
     }
     drop(queue);
 
-    // The inbound thread opens its publishers first: their ids are what the
-    // outbound side must never send back.
-    let (ids_tx, ids_rx) = sync_channel::<Result<HashSet<u64>>>(1);
+    // The inbound thread opens its publishers first: their ids (one per
+    // stream that comes in) are what the outbound side must never send back.
+    let (ids_tx, ids_rx) = sync_channel::<Result<Vec<Option<u64>>>>(1);
     let inbound = {
         let (routes, domain) = (routes.clone(), domain.clone());
         let (counters, stop) = (counters.clone(), stop.clone());
@@ -165,13 +171,13 @@ fn declare_key(session: &zenoh::Session, route: &Route) -> Result<KeyOut> {
         .with_context(|| format!("declaring a publisher on {}", route.key))?;
     let peer_listening = Arc::new(AtomicBool::new(false));
     let flag = peer_listening.clone();
-    let (key, topic) = (route.key.clone(), route.topic);
+    let (key, stream) = (route.key.clone(), route.stream.clone());
     let matching = publisher
         .matching_listener()
         .callback(move |status| {
             let now = status.matching();
             if flag.swap(now, Ordering::Relaxed) != now {
-                info!(topic, key = %key, peer_listening = now, "remote subscribers changed");
+                info!(stream = %stream, key = %key, peer_listening = now, "remote subscribers changed");
             }
         })
         .wait()
@@ -191,7 +197,8 @@ struct Outbound<'a> {
     summary_every: Duration,
     session: &'a zenoh::Session,
     keys: &'a [Option<KeyOut>],
-    own: &'a HashSet<u64>,
+    /// Per stream, this bridge's own inbound publisher on it.
+    own: &'a [Option<u64>],
     origin: u64,
     counters: &'a BridgeCounters,
     stop: &'a AtomicBool,
@@ -222,13 +229,16 @@ impl Outbound<'_> {
         let mut peer_set = BTreeSet::new();
         let mut last_peer_check = Instant::now() - Duration::from_secs(1);
         let mut last_summary = Instant::now();
-        info!(routes = ?self.routes, "hint-bridge: forwarding");
+        for r in self.routes {
+            info!(stream = %r.stream, key = %r.key, direction = ?r.direction, "hint-bridge: forwarding");
+        }
         waitset
             .wait_and_process(|woke| {
                 for (index, source) in &ports.sources {
                     let key = keys[*index].as_ref().expect("a source has a key");
-                    source.drain(own, origin, counters, &mut |bytes| {
-                        send(key, source.topic(), bytes, counters)
+                    let (counts, stream) = (counters.stream(*index), &self.routes[*index].stream);
+                    source.drain(stream, own[*index], origin, counts, &mut |bytes| {
+                        send(key, stream, bytes, counts)
                     });
                 }
                 if woke.has_event_from(&tick) {
@@ -252,11 +262,11 @@ impl Outbound<'_> {
     }
 }
 
-fn send(key: &KeyOut, topic: &'static str, bytes: Vec<u8>, counters: &BridgeCounters) {
+fn send(key: &KeyOut, stream: &str, bytes: Vec<u8>, counters: &StreamCounters) {
     if !key.peer_listening.load(Ordering::Relaxed) {
         if counters.dropped_no_peer.bump() {
             info!(
-                topic,
+                stream,
                 dropped_so_far = counters.dropped_no_peer.get(),
                 "no remote subscriber: dropping (link down, or no peer wants it)"
             );
@@ -269,7 +279,7 @@ fn send(key: &KeyOut, topic: &'static str, bytes: Vec<u8>, counters: &BridgeCoun
         }
         Err(e) => {
             if counters.send_failed.bump() {
-                warn!(topic, cause = %e, "Zenoh refused a put");
+                warn!(stream, cause = %e, "Zenoh refused a put");
             }
         }
     }
@@ -281,7 +291,7 @@ fn inbound_loop(
     arrivals: Receiver<Arrival>,
     counters: &BridgeCounters,
     stop: &AtomicBool,
-    ids: &std::sync::mpsc::SyncSender<Result<HashSet<u64>>>,
+    ids: &std::sync::mpsc::SyncSender<Result<Vec<Option<u64>>>>,
 ) -> Result<()> {
     let bus = Bus::open(&BusConfig::new("hint-bridge-in", domain.as_deref()))
         .context("opening the bus (inbound)")?;
@@ -290,17 +300,16 @@ fn inbound_loop(
     for (index, sink) in &ports.sinks {
         sinks[*index] = Some(sink.as_ref());
     }
-    let _ = ids.send(Ok(ports
-        .sinks
+    let _ = ids.send(Ok(sinks
         .iter()
-        .map(|(_, s)| s.publisher_id())
+        .map(|s| s.map(|s| s.publisher_id()))
         .collect()));
     let mut last_housekeeping = Instant::now();
     while !stop.load(Ordering::Relaxed) {
         match arrivals.recv_timeout(TICK) {
             Ok((index, bytes)) => {
                 if let Some(sink) = sinks[index] {
-                    sink.publish_envelope(&bytes, counters);
+                    sink.publish_envelope(&routes[index].stream, &bytes, counters.stream(index));
                 }
             }
             Err(RecvTimeoutError::Timeout) => {}
@@ -313,8 +322,8 @@ fn inbound_loop(
             if bus.stop_requested() {
                 break;
             }
-            for (_, sink) in &ports.sinks {
-                sink.serve_late_joiners();
+            for (index, sink) in &ports.sinks {
+                sink.serve_late_joiners(&routes[*index].stream);
             }
             bus.maintain();
         }

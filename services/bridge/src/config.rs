@@ -2,7 +2,9 @@
 //! peers are, and the host's certificate. Zenoh's own settings (TLS
 //! options, access control, lease) stay in a Zenoh JSON5 file beside it.
 
-use hint_msgs::topics;
+pub use crate::routes::Route;
+use crate::routes::{expand, parse_blimps};
+use hint_msgs::BlimpId;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -11,8 +13,28 @@ use thiserror::Error;
 pub enum BridgeConfigError {
     #[error("forward: unknown topic {topic:?}; known: {known}")]
     UnknownTopic { topic: String, known: String },
-    #[error("forward: topic {topic:?} is listed twice")]
-    DuplicateTopic { topic: String },
+    #[error(
+        "`forward.blimps` on {topic:?}: a lab-wide topic is one stream for the whole lab \
+         and names no blimps (only per-blimp topics do)"
+    )]
+    LabWideWithBlimps { topic: &'static str },
+    #[error("`{field}` = {value:?} is not a blimp id: {cause}")]
+    BadBlimp {
+        field: &'static str,
+        value: String,
+        cause: String,
+    },
+    #[error("forward: stream {stream:?} (topic {topic:?}) is listed twice")]
+    DuplicateStream { stream: String, topic: &'static str },
+    #[error(
+        "forward: streams {first:?} and {second:?} share the Zenoh key {key:?} \
+         (a per-blimp `key` needs {{blimp}} when it names several blimps)"
+    )]
+    DuplicateKey {
+        key: String,
+        first: String,
+        second: String,
+    },
     #[error("`{field}` = {value:?} is not a valid Zenoh key expression: {cause}")]
     BadKey {
         field: &'static str,
@@ -47,14 +69,21 @@ impl Direction {
     }
 }
 
-/// One forwarded topic.
+/// One forwarded topic: one stream if lab-wide, one per blimp if per blimp
+/// (see `routes`).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Forward {
-    /// A HINT topic name (`hint/cue/direction`), from `hint_msgs::topics`.
+    /// A HINT topic name (`hint/cue/direction`, `hint/mocap/pose`), from
+    /// `hint_msgs::topics`; a per-blimp topic without its blimp id.
     pub topic: String,
     pub direction: Direction,
-    /// The Zenoh key; default `<key_prefix>/<topic without "hint/">`.
+    /// Per-blimp topics only: whose streams cross. Default: the config's
+    /// `blimps`, else the bridge's own blimp (`--blimp`, `HINT_BLIMP`, "one").
+    pub blimps: Option<Vec<String>>,
+    /// The Zenoh key; default `<key_prefix>/<blimp>/<service>/<stream>`
+    /// (per blimp) or `<key_prefix>/<service>/<stream>` (lab-wide). In a
+    /// per-blimp route `{blimp}` stands for each blimp's id.
     pub key: Option<String>,
 }
 
@@ -97,9 +126,13 @@ pub struct TlsConfig {
 pub struct BridgeConfig {
     /// iceoryx2 domain; `HINT_DOMAIN` wins.
     pub domain: Option<String>,
-    /// Every key starts with this (`hint/<lab>`); a blimp id would go after it.
+    /// Every key starts with this (`hint/<lab>`); a blimp's keys go on
+    /// with its id (`hint/lab/two/mocap/pose`).
     #[serde(default = "default_key_prefix")]
     pub key_prefix: String,
+    /// The blimps of every per-blimp `[[forward]]` that names none; default:
+    /// the bridge's own blimp only.
+    pub blimps: Option<Vec<String>>,
     #[serde(default)]
     pub mode: ZenohMode,
     /// Zenoh endpoints to listen on (`tls/0.0.0.0:7447`).
@@ -137,17 +170,11 @@ fn default_summary_s() -> f64 {
     30.0
 }
 
-/// A forwarded topic, checked: a known topic and a valid key.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Route {
-    pub topic: &'static str,
-    pub key: String,
-    pub direction: Direction,
-}
-
 impl BridgeConfig {
-    /// Checks the forwarding list against `hint_msgs::topics` and builds each key.
-    pub fn routes(&self) -> Result<Vec<Route>, BridgeConfigError> {
+    /// Checks the forwarding list against `hint_msgs::topics` and expands it
+    /// into streams, each with its key; `own_blimp` is the bridge's blimp
+    /// (the default of a per-blimp route when `blimps` is not set).
+    pub fn routes(&self, own_blimp: &BlimpId) -> Result<Vec<Route>, BridgeConfigError> {
         check_key("key_prefix", &self.key_prefix)?;
         if self.key_prefix.contains('*') {
             return Err(BridgeConfigError::Invalid {
@@ -170,35 +197,11 @@ impl BridgeConfig {
                 why: "must be a positive number of seconds",
             });
         }
-        let mut routes: Vec<Route> = Vec::new();
-        for f in &self.forward {
-            let Some(&topic) = topics::ALL_NAMES.iter().find(|n| **n == f.topic) else {
-                return Err(BridgeConfigError::UnknownTopic {
-                    topic: f.topic.clone(),
-                    known: topics::ALL_NAMES.join(", "),
-                });
-            };
-            if routes.iter().any(|r| r.topic == topic) {
-                return Err(BridgeConfigError::DuplicateTopic {
-                    topic: f.topic.clone(),
-                });
-            }
-            let key = match &f.key {
-                Some(k) => k.clone(),
-                None => format!(
-                    "{}/{}",
-                    self.key_prefix,
-                    topic.strip_prefix("hint/").unwrap_or(topic)
-                ),
-            };
-            check_key("forward.key", &key)?;
-            routes.push(Route {
-                topic,
-                key,
-                direction: f.direction,
-            });
-        }
-        Ok(routes)
+        let defaults = match &self.blimps {
+            Some(ids) => parse_blimps("blimps", ids)?,
+            None => vec![own_blimp.clone()],
+        };
+        expand(&self.forward, &self.key_prefix, &defaults)
     }
 
     /// The Zenoh configuration: the JSON5 file (if any), then this file's
@@ -247,7 +250,7 @@ fn json(value: impl serde::Serialize) -> String {
     serde_json::to_string(&value).expect("strings, bools and lists serialise")
 }
 
-fn check_key(field: &'static str, key: &str) -> Result<(), BridgeConfigError> {
+pub(crate) fn check_key(field: &'static str, key: &str) -> Result<(), BridgeConfigError> {
     zenoh::key_expr::KeyExpr::try_from(key.to_string())
         .map(|_| ())
         .map_err(|e| BridgeConfigError::BadKey {
@@ -265,6 +268,10 @@ mod tests {
         hint_runtime::parse_toml(text).unwrap()
     }
 
+    fn one() -> BlimpId {
+        BlimpId::default_blimp()
+    }
+
     #[test]
     fn keys_default_to_the_prefix_and_the_topic() {
         let c = parse(
@@ -276,19 +283,24 @@ mod tests {
             [[forward]]
             topic = "hint/filter/estimate"
             direction = "in"
-            key = "hint/lab2/blimp1/filter/estimate"
+            [[forward]]
+            topic = "hint/radio/setpoint"
+            direction = "in"
+            key = "hint/lab2/custom/{blimp}/setpoint"
             "#,
         );
-        let r = c.routes().unwrap();
+        let r = c.routes(&one()).unwrap();
         assert_eq!(r[0].key, "hint/lab2/cue/direction");
         assert!(r[0].direction.sends() && !r[0].direction.receives());
-        assert_eq!(r[1].key, "hint/lab2/blimp1/filter/estimate");
+        assert_eq!(r[1].key, "hint/lab2/one/filter/estimate");
+        assert_eq!(r[1].stream, "hint/one/filter/estimate");
+        assert_eq!(r[2].key, "hint/lab2/custom/one/setpoint");
     }
 
     #[test]
     fn an_unknown_topic_is_refused_with_the_known_ones() {
         let c = parse("[[forward]]\ntopic = \"hint/cue/nope\"\ndirection = \"both\"");
-        let e = c.routes().unwrap_err().to_string();
+        let e = c.routes(&one()).unwrap_err().to_string();
         assert!(
             e.contains("hint/cue/nope") && e.contains("hint/mocap/pose"),
             "{e}"
@@ -302,8 +314,8 @@ mod tests {
              [[forward]]\ntopic = \"hint/mocap/pose\"\ndirection = \"out\"",
         );
         assert!(matches!(
-            c.routes(),
-            Err(BridgeConfigError::DuplicateTopic { .. })
+            c.routes(&one()),
+            Err(BridgeConfigError::DuplicateStream { .. })
         ));
     }
 
@@ -317,9 +329,13 @@ mod tests {
         .unwrap_err();
         assert!(e.contains("sideways"), "{e}");
         let c = parse("key_prefix = \"hint//lab\"");
-        assert!(c.routes().unwrap_err().to_string().contains("key_prefix"));
+        assert!(c
+            .routes(&one())
+            .unwrap_err()
+            .to_string()
+            .contains("key_prefix"));
         let c = parse("key_prefix = \"hint/*\"");
-        assert!(c.routes().is_err());
+        assert!(c.routes(&one()).is_err());
     }
 
     #[test]
@@ -356,13 +372,16 @@ mod deploy_tests {
             }
             let c: BridgeConfig = hint_runtime::load_toml(&path).unwrap();
             let routes = c
-                .routes()
+                .routes(&BlimpId::default_blimp())
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             assert!(!routes.is_empty(), "{} forwards nothing", path.display());
             c.zenoh_config(&dir)
                 .unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
             seen += 1;
         }
-        assert_eq!(seen, 4, "lab-host-{{a,b}} and sim-host-{{a,b}}");
+        assert_eq!(
+            seen, 6,
+            "lab-host-{{a,b}}, lab-multi-host-{{a,b}}, sim-host-{{a,b}}"
+        );
     }
 }

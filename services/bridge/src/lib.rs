@@ -8,3 +8,4 @@ pub mod config;
 pub mod counters;
 pub mod envelope;
 pub mod ports;
+pub mod routes;

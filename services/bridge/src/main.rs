@@ -5,6 +5,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use hint_bridge::bridge::{self, BridgeOptions};
 use hint_bridge::config::BridgeConfig;
+use hint_msgs::BlimpId;
 use std::path::PathBuf;
 use std::time::Duration;
 use tracing::info;
@@ -22,6 +23,11 @@ struct Args {
     /// iceoryx2 domain (else $HINT_DOMAIN, else the config's, else "lab").
     #[arg(long)]
     domain: Option<String>,
+    /// This bridge's blimp: the streams of a per-blimp `[[forward]]` that
+    /// names no `blimps` (and the config has no `blimps`). Else $HINT_BLIMP,
+    /// else "one".
+    #[arg(long)]
+    blimp: Option<String>,
     /// Listen on this Zenoh endpoint instead of the config's (repeatable),
     /// e.g. tls/10.0.0.1:7447.
     #[arg(long)]
@@ -69,8 +75,9 @@ fn main() -> Result<()> {
     if args.domain.is_some() {
         cfg.domain = args.domain.clone();
     }
+    let blimp = BlimpId::resolve(args.blimp.as_deref()).context("--blimp / HINT_BLIMP")?;
     let routes = cfg
-        .routes()
+        .routes(&blimp)
         .with_context(|| format!("in {}", args.config.display()))?;
     let base_dir = args
         .config
@@ -84,7 +91,7 @@ fn main() -> Result<()> {
     }
     info!(config = %args.config.display(), mode = ?cfg.mode, listen = ?cfg.listen,
         connect = ?cfg.connect, tls_host = ?cfg.tls.as_ref().and_then(|t| t.host.clone()),
-        key_prefix = %cfg.key_prefix, "hint-bridge: configured");
+        key_prefix = %cfg.key_prefix, %blimp, streams = routes.len(), "hint-bridge: configured");
     bridge::run(BridgeOptions {
         routes,
         zenoh,

@@ -1,51 +1,47 @@
-//! One local port per forwarded topic, behind a trait so the bridge's loops
+//! One local port per forwarded stream, behind a trait so the bridge's loops
 //! need not know each message type: `topics::visit_all` hands every typed
-//! topic to [`open_ports`], which opens the ports the routes ask for.
+//! topic to [`open_ports`], which opens the ports the routes ask for (one
+//! per blimp of a per-blimp topic).
 
 use crate::config::Route;
-use crate::counters::BridgeCounters;
+use crate::counters::StreamCounters;
 use crate::envelope;
 use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
 use hint_bus::{Bus, BusError, Ipc, TopicPublisher, TopicSubscriber};
 use hint_msgs::topics::{self, TopicVisitor};
 use hint_msgs::{Message, Topic};
-use std::collections::HashSet;
 use tracing::warn;
 
-/// A local subscriber whose messages go out over Zenoh.
+/// A local subscriber whose messages go out over Zenoh. `stream` (the
+/// route's service name, `hint/two/mocap/pose`) is for the logs.
 pub trait LocalSource {
-    fn topic(&self) -> &'static str;
     fn attach<'w, 'a>(
         &'a self,
         ws: &'w WaitSet<Ipc>,
     ) -> Result<WaitSetGuard<'w, 'a, Ipc>, BusError>;
     /// Takes every waiting message and hands each one's envelope to `send`,
-    /// except those this bridge published itself (`own` publisher ids):
-    /// they came from Zenoh and must not go back.
+    /// except those this bridge published itself on this stream (`own`, its
+    /// inbound publisher's id): they came from Zenoh and must not go back.
     fn drain(
         &self,
-        own: &HashSet<u64>,
+        stream: &str,
+        own: Option<u64>,
         origin: u64,
-        counters: &BridgeCounters,
+        counters: &StreamCounters,
         send: &mut dyn FnMut(Vec<u8>),
     );
 }
 
-/// A local publisher for what arrives over Zenoh.
+/// A local publisher for what arrives over Zenoh (`stream` as for [`LocalSource`]).
 pub trait LocalSink {
-    fn topic(&self) -> &'static str;
     fn publisher_id(&self) -> u64;
     /// Decodes, validates and publishes one envelope; refusals are counted and logged.
-    fn publish_envelope(&self, bytes: &[u8], counters: &BridgeCounters);
+    fn publish_envelope(&self, stream: &str, bytes: &[u8], counters: &StreamCounters);
     /// State topics: history for subscribers that joined since.
-    fn serve_late_joiners(&self);
+    fn serve_late_joiners(&self, stream: &str);
 }
 
 impl<T: Message> LocalSource for TopicSubscriber<T> {
-    fn topic(&self) -> &'static str {
-        TopicSubscriber::topic(self)
-    }
-
     fn attach<'w, 'a>(
         &'a self,
         ws: &'w WaitSet<Ipc>,
@@ -55,24 +51,25 @@ impl<T: Message> LocalSource for TopicSubscriber<T> {
 
     fn drain(
         &self,
-        own: &HashSet<u64>,
+        stream: &str,
+        own: Option<u64>,
         origin: u64,
-        counters: &BridgeCounters,
+        counters: &StreamCounters,
         send: &mut dyn FnMut(Vec<u8>),
     ) {
         // Events first, then samples (hint-bus NOTES, pitfall 2).
         if let Err(e) = self.take_events() {
-            warn!(topic = self.topic(), cause = %e, "taking wake-ups failed");
+            warn!(stream, cause = %e, "taking wake-ups failed");
         }
         loop {
             match self.receive() {
-                Ok(Some(msg)) if own.contains(&msg.header().publisher_id) => {
+                Ok(Some(msg)) if own == Some(msg.header().publisher_id) => {
                     counters.not_echoed.bump();
                 }
                 Ok(Some(msg)) => send(envelope::encode(&msg, origin)),
                 Ok(None) => break,
                 Err(e) => {
-                    warn!(topic = self.topic(), cause = %e, "receiving failed");
+                    warn!(stream, cause = %e, "receiving failed");
                     break;
                 }
             }
@@ -81,20 +78,16 @@ impl<T: Message> LocalSource for TopicSubscriber<T> {
 }
 
 impl<T: Message> LocalSink for TopicPublisher<T> {
-    fn topic(&self) -> &'static str {
-        TopicPublisher::topic(self)
-    }
-
     fn publisher_id(&self) -> u64 {
         TopicPublisher::publisher_id(self)
     }
 
-    fn publish_envelope(&self, bytes: &[u8], counters: &BridgeCounters) {
+    fn publish_envelope(&self, stream: &str, bytes: &[u8], counters: &StreamCounters) {
         let msg = match envelope::decode::<T>(bytes) {
             Ok(msg) => msg,
             Err(e) => {
                 if counters.refused_envelope.bump() {
-                    warn!(topic = self.topic(), kind = e.kind(), cause = %e,
+                    warn!(stream, kind = e.kind(), cause = %e,
                         from_bridge = envelope::origin(bytes).unwrap_or(0),
                         refused_so_far = counters.refused_envelope.get(),
                         "refused a message from Zenoh: not what this build reads");
@@ -104,7 +97,7 @@ impl<T: Message> LocalSink for TopicPublisher<T> {
         };
         if let Err(cause) = msg.validate() {
             if counters.refused_invalid.bump() {
-                warn!(topic = self.topic(), kind = T::KIND, %cause,
+                warn!(stream, kind = T::KIND, %cause,
                     refused_so_far = counters.refused_invalid.get(),
                     "refused an invalid message from Zenoh");
             }
@@ -114,13 +107,13 @@ impl<T: Message> LocalSink for TopicPublisher<T> {
             Ok(_) => {
                 counters.published.bump();
             }
-            Err(e) => warn!(topic = self.topic(), cause = %e, "publishing locally failed"),
+            Err(e) => warn!(stream, cause = %e, "publishing locally failed"),
         }
     }
 
-    fn serve_late_joiners(&self) {
+    fn serve_late_joiners(&self, stream: &str) {
         if let Err(e) = TopicPublisher::serve_late_joiners(self) {
-            warn!(topic = self.topic(), cause = %e, "serving late joiners failed");
+            warn!(stream, cause = %e, "serving late joiners failed");
         }
     }
 }
@@ -141,7 +134,7 @@ pub struct Ports {
     pub sinks: Vec<(usize, Box<dyn LocalSink>)>,
 }
 
-/// Opens, on `bus`, the ports of `side` for every route that needs one.
+/// Opens, on `bus`, the ports of `side` for every route (stream) that needs one.
 pub fn open_ports(bus: &Bus, routes: &[Route], side: Side) -> Result<Ports, BusError> {
     struct Opener<'a> {
         bus: &'a Bus,
@@ -155,25 +148,33 @@ pub fn open_ports(bus: &Bus, routes: &[Route], side: Side) -> Result<Ports, BusE
             if self.error.is_some() {
                 return;
             }
-            let Some(index) = self.routes.iter().position(|r| r.topic == topic.name) else {
-                return;
-            };
-            let direction = self.routes[index].direction;
-            let opened = match self.side {
-                Side::Sources if direction.sends() => self.bus.subscriber(topic).map(|s| {
-                    self.ports
-                        .sources
-                        .push((index, Box::new(s) as Box<dyn LocalSource>))
-                }),
-                Side::Sinks if direction.receives() => self.bus.publisher(topic).map(|p| {
-                    self.ports
-                        .sinks
-                        .push((index, Box::new(p) as Box<dyn LocalSink>))
-                }),
-                _ => Ok(()),
-            };
-            if let Err(e) = opened {
-                self.error = Some(e);
+            for (index, route) in self.routes.iter().enumerate() {
+                if route.topic != topic.name {
+                    continue;
+                }
+                // A lab-wide topic ignores the blimp.
+                let blimp = route.blimp.as_ref().unwrap_or(self.bus.blimp());
+                let opened = match self.side {
+                    Side::Sources if route.direction.sends() => {
+                        self.bus.subscriber_for(topic, blimp).map(|s| {
+                            self.ports
+                                .sources
+                                .push((index, Box::new(s) as Box<dyn LocalSource>))
+                        })
+                    }
+                    Side::Sinks if route.direction.receives() => {
+                        self.bus.publisher_for(topic, blimp).map(|p| {
+                            self.ports
+                                .sinks
+                                .push((index, Box::new(p) as Box<dyn LocalSink>))
+                        })
+                    }
+                    _ => Ok(()),
+                };
+                if let Err(e) = opened {
+                    self.error = Some(e);
+                    return;
+                }
             }
         }
     }

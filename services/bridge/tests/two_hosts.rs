@@ -3,10 +3,16 @@
 //! iceoryx2 domain, each under its own supervisord
 //! (deploy/bridge/supervisord/sim-host-{a,b}.conf):
 //!
-//! - host A: hint-filter, hint-push, hint-radio, hint-bridge;
+//! - host A: hint-attention (the cue router), hint-filter, hint-push,
+//!   hint-radio, hint-bridge;
 //! - host B: hint-sim (the blimp and its mocap), hint-participant, hint-bridge;
 //! - host C: two intruding bridges, one without a certificate and one with a
 //!   lab-CA certificate the access control does not list.
+//!
+//! Topics are per blimp (blimp "one", the default): B's cues cross
+//! lab-wide (`hint/lab/cue/direction`), A's hint-attention gives each to
+//! `hint/one/cue/routed`, which A's filter reads; the blimp's streams cross
+//! under keys with its id (`hint/lab/one/filter/estimate`).
 //!
 //! Network namespaces with veth pairs when possible, else loopback; the
 //! test prints which. One test, so the lab is started once.
@@ -18,7 +24,7 @@ use hint_msgs::{topics, EStop, EvidenceKind, SetpointMode};
 use std::time::Duration;
 use support::*;
 
-const A_PROGRAMS: [&str; 4] = ["filter", "push", "radio", "bridge"];
+const A_PROGRAMS: [&str; 5] = ["attention", "filter", "push", "radio", "bridge"];
 const B_PROGRAMS: [&str; 2] = ["sim", "bridge"];
 
 #[test]
@@ -93,7 +99,7 @@ fn two_hosts_fly_a_trial_over_the_bridge_and_refuse_strangers() {
         &B_PROGRAMS,
     );
     let dump = || {
-        host_a.dump_logs(&["bridge", "radio", "filter", "supervisord"]);
+        host_a.dump_logs(&["bridge", "attention", "radio", "filter", "supervisord"]);
         host_b.dump_logs(&["bridge", "sim", "participant", "supervisord"]);
     };
     let rec_a = Recorder::start(&da);
@@ -186,7 +192,8 @@ fn two_hosts_fly_a_trial_over_the_bridge_and_refuse_strangers() {
     assert_eq!(t["reached"], true, "{trials}");
     assert_eq!(t["committed"], "window", "{trials}");
 
-    // A hint typed on B reaches A's filter once, and its estimate comes back.
+    // A hint typed on B reaches A once, hint-attention gives it to the blimp
+    // once (what the filter reads), and its estimate comes back to B.
     let hints_before = rec_b.with(|s| s.estimates.len());
     {
         let bus = Bus::open(&BusConfig::with_fixed_domain("test-typed", &db)).unwrap();
@@ -203,14 +210,28 @@ fn two_hosts_fly_a_trial_over_the_bridge_and_refuse_strangers() {
     }
     let typed_at_a = rec_a.with(|s| s.hints.iter().filter(|(d, _)| d == "typed-on-b").count());
     assert_eq!(typed_at_a, 1, "the typed hint reached A {typed_at_a} times");
+    let routed_at_a: Vec<String> = rec_a.with(|s| {
+        s.routed
+            .iter()
+            .filter(|(d, id, _)| d == "typed-on-b" && *id == 777_001)
+            .map(|(_, _, to)| to.clone())
+            .collect()
+    });
+    assert_eq!(
+        routed_at_a,
+        ["one"],
+        "hint-attention on A did not give the typed hint to blimp one exactly once"
+    );
 
     // The strangers got nothing in and nothing out, and A logged both refusals.
     drop((spam_nocert, spam_guest));
     let leaked = rec_a.with(|s| {
-        s.hints
+        let lab_wide = s.hints.iter().filter(|(d, _)| d.starts_with("intruder"));
+        let routed = s
+            .routed
             .iter()
-            .filter(|(d, _)| d.starts_with("intruder"))
-            .count()
+            .filter(|(d, _, _)| d.starts_with("intruder"));
+        lab_wide.count() + routed.count()
     });
     assert_eq!(leaked, 0, "hints of a stranger reached A's domain");
     for (name, rec) in [("nocert", &rec_nocert), ("guest", &rec_guest)] {
@@ -221,6 +242,15 @@ fn two_hosts_fly_a_trial_over_the_bridge_and_refuse_strangers() {
         });
     }
     let log_a = host_a.log("bridge");
+    for stream in [
+        "stream=hint/one/filter/estimate key=hint/lab/one/filter/estimate",
+        "stream=hint/cue/direction key=hint/lab/cue/direction",
+    ] {
+        assert!(
+            log_a.contains(stream),
+            "A's bridge does not forward {stream}"
+        );
+    }
     assert!(
         log_a.contains("peer sent no certificates"),
         "A's bridge did not log the TLS refusal of the peer without a certificate"

@@ -248,14 +248,18 @@ pub struct Seen {
     pub poses: usize,
     pub setpoint_modes: Vec<SetpointMode>,
     pub estimates: Vec<Estimate>,
-    /// (decoder label, hint id)
+    /// (decoder label, hint id) of every lab-wide cue (`hint/cue/direction`).
     pub hints: Vec<(String, u64)>,
+    /// (decoder label, hint id, addressee) of every cue the router gave to
+    /// the blimp (`hint/one/cue/routed`): what the filter reads.
+    pub routed: Vec<(String, u64, String)>,
     /// Requester of every e-stop message.
     pub estops: Vec<String>,
 }
 
-/// A thread of the test in a domain, recording poses, setpoints, estimates
-/// and hints.
+/// A thread of the test in a domain, recording poses, setpoints, estimates,
+/// cues (lab-wide and routed to the blimp) and e-stops; per-blimp topics
+/// are blimp "one"'s (the default).
 pub struct Recorder {
     stop: Arc<AtomicBool>,
     seen: Arc<Mutex<Seen>>,
@@ -276,6 +280,7 @@ impl Recorder {
                 let setpoints = bus.subscriber(&topics::SETPOINT).unwrap();
                 let estimates = bus.subscriber(&topics::ESTIMATE).unwrap();
                 let hints = bus.subscriber(&topics::DIRECTIONAL_HINT).unwrap();
+                let routed = bus.subscriber(&topics::ROUTED_HINT).unwrap();
                 let estops = bus.subscriber(&topics::ESTOP).unwrap();
                 let _ = ready_tx.send(());
                 while !stop.load(Ordering::Relaxed) {
@@ -295,6 +300,11 @@ impl Recorder {
                     while let Ok(Some(m)) = hints.receive() {
                         let decoder = m.decoder.as_str().unwrap_or("?").to_string();
                         s.hints.push((decoder, m.hint_id));
+                    }
+                    while let Ok(Some(m)) = routed.receive() {
+                        let decoder = m.decoder.as_str().unwrap_or("?").to_string();
+                        let to = m.addressee.as_str().unwrap_or("?").to_string();
+                        s.routed.push((decoder, m.hint_id, to));
                     }
                     while let Ok(Some(m)) = estops.receive() {
                         s.estops
