@@ -86,16 +86,53 @@ fn check_services(conf: &str, expected: &[&str], run_once: &[&str]) {
 fn the_sim_lab_config_runs_every_service_restarting_with_its_own_log() {
     check_services(
         "deploy/supervisord/sim-lab.conf",
-        &["sim", "filter", "push", "radio", "participant"],
+        &["sim", "filter", "attention", "push", "radio", "participant"],
         &["participant"],
     );
+}
+
+#[test]
+fn the_three_blimp_sim_config_runs_a_filter_push_and_radio_per_blimp() {
+    let mut services = vec!["sim", "attention", "participant"];
+    for b in ["one", "two", "three"] {
+        services.extend(
+            ["filter", "push", "radio"]
+                .iter()
+                .map(|s| &*Box::leak(format!("{s}-{b}").into_boxed_str())),
+        );
+    }
+    check_services(
+        "deploy/supervisord/sim-multi.conf",
+        &services,
+        &["participant"],
+    );
+    let conf =
+        std::fs::read_to_string(repo_root().join("deploy/supervisord/sim-multi.conf")).unwrap();
+    for b in ["one", "two", "three"] {
+        assert!(
+            conf.contains(&format!("--blimp {b} ")),
+            "{b} has its own services"
+        );
+        assert!(
+            conf.contains(&format!("hint-filter-{b}.ckpt")),
+            "{b} has its own checkpoint"
+        );
+    }
 }
 
 #[test]
 fn the_real_lab_config_runs_every_service_restarting_with_its_own_log() {
     check_services(
         "deploy/supervisord/real-lab.conf",
-        &["mocap", "filter", "push", "radio", "voice", "gesture"],
+        &[
+            "mocap",
+            "filter",
+            "attention",
+            "push",
+            "radio",
+            "voice",
+            "gesture",
+        ],
         &[],
     );
 }

@@ -68,6 +68,7 @@ fn kill_mid_trial(
         LabOptions {
             targets: Some(vec![target]),
             seed: 2,
+            ..Default::default()
         },
     );
     assert!(
@@ -258,6 +259,7 @@ fn setpoints_go_to_zero_while_the_filter_or_the_pose_source_is_down_and_resume_a
         LabOptions {
             targets: Some(vec!["desk", "door"]),
             seed: 3,
+            ..Default::default()
         },
     );
     for (program, bound_ms) in [("filter", ESTIMATE_TIMEOUT_MS), ("sim", POSE_TIMEOUT_MS)] {
@@ -337,6 +339,7 @@ fn a_nan_pose_and_an_out_of_range_estimate_are_dropped_with_a_log_line_and_never
         LabOptions {
             targets: None,
             seed: 4,
+            ..Default::default()
         },
     );
     let pids = lab.service_pids();

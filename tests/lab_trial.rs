@@ -16,6 +16,7 @@ fn a_push_then_voice_trial_commits_to_the_target_and_reaches_it() {
         LabOptions {
             targets: Some(vec!["window"]),
             seed: 1,
+            ..Default::default()
         },
     );
     let trials = lab.wait_trials(Duration::from_secs(120));

@@ -34,7 +34,7 @@ bash tools/setup.sh
 say "building the release binaries"
 # Only what the lab runs: the services, the world, the participant, hint-bus.
 cargo build --release --bins -p hint-sim-world -p hint-filter -p hint-push \
-  -p hint-radio -p hint-participant -p hint-bus
+  -p hint-radio -p hint-attention -p hint-participant -p hint-bus
 target_dir=$(cargo metadata --format-version 1 --no-deps |
   python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
 bin_dir="$target_dir/release"

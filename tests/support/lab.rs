@@ -16,7 +16,22 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 /// The services supervisord keeps alive (program names in sim-lab.conf).
-pub const SERVICES: [&str; 4] = ["sim", "filter", "push", "radio"];
+pub const SERVICES: [&str; 5] = ["sim", "filter", "attention", "push", "radio"];
+
+/// The services of the three-blimp lab (sim-multi.conf).
+pub const MULTI_SERVICES: [&str; 11] = [
+    "sim",
+    "attention",
+    "filter-one",
+    "push-one",
+    "radio-one",
+    "filter-two",
+    "push-two",
+    "radio-two",
+    "filter-three",
+    "push-three",
+    "radio-three",
+];
 
 /// How a lab is started.
 #[derive(Debug, Clone)]
@@ -24,6 +39,10 @@ pub struct LabOptions {
     /// The participant's goals, in turn; `None`: the participant is not started.
     pub targets: Option<Vec<&'static str>>,
     pub seed: u64,
+    /// The supervisord config, from the repository root.
+    pub conf: &'static str,
+    /// Its programs that must be running before the lab counts as up.
+    pub services: &'static [&'static str],
 }
 
 impl Default for LabOptions {
@@ -31,6 +50,8 @@ impl Default for LabOptions {
         Self {
             targets: Some(vec!["window"]),
             seed: 1,
+            conf: "deploy/supervisord/sim-lab.conf",
+            services: &SERVICES,
         }
     }
 }
@@ -186,7 +207,7 @@ impl Lab {
             .as_ref()
             .map(|t| t.join(","))
             .unwrap_or_else(|| "window".to_string());
-        let conf = repo_root().join("deploy/supervisord/sim-lab.conf");
+        let conf = repo_root().join(opts.conf);
         let out = std::fs::File::create(run_dir.join("log/supervisord.out")).unwrap();
         let child = Command::new("python3")
             .args(["-m", "supervisor.supervisord", "-n", "-c"])
@@ -220,7 +241,8 @@ impl Lab {
             _one_at_a_time: lock,
         };
         assert!(
-            wait_until(Duration::from_secs(20), || SERVICES
+            wait_until(Duration::from_secs(20), || opts
+                .services
                 .iter()
                 .all(|s| lab.state(s) == "RUNNING")),
             "the lab's services did not all come up: {}",

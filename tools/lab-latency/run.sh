@@ -20,7 +20,7 @@ while [ $# -gt 0 ]; do
 done
 bash tools/setup.sh >&2
 cargo build --release -p hint-sim-world -p hint-push -p hint-filter -p hint-radio \
-  -p hint-participant -p hint-bus -p hint-bus-bench -p hint-lab-latency --bins >&2
+  -p hint-attention -p hint-participant -p hint-bus -p hint-bus-bench -p hint-lab-latency --bins >&2
 target_dir=$(cargo metadata --format-version 1 --no-deps |
   python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
 bin=$target_dir/release

@@ -24,7 +24,7 @@ done
 flag=--release; dir=release
 [ "$profile" = debug ] && { flag=; dir=debug; }
 cargo build $flag -p hint-sim-world -p hint-push -p hint-filter -p hint-radio \
-  -p hint-participant -p hint-bus -p hint-latency --bins >&2
+  -p hint-attention -p hint-participant -p hint-bus -p hint-latency --bins >&2
 target_dir=$(cargo metadata --format-version 1 --no-deps |
   python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
 bin=$target_dir/$dir

@@ -155,6 +155,8 @@ impl SimLab {
             &["run".as_ref()],
             false,
         );
+        // Cues reach the filter through the router.
+        lab.spawn("attention", &workspace_bin("hint-attention"), &[], false);
         lab
     }
 

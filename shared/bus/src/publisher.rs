@@ -16,7 +16,10 @@ use std::collections::BTreeSet;
 /// One publisher on one topic. Methods take `&self` so a publisher can be
 /// used from inside a WaitSet callback that also borrows other ports.
 pub struct TopicPublisher<T: Message> {
+    /// The topic's name (`hint/mocap/pose`), the same for every blimp.
     topic: &'static str,
+    /// The iceoryx2 service (`hint/two/mocap/pose`), for errors and logs.
+    service: &'static str,
     services: TopicServices<T>,
     publisher: Publisher<Ipc, T, ()>,
     notifier: Notifier<Ipc>,
@@ -44,7 +47,8 @@ impl<T: Message> TopicPublisher<T> {
         let notifier = create_with_cleanup(node, || services.event.notifier_builder().create())
             .map_err(|e| port_err("notifier", &e))?;
         Ok(Self {
-            topic: name,
+            topic: topic.name,
+            service: name,
             publisher_id: publisher_id(publisher.id().value()),
             services,
             publisher,
@@ -59,7 +63,7 @@ impl<T: Message> TopicPublisher<T> {
     /// wakes the subscribers. Returns the message as sent.
     pub fn publish(&self, msg: T) -> Result<T, BusError> {
         msg.validate().map_err(|cause| BusError::InvalidOutgoing {
-            topic: self.topic,
+            topic: self.service,
             kind: T::KIND,
             cause,
         })?;
@@ -77,7 +81,7 @@ impl<T: Message> TopicPublisher<T> {
             header.source_stamp_ns = header.stamp_ns;
         }
         let publish_err = |e: &dyn std::fmt::Debug| BusError::Publish {
-            topic: self.topic,
+            topic: self.service,
             cause: format!("{e:?}"),
         };
         let sample = self.publisher.loan_uninit().map_err(|e| publish_err(&e))?;
@@ -116,7 +120,7 @@ impl<T: Message> TopicPublisher<T> {
             return Ok(false);
         }
         let err = |e: &dyn std::fmt::Debug| BusError::Publish {
-            topic: self.topic,
+            topic: self.service,
             cause: format!("{e:?}"),
         };
         self.publisher.update_connections().map_err(|e| err(&e))?;
@@ -126,8 +130,14 @@ impl<T: Message> TopicPublisher<T> {
         Ok(true)
     }
 
+    /// The topic's name, without the blimp (what tools compare with `topics::X.name`).
     pub fn topic(&self) -> &'static str {
         self.topic
+    }
+
+    /// The iceoryx2 service name, with the blimp for a per-blimp topic.
+    pub fn service(&self) -> &'static str {
+        self.service
     }
 
     /// The id every header from this publisher carries.

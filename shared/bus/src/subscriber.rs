@@ -26,7 +26,10 @@ const INVALID_LOG_EVERY: u64 = 100;
 /// few KiB, a copy costs far less than the wake-up, and a copy frees the
 /// sample at once, so a slow service can never exhaust the borrow slots.
 pub struct TopicSubscriber<T: Message> {
+    /// The topic's name (`hint/mocap/pose`), the same for every blimp.
     topic: &'static str,
+    /// The iceoryx2 service (`hint/two/mocap/pose`), for errors and logs.
+    service: &'static str,
     services: TopicServices<T>,
     subscriber: Subscriber<Ipc, T, ()>,
     listener: Listener<Ipc>,
@@ -60,7 +63,8 @@ impl<T: Message> TopicSubscriber<T> {
         })
         .map_err(|e| port_err("subscriber", &e))?;
         Ok(Self {
-            topic: name,
+            topic: topic.name,
+            service: name,
             services,
             subscriber,
             listener,
@@ -90,7 +94,7 @@ impl<T: Message> TopicSubscriber<T> {
             }
             Err(e) => {
                 return Err(BusError::Wait {
-                    topic: self.topic,
+                    topic: self.service,
                     cause: format!("{e:?}"),
                 })
             }
@@ -108,7 +112,7 @@ impl<T: Message> TopicSubscriber<T> {
         self.listener
             .try_wait(|e| events.record(e.id, e.count))
             .map_err(|e| BusError::Wait {
-                topic: self.topic,
+                topic: self.service,
                 cause: format!("{e:?}"),
             })?;
         Ok(events)
@@ -134,7 +138,7 @@ impl<T: Message> TopicSubscriber<T> {
                     let n = self.invalid_dropped.get() + 1;
                     self.invalid_dropped.set(n);
                     if n == 1 || n.is_multiple_of(INVALID_LOG_EVERY) {
-                        warn!(topic = self.topic, kind = T::KIND, %cause, dropped_so_far = n,
+                        warn!(topic = self.service, kind = T::KIND, %cause, dropped_so_far = n,
                             seq = msg.header().seq, publisher = msg.header().publisher_id,
                             "dropped an invalid message");
                     }
@@ -151,7 +155,7 @@ impl<T: Message> TopicSubscriber<T> {
             .receive()
             .map(|sample| sample.map(|s| *s.payload()))
             .map_err(|e| BusError::Receive {
-                topic: self.topic,
+                topic: self.service,
                 cause: format!("{e:?}"),
             })?;
         if let Some(m) = &msg {
@@ -181,7 +185,7 @@ impl<T: Message> TopicSubscriber<T> {
         self.subscriber
             .has_samples()
             .map_err(|e| BusError::Receive {
-                topic: self.topic,
+                topic: self.service,
                 cause: format!("{e:?}"),
             })
     }
@@ -196,8 +200,14 @@ impl<T: Message> TopicSubscriber<T> {
         self.services.pubsub.dynamic_config().number_of_publishers()
     }
 
+    /// The topic's name, without the blimp (what tools compare with `topics::X.name`).
     pub fn topic(&self) -> &'static str {
         self.topic
+    }
+
+    /// The iceoryx2 service name, with the blimp for a per-blimp topic.
+    pub fn service(&self) -> &'static str {
+        self.service
     }
 
     /// Makes `waitset` wake when a publisher notifies this topic; the guard
@@ -210,7 +220,7 @@ impl<T: Message> TopicSubscriber<T> {
         waitset
             .attach_notification(self)
             .map_err(|e| BusError::WaitSet {
-                cause: format!("attaching {}: {e:?}", self.topic),
+                cause: format!("attaching {}: {e:?}", self.service),
             })
     }
 }
@@ -218,7 +228,7 @@ impl<T: Message> TopicSubscriber<T> {
 impl<T: Message> std::fmt::Debug for TopicSubscriber<T> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("TopicSubscriber")
-            .field("topic", &self.topic)
+            .field("topic", &self.service)
             .field("kind", &T::KIND)
             .finish()
     }

@@ -148,3 +148,43 @@ fn two_domains_do_not_see_each_other() {
     assert_no_leftovers(&a);
     assert_no_leftovers(&b);
 }
+
+#[test]
+fn two_blimps_poses_stay_apart_and_the_lab_wide_topics_are_shared() {
+    let domain = private_domain("blimps");
+    {
+        let (one, two) = (
+            hint_msgs::BlimpId::new("one").unwrap(),
+            hint_msgs::BlimpId::new("two").unwrap(),
+        );
+        let world = bus(&domain, "world");
+        let to_one = world.publisher_for(&topics::POSE, &one).unwrap();
+        let to_two = world.publisher_for(&topics::POSE, &two).unwrap();
+        // A service of blimp two opens its own topics with plain `subscriber`.
+        let of_two = hint_bus::Bus::open(
+            &hint_bus::BusConfig::with_fixed_domain("svc-two", &domain).for_blimp(Some("two")),
+        )
+        .unwrap();
+        assert_eq!(of_two.blimp(), &two);
+        let poses_two = of_two.subscriber(&topics::POSE).unwrap();
+        assert_eq!(poses_two.topic(), "hint/mocap/pose");
+        assert_eq!(poses_two.service(), "hint/two/mocap/pose");
+        let poses_one = world.subscriber_for(&topics::POSE, &one).unwrap();
+        let sent_one = to_one.publish(testing::pose()).unwrap();
+        assert_eq!(poses_one.receive().unwrap(), Some(sent_one));
+        assert_eq!(poses_two.receive().unwrap(), None, "two got one's pose");
+        let sent_two = to_two.publish(testing::pose()).unwrap();
+        assert_eq!(poses_two.receive().unwrap(), Some(sent_two));
+        assert_eq!(poses_one.receive().unwrap(), None, "one got two's pose");
+        // The e-stop is the room's: blimp two's service hears the world's.
+        let estops = of_two.subscriber(&topics::ESTOP).unwrap();
+        let e = world.publisher(&topics::ESTOP).unwrap();
+        let sent = e.publish(testing::estop()).unwrap();
+        assert_eq!(estops.receive().unwrap(), Some(sent));
+        assert!(hint_bus::Bus::open(
+            &hint_bus::BusConfig::with_fixed_domain("bad", &domain).for_blimp(Some("Two/3"))
+        )
+        .is_err());
+    }
+    assert_no_leftovers(&domain);
+}

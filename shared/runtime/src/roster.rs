@@ -168,7 +168,7 @@ impl Roster {
         let word = word.to_lowercase();
         self.blimps
             .iter()
-            .find(|b| b.names.iter().any(|n| *n == word))
+            .find(|b| b.names.contains(&word))
             .map(|b| &b.id)
     }
 }

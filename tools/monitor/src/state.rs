@@ -4,8 +4,8 @@
 use hint_bus::NodeSummary;
 use hint_latency::{LabWatch, Seen};
 use hint_msgs::{
-    DirectionalHint, EStop, Estimate, EvidenceKind, HintSource, Pose, PushPhase, PushState,
-    Setpoint, SetpointMode, Transcript,
+    Attention, DirectionalHint, EStop, Estimate, EvidenceKind, HintSource, Pose, PushPhase,
+    PushState, Setpoint, SetpointMode, Transcript,
 };
 use std::collections::VecDeque;
 
@@ -55,6 +55,8 @@ pub struct HintRow {
     pub direction: [f64; 2],
     pub position: [f64; 2],
     pub confidence: f32,
+    /// The blimp the person named, if any.
+    pub named: Option<String>,
 }
 
 impl HintRow {
@@ -112,6 +114,8 @@ pub struct MonitorState {
     pub last_evidence: Option<Estimate>,
     pub hints: VecDeque<HintRow>,
     pub transcript: Option<Transcript>,
+    /// Where hint-attention sends an unaddressed cue now, and why.
+    pub attention: Option<Attention>,
     pub setpoint: Option<(Setpoint, u64)>,
     pub estop: Option<EStop>,
     pub push: Option<PushState>,
@@ -142,6 +146,7 @@ impl MonitorState {
     pub fn observe(&mut self, seen: Seen<'_>) {
         self.watch.observe(seen);
         let Seen {
+            topic,
             received_ns,
             valid,
             message,
@@ -160,7 +165,12 @@ impl MonitorState {
             }
             self.estimate = Some(*e);
         } else if let Some(h) = message.downcast_ref::<DirectionalHint>() {
-            self.hint(h, received_ns);
+            // What people said or pointed; the routed copies would list each twice.
+            if topic == hint_msgs::topics::DIRECTIONAL_HINT.name {
+                self.hint(h, received_ns);
+            }
+        } else if let Some(a) = message.downcast_ref::<Attention>() {
+            self.attention = Some(*a);
         } else if let Some(p) = message.downcast_ref::<Pose>() {
             self.pose(p);
         } else if let Some(s) = message.downcast_ref::<Setpoint>() {
@@ -192,6 +202,7 @@ impl MonitorState {
             direction: h.direction,
             position: h.position,
             confidence: h.confidence,
+            named: h.addressee().map(|b| b.to_string()),
         });
     }
 

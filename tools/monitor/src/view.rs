@@ -219,6 +219,24 @@ fn committed(frame: &mut Frame, area: Rect, s: &MonitorState, now_ns: u64) {
     );
 }
 
+/// Where an unaddressed cue goes now, and why (hint-attention's policy).
+pub fn attention_line(a: &hint_msgs::Attention) -> String {
+    use hint_msgs::AttentionReason as R;
+    let why = match a.reason() {
+        Ok(R::Only) => "the only blimp",
+        Ok(R::Named) => "named last",
+        Ok(R::Pushed) => "pushed last",
+        Ok(R::Nobody) | Err(_) => "",
+    };
+    match a.blimp() {
+        Some(b) => format!("cues go to {b} ({why}) · {} dropped", a.dropped),
+        None => format!(
+            "cues go nowhere until a blimp is named or pushed · {} dropped",
+            a.dropped
+        ),
+    }
+}
+
 fn hints(frame: &mut Frame, area: Rect, s: &MonitorState, now_ns: u64) {
     let rows = s.hints.iter().map(|h| {
         let age = now_ns.saturating_sub(h.received_ns) as f64 * 1e-9;
@@ -226,13 +244,19 @@ fn hints(frame: &mut Frame, area: Rect, s: &MonitorState, now_ns: u64) {
             Cell::from(format!("{age:5.1} s")),
             Cell::from(h.source),
             Cell::from(h.decoder.clone()),
-            Cell::from(h.word()),
+            Cell::from(match &h.named {
+                Some(b) => format!("{b}, {}", h.word()),
+                None => h.word().to_string(),
+            }),
             Cell::from(format!("{:.2}", h.confidence)),
         ])
     });
     let mut title = "last hints".to_string();
+    if let Some(a) = &s.attention {
+        title = format!("{title} · {}", attention_line(a));
+    }
     if let Some(t) = &s.transcript {
-        title = format!("last hints · heard \"{}\"", t.text.as_str().unwrap_or("?"));
+        title = format!("{title} · heard \"{}\"", t.text.as_str().unwrap_or("?"));
     }
     let table = Table::new(
         rows,

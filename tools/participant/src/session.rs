@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result};
 use hint_bus::{Bus, BusConfig, TopicPublisher, TopicSubscriber};
-use hint_msgs::{topics, DirectionalHint, Estimate, HintSource, Impulse, Label, Pose};
+use hint_msgs::{topics, BlimpId, DirectionalHint, Estimate, HintSource, Impulse, Label, Pose};
 use hint_sim::participant::ParticipantTask;
 use hint_sim::{
     Action, LabScene, Observation, Participant, ParticipantPhase, Recognizer, SimConfig, Strategy,
@@ -27,6 +27,7 @@ pub struct TrialPlan {
 #[derive(Debug, Clone, Serialize)]
 pub struct Outcome {
     pub trial: u64,
+    pub blimp: String,
     pub target: String,
     pub interactions: u32,
     pub committed: String,
@@ -37,8 +38,9 @@ pub struct Outcome {
 impl Outcome {
     pub fn line(&self) -> String {
         format!(
-            "trial {}: target {} · {} interactions · committed {} · {} after {:.1} s",
+            "trial {}: blimp {} · target {} · {} interactions · committed {} · {} after {:.1} s",
             self.trial + 1,
+            self.blimp,
             self.target,
             self.interactions,
             self.committed,
@@ -52,17 +54,29 @@ impl Outcome {
     }
 }
 
+/// One blimp as the participant sees and touches it.
+struct Lane {
+    id: BlimpId,
+    poses: TopicSubscriber<Pose>,
+    estimates: TopicSubscriber<Estimate>,
+    impulses: TopicPublisher<Impulse>,
+    pose: Option<Pose>,
+    estimate: Option<Estimate>,
+}
+
 pub struct Session {
     lab: LabScene,
     sim: SimConfig,
     plan: TrialPlan,
     bus: Bus,
-    poses: TopicSubscriber<Pose>,
-    estimates: TopicSubscriber<Estimate>,
-    impulses: TopicPublisher<Impulse>,
+    lanes: Vec<Lane>,
+    /// Whether the lab has several blimps: then the participant names the
+    /// blimp when it turns to speak to another one ("two, go left").
+    several: bool,
+    /// The blimp spoken to last: later cues to it need no name, as
+    /// `hint-attention` keeps the named blimp.
+    spoken_to: Option<usize>,
     hints: TopicPublisher<DirectionalHint>,
-    pose: Option<Pose>,
-    estimate: Option<Estimate>,
     next_hint_id: u64,
     clock: Instant,
 }
@@ -71,25 +85,42 @@ pub struct Session {
 const TICK: Duration = Duration::from_millis(20);
 
 impl Session {
+    /// `blimps`: the lab's blimps in roster order; empty for the one blimp
+    /// of `--blimp` / $HINT_BLIMP / "one".
     pub fn open(
         lab: LabScene,
         sim: SimConfig,
         plan: TrialPlan,
         domain: Option<&str>,
+        blimps: &[BlimpId],
     ) -> Result<Self> {
         let bus =
             Bus::open(&BusConfig::new("hint-participant", domain)).context("opening the bus")?;
+        let ids = if blimps.is_empty() {
+            vec![bus.blimp().clone()]
+        } else {
+            blimps.to_vec()
+        };
+        let mut lanes = Vec::new();
+        for id in ids {
+            lanes.push(Lane {
+                poses: bus.subscriber_for(&topics::POSE, &id)?,
+                estimates: bus.subscriber_for(&topics::ESTIMATE, &id)?,
+                impulses: bus.publisher_for(&topics::SIM_IMPULSE, &id)?,
+                id,
+                pose: None,
+                estimate: None,
+            });
+        }
         Ok(Self {
-            poses: bus.subscriber(&topics::POSE)?,
-            estimates: bus.subscriber(&topics::ESTIMATE)?,
-            impulses: bus.publisher(&topics::SIM_IMPULSE)?,
             hints: bus.publisher(&topics::DIRECTIONAL_HINT)?,
+            several: lanes.len() > 1,
+            spoken_to: None,
+            lanes,
             bus,
             lab,
             sim,
             plan,
-            pose: None,
-            estimate: None,
             next_hint_id: 1,
             clock: Instant::now(),
         })
@@ -99,24 +130,27 @@ impl Session {
         self.clock.elapsed().as_secs_f64()
     }
 
-    /// Wait one tick and take the newest pose and estimate; false on SIGTERM.
+    /// Wait one tick and take each blimp's newest pose and estimate; false on SIGTERM.
     fn look(&mut self) -> Result<bool> {
         if self.bus.node().wait(TICK).is_err() {
             return Ok(false);
         }
-        if let Some(p) = self.poses.latest()? {
-            self.pose = Some(p);
-        }
-        if let Some(e) = self.estimates.latest()? {
-            self.estimate = Some(e);
+        for lane in &mut self.lanes {
+            if let Some(p) = lane.poses.latest()? {
+                lane.pose = Some(p);
+            }
+            if let Some(e) = lane.estimates.latest()? {
+                lane.estimate = Some(e);
+            }
         }
         self.bus.maintain();
         Ok(true)
     }
 
-    fn observation(&self) -> Option<Observation> {
-        let p = self.pose.filter(|p| p.is_tracked())?;
-        let e = self.estimate?;
+    fn observation(&self, lane: usize) -> Option<Observation> {
+        let lane = &self.lanes[lane];
+        let p = lane.pose.filter(|p| p.is_tracked())?;
+        let e = lane.estimate?;
         Some(Observation {
             t: self.now(),
             position: Vector2::new(p.position[0], p.position[1]),
@@ -127,8 +161,32 @@ impl Session {
         })
     }
 
-    fn say(&mut self, word: Word) -> Result<()> {
-        let Some(p) = self.pose else { return Ok(()) };
+    /// How the next trials are cued.
+    pub fn set_strategy(&mut self, strategy: Strategy) {
+        self.plan.strategy = strategy;
+    }
+
+    /// Where blimp `lane` is now, if tracked.
+    pub fn position(&self, lane: usize) -> Option<Vector2<f64>> {
+        let p = self.lanes[lane].pose.filter(|p| p.is_tracked())?;
+        Some(Vector2::new(p.position[0], p.position[1]))
+    }
+
+    /// Watch for `seconds` (false on SIGTERM).
+    pub fn watch(&mut self, seconds: f64) -> Result<bool> {
+        let until = self.now() + seconds;
+        while self.now() < until {
+            if !self.look()? {
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    }
+
+    fn say(&mut self, lane: usize, word: Word) -> Result<()> {
+        let Some(p) = self.lanes[lane].pose else {
+            return Ok(());
+        };
         let d = word.command_direction();
         let mut hint = DirectionalHint::new(
             HintSource::Voice,
@@ -140,17 +198,24 @@ impl Session {
             1.0,
         );
         hint.header.source_stamp_ns = p.header.stamp_ns;
+        let id = &self.lanes[lane].id;
+        hint = hint.with_pose_of(id);
+        let named = self.several && self.spoken_to != Some(lane);
+        if named {
+            hint = hint.addressed_to(id);
+        }
+        self.spoken_to = Some(lane);
         self.next_hint_id += 1;
         self.hints.publish(hint)?;
-        info!(?word, "said");
+        info!(?word, blimp = %id, named, "said");
         Ok(())
     }
 
     /// One trial: cue until satisfied (or out of cues), then watch the blimp
     /// arrive. None if asked to stop.
-    pub fn run_trial(&mut self, trial: u64, target: usize) -> Result<Option<Outcome>> {
+    pub fn run_trial(&mut self, trial: u64, lane: usize, target: usize) -> Result<Option<Outcome>> {
         // Wait for the lab to be up: a pose and an estimate.
-        while self.observation().is_none() {
+        while self.observation(lane).is_none() {
             if !self.look()? {
                 return Ok(None);
             }
@@ -167,20 +232,22 @@ impl Session {
         let mut person = Participant::new(self.sim.participant, self.plan.strategy, task, seed, t0);
         let mut recognizer = Recognizer::new(self.sim.speech, self.plan.seed ^ (trial << 32));
         let mut pending: Option<(f64, Word)> = None;
-        info!(trial = trial + 1, target = %self.lab.scene.goals[target].name, "trial started");
+        info!(trial = trial + 1, blimp = %self.lanes[lane].id,
+            target = %self.lab.scene.goals[target].name, "trial started");
         loop {
             if !self.look()? {
                 return Ok(None);
             }
-            let Some(obs) = self.observation() else {
+            let Some(obs) = self.observation(lane) else {
                 continue;
             };
             let t = obs.t;
             if let Some(action) = person.step(&obs) {
                 match action {
                     Action::Push { delta_v } => {
-                        info!(delta_v = ?delta_v, "shove");
-                        self.impulses
+                        info!(delta_v = ?delta_v, blimp = %self.lanes[lane].id, "shove");
+                        self.lanes[lane]
+                            .impulses
                             .publish(Impulse::new([delta_v.x, delta_v.y]))?;
                     }
                     Action::Say(word) => {
@@ -190,7 +257,7 @@ impl Session {
             }
             if let Some((at, word)) = pending {
                 if t >= at {
-                    self.say(word)?;
+                    self.say(lane, word)?;
                     pending = None;
                 }
             }
@@ -200,6 +267,7 @@ impl Session {
             if reached || timed_out || gave_up {
                 return Ok(Some(Outcome {
                     trial,
+                    blimp: self.lanes[lane].id.to_string(),
                     target: self.lab.scene.goals[target].name.clone(),
                     interactions: person.cues(),
                     committed: self.lab.scene.goals[obs.committed_goal].name.clone(),

@@ -20,12 +20,14 @@ pub enum Pace {
 }
 
 /// The topics `--compare` replays by default: the filter's evidence and
-/// what produces it, not its output.
+/// what produces it, not its output. Cues as the filter took them, routed
+/// (the raw `hint/cue/direction` would need a router, and with one running
+/// would arrive twice).
 pub const EVIDENCE_TOPICS: [&str; 4] = [
     hint_msgs::topics::POSE.name,
     hint_msgs::topics::PUSH_INCREMENT.name,
     hint_msgs::topics::PUSH_STATE.name,
-    hint_msgs::topics::DIRECTIONAL_HINT.name,
+    hint_msgs::topics::ROUTED_HINT.name,
 ];
 
 trait ReplayPort {

@@ -29,6 +29,7 @@ fn cost_of_recording_and_serving_live() {
         LabOptions {
             targets: Some(vec!["window", "shelf", "door", "desk"]),
             seed: 1,
+            ..Default::default()
         },
     );
     let d = lab.domain.name().to_string();

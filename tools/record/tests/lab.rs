@@ -137,6 +137,7 @@ fn the_lab_recorded_killed_replayed_compared_and_served_live() {
         LabOptions {
             targets: None,
             seed: 1,
+            ..Default::default()
         },
     );
     let d = lab.domain.name().to_string();
@@ -386,7 +387,7 @@ fn compare_with_live_filter(
             "--wait-subscribers",
             "15",
             "--topics",
-            "hint/push/increment,hint/cue/direction",
+            "hint/push/increment,hint/cue/routed",
         ])
         .env("HINT_DOMAIN", domain.name())
         .output()
