@@ -123,51 +123,13 @@ fn bridged_hop_against_a_local_hop() {
     let pki = dir.join("pki");
     let lo = || vec!["127.0.0.1".to_string()];
     make_pki(&pki, &[("lab-a", lo()), ("lab-b", lo())]);
-    let zenoh = hint_system_tests::repo_root().join("deploy/bridge/zenoh.json5");
-    let config = |name: &str, host: &str, dir_word: &str| {
-        let text = format!(
-            "key_prefix = \"hint/bench\"\nscouting_multicast = false\nzenoh_config = {:?}\n\
-             inbound_queue = 4096\nsummary_s = 5.0\n[tls]\ndir = \"pki\"\nhost = \"{host}\"\n\
-             [[forward]]\ntopic = \"hint/mocap/pose\"\ndirection = \"{dir_word}\"\n\
-             [[forward]]\ntopic = \"hint/push/increment\"\ndirection = \"{dir_word}\"\n",
-            zenoh.display().to_string()
-        );
-        let path = dir.join(name);
-        std::fs::write(&path, text).unwrap();
-        path
-    };
+    let head = "key_prefix = \"hint/bench\"\ninbound_queue = 4096\nsummary_s = 5.0";
+    let topics = ["hint/mocap/pose", "hint/push/increment"];
+    let config_a = loopback_config(&dir, "a.toml", "lab-a", head, &topics, "in");
+    let config_b = loopback_config(&dir, "b.toml", "lab-b", head, &topics, "out");
     let (da, db) = (domain("bench-a"), domain("bench-b"));
     let port = 30_000 + (std::process::id() % 10_000) as u16;
-    let net = Net::Loopback { base_port: port };
-    let a = BridgeProcess::spawn(
-        &net,
-        Host::A,
-        &da,
-        &config("a.toml", "lab-a", "in"),
-        &[format!("--listen=tls/127.0.0.1:{port}")],
-        dir.join("a.log"),
-        &pki,
-    );
-    let b = BridgeProcess::spawn(
-        &net,
-        Host::B,
-        &db,
-        &config("b.toml", "lab-b", "out"),
-        &[
-            format!("--listen=tls/127.0.0.1:{}", port + 1),
-            format!("--connect=tls/127.0.0.1:{port}"),
-        ],
-        dir.join("b.log"),
-        &pki,
-    );
-    assert!(
-        wait_until(Duration::from_secs(20), || a
-            .log_text()
-            .contains("peer connected")),
-        "the bridges did not connect:\n{}\n{}",
-        a.log_text(),
-        b.log_text()
-    );
+    let (a, b) = loopback_pair(&dir, &pki, (&da, &config_a), (&db, &config_b), port);
     println!("| message | hop | received/sent | msg/s | p50 µs | p90 µs | p99 µs |");
     println!("|---|---|---|---|---|---|---|");
     let r = run(

@@ -9,20 +9,6 @@ use hint_msgs::{topics, BlimpId, Pose};
 use std::time::Duration;
 use support::*;
 
-/// A bridge config forwarding blimps one and two's poses `direction`.
-fn config(dir: &std::path::Path, name: &str, host: &str, direction: &str) -> std::path::PathBuf {
-    let zenoh = hint_system_tests::repo_root().join("deploy/bridge/zenoh.json5");
-    let text = format!(
-        "key_prefix = \"hint/streams\"\nblimps = [\"one\", \"two\"]\nscouting_multicast = false\n\
-         zenoh_config = {:?}\nsummary_s = 5.0\n[tls]\ndir = \"pki\"\nhost = \"{host}\"\n\
-         [[forward]]\ntopic = \"hint/mocap/pose\"\ndirection = \"{direction}\"\n",
-        zenoh.display().to_string()
-    );
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
 fn blimp(id: &str) -> BlimpId {
     BlimpId::new(id).unwrap()
 }
@@ -36,25 +22,11 @@ fn each_blimps_poses_cross_on_their_own_stream_and_unnamed_ones_stay() {
     let (da, db): (Domain, Domain) = (domain("streams-a"), domain("streams-b"));
     // Apart from the two-host test's loopback ports (20 000–40 029) and the bench's (30 000–39 999).
     let port = 50_000 + (std::process::id() % 10_000) as u16;
-    let net = Net::Loopback { base_port: port };
-    let a = BridgeProcess::spawn(
-        &net,
-        Host::A,
-        &da,
-        &config(&dir, "a.toml", "lab-a", "in"),
-        &[format!("--listen=tls/127.0.0.1:{port}")],
-        dir.join("a.log"),
-        &pki,
-    );
-    let b = BridgeProcess::spawn(
-        &net,
-        Host::B,
-        &db,
-        &config(&dir, "b.toml", "lab-b", "out"),
-        &[format!("--connect=tls/127.0.0.1:{port}")],
-        dir.join("b.log"),
-        &pki,
-    );
+    let head = "key_prefix = \"hint/streams\"\nblimps = [\"one\", \"two\"]";
+    let pose = ["hint/mocap/pose"];
+    let config_a = loopback_config(&dir, "a.toml", "lab-a", head, &pose, "in");
+    let config_b = loopback_config(&dir, "b.toml", "lab-b", head, &pose, "out");
+    let (a, b) = loopback_pair(&dir, &pki, (&da, &config_a), (&db, &config_b), port);
     let bus_a = Bus::open(&BusConfig::with_fixed_domain("test-a", &da)).unwrap();
     let at_a: Vec<_> = ["one", "two", "three"]
         .iter()

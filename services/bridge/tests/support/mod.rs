@@ -597,3 +597,73 @@ impl std::ops::Deref for Supervised {
         &self.supervisor
     }
 }
+
+/// A bridge config in `dir` for a loopback test: `head` (top-level keys),
+/// no scouting, the deployed Zenoh file, `host`'s certificate from `pki/`,
+/// and each of `topics` forwarded `direction`.
+pub fn loopback_config(
+    dir: &Path,
+    name: &str,
+    host: &str,
+    head: &str,
+    topics: &[&str],
+    direction: &str,
+) -> PathBuf {
+    let zenoh = repo_root().join("deploy/bridge/zenoh.json5");
+    let mut text = format!(
+        "{head}\nscouting_multicast = false\nzenoh_config = {:?}\n\
+         [tls]\ndir = \"pki\"\nhost = \"{host}\"\n",
+        zenoh.display().to_string()
+    );
+    for t in topics {
+        text.push_str(&format!(
+            "[[forward]]\ntopic = \"{t}\"\ndirection = \"{direction}\"\n"
+        ));
+    }
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Two bridges on loopback, A (`lab-a`, domain `da`) listening on `port`
+/// and B (`lab-b`, `db`) on `port + 1` connecting to it, logging to
+/// `dir/{a,b}.log`; returns once they are connected.
+pub fn loopback_pair(
+    dir: &Path,
+    pki: &Path,
+    (da, config_a): (&Domain, &Path),
+    (db, config_b): (&Domain, &Path),
+    port: u16,
+) -> (BridgeProcess, BridgeProcess) {
+    let net = Net::Loopback { base_port: port };
+    let a = BridgeProcess::spawn(
+        &net,
+        Host::A,
+        da,
+        config_a,
+        &[format!("--listen=tls/127.0.0.1:{port}")],
+        dir.join("a.log"),
+        pki,
+    );
+    let b = BridgeProcess::spawn(
+        &net,
+        Host::B,
+        db,
+        config_b,
+        &[
+            format!("--listen=tls/127.0.0.1:{}", port + 1),
+            format!("--connect=tls/127.0.0.1:{port}"),
+        ],
+        dir.join("b.log"),
+        pki,
+    );
+    assert!(
+        wait_until(Duration::from_secs(20), || a
+            .log_text()
+            .contains("peer connected")),
+        "the bridges did not connect:\n{}\n{}",
+        a.log_text(),
+        b.log_text()
+    );
+    (a, b)
+}
