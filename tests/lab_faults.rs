@@ -401,10 +401,11 @@ fn a_nan_pose_and_an_out_of_range_estimate_are_dropped_with_a_log_line_and_never
             "the radio did not act even on a valid injected estimate: the check proves nothing"
         );
     });
+    // Logs name the service, with the blimp.
     for (program, topic) in [
-        ("radio", "hint/mocap/pose"),
-        ("radio", "hint/filter/estimate"),
-        ("push", "hint/mocap/pose"),
+        ("radio", "hint/one/mocap/pose"),
+        ("radio", "hint/one/filter/estimate"),
+        ("push", "hint/one/mocap/pose"),
     ] {
         let log = lab.log(program);
         assert!(

@@ -438,7 +438,7 @@ mod tests {
         assert_eq!(v.parse("two"), Err(NotACommand::NoCommandWord));
         assert!(v.phrases().contains(&"two go right".to_string()));
         assert!(
-            v.jsgf().contains("[one | two | blue | three] [go] ("),
+            v.jsgf().contains("[one | three | two | blue] [go] ("),
             "{}",
             v.jsgf()
         );

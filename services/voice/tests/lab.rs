@@ -366,7 +366,7 @@ fn a_hot_swap_loses_and_duplicates_no_hint_and_restarts_nothing() {
         .iter()
         .any(|t| t.decoder.as_str() == Ok("ps-new") && t.text.as_str() == Ok("go left")));
     // Nothing else restarted: the same processes, all still up.
-    for name in ["sim", "filter", "radio"] {
+    for name in ["sim", "filter", "radio", "attention"] {
         assert!(
             lab.still_running(name),
             "{name} stopped:\n{}",
@@ -377,7 +377,7 @@ fn a_hot_swap_loses_and_duplicates_no_hint_and_restarts_nothing() {
         service_pids,
         lab.procs
             .iter()
-            .take(3)
+            .take(service_pids.len())
             .map(|(_, p)| p.0.id())
             .collect::<Vec<_>>()
     );

@@ -14,7 +14,8 @@ fn a_topic_created_with_a_smaller_qos_elsewhere_fails_at_once_with_the_reason() 
         let bus = bus(&domain, "another-build");
         // A tool that did not go through hint-bus created the pose service
         // with iceoryx2's defaults (fewer slots, smaller buffer).
-        let name: ServiceName = topics::POSE.name.try_into().unwrap();
+        let service = topics::POSE.service_name(&hint_msgs::BlimpId::default_blimp());
+        let name: ServiceName = service.as_str().try_into().unwrap();
         let _foreign = bus
             .node()
             .service_builder(&name)
@@ -34,7 +35,7 @@ fn a_topic_created_with_a_smaller_qos_elsewhere_fails_at_once_with_the_reason() 
                 cause,
                 ..
             } => {
-                assert_eq!(*topic, "hint/mocap/pose");
+                assert_eq!(*topic, "hint/one/mocap/pose");
                 assert_eq!(*attempts, 1, "a permanent mismatch was retried");
                 assert!(cause.contains("another QoS"), "{cause}");
             }
@@ -49,7 +50,8 @@ fn a_topic_created_with_another_payload_type_is_refused() {
     let domain = private_domain("type");
     {
         let bus = bus(&domain, "another-build");
-        let name: ServiceName = topics::ESTIMATE.name.try_into().unwrap();
+        let service = topics::ESTIMATE.service_name(&hint_msgs::BlimpId::default_blimp());
+        let name: ServiceName = service.as_str().try_into().unwrap();
         let _foreign = bus
             .node()
             .service_builder(&name)

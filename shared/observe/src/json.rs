@@ -7,8 +7,8 @@
 //! (and a test fails, see below), never a wrong encoding.
 
 use hint_msgs::{
-    DirectionalHint, EStop, Estimate, Impulse, Message, Pose, PushIncrement, PushState, Setpoint,
-    Transcript,
+    Attention, DirectionalHint, EStop, Estimate, Impulse, Message, Pose, PushIncrement, PushState,
+    Setpoint, Transcript,
 };
 use serde_json::Value;
 use std::any::{Any, TypeId};
@@ -37,6 +37,7 @@ macro_rules! for_each_known_type {
         $action!(Setpoint);
         $action!(EStop);
         $action!(Impulse);
+        $action!(Attention);
     };
 }
 

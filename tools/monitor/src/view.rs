@@ -264,7 +264,8 @@ fn hints(frame: &mut Frame, area: Rect, s: &MonitorState, now_ns: u64) {
             Constraint::Length(8),
             Constraint::Length(8),
             Constraint::Min(12),
-            Constraint::Length(8),
+            // "three, forward"
+            Constraint::Length(14),
             Constraint::Length(5),
         ],
     )
@@ -343,6 +344,53 @@ pub fn render_text(s: &MonitorState, now_ns: u64, width: u16, height: u16) -> St
 mod tests {
     use super::*;
     use crate::state::tests::state_with_traffic;
+
+    #[test]
+    fn the_hint_list_says_who_cues_go_to_and_whom_a_hint_named() {
+        use crate::state::tests::{feed, stamped};
+        use hint_msgs::{Attention, AttentionReason, BlimpId, DirectionalHint, HintSource, Label};
+        let mut s = state_with_traffic();
+        let two = BlimpId::new("two").unwrap();
+        let a = Attention::new(Some(&two), AttentionReason::Named, 5);
+        feed(
+            &mut s,
+            hint_msgs::topics::ATTENTION.name,
+            40,
+            true,
+            &stamped(a, 0, 35),
+        );
+        let named = DirectionalHint::new(
+            HintSource::Voice,
+            Label::new("d", "pocketsphinx-en").unwrap(),
+            9,
+            [0.0, 1.0],
+            [0.0; 2],
+            0.0,
+            0.8,
+        )
+        .addressed_to(&two);
+        feed(
+            &mut s,
+            hint_msgs::topics::DIRECTIONAL_HINT.name,
+            50,
+            true,
+            &stamped(named, 1, 45),
+        );
+        // The routed copy of the same cue is not listed a second time.
+        feed(
+            &mut s,
+            hint_msgs::topics::ROUTED_HINT.name,
+            60,
+            true,
+            &stamped(named, 0, 55),
+        );
+        let text = render_text(&s, 1_100, 120, 40);
+        assert!(text.contains("cues go to two (named last)"), "{text}");
+        assert!(text.contains("two, right"), "{text}");
+        assert_eq!(s.hints.iter().filter(|h| h.hint_id == 9).count(), 1);
+        let nobody = Attention::new(None, AttentionReason::Nobody, 0);
+        assert!(attention_line(&nobody).contains("nowhere"));
+    }
 
     #[test]
     fn the_screen_shows_liveness_posterior_commitment_hints_and_mode() {
