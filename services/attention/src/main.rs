@@ -7,8 +7,6 @@
 use anyhow::{Context, Result};
 use clap::Parser;
 use hint_attention::{for_blimp, Policy, Restamped};
-use hint_bus::iceoryx2::prelude::CallbackProgression;
-use hint_bus::iceoryx2::waitset::WaitSetRunResult;
 use hint_bus::{Bus, BusConfig, TopicPublisher, TopicSubscriber};
 use hint_msgs::{monotonic_ns, topics, Attention, BlimpId, DirectionalHint, Pose, PushState};
 use hint_runtime::Roster;
@@ -157,39 +155,21 @@ fn main() -> Result<()> {
     let heartbeat = Duration::from_secs_f64(1.0 / args.heartbeat_hz);
     info!(domain = bus.domain().name(), "hint-attention: routing cues");
     loop {
-        let mut failure = None;
-        let outcome = waitset.wait_and_process_once_with_timeout(
-            |_| {
-                // Pushes first: a push and a cue in one wake-up are taken in
-                // that order, so "push two, then say left" goes to two.
-                let r = router.drain_pushes(&lanes).and_then(|moved| {
-                    if moved {
-                        router.publish_attention()?;
-                    }
-                    hints.take_events()?;
-                    while let Some(h) = hints.receive()? {
-                        router.on_hint(&lanes, &h)?;
-                    }
-                    Ok(())
-                });
-                if let Err(e) = r {
-                    failure = Some(e);
-                    return CallbackProgression::Stop;
-                }
-                CallbackProgression::Continue
-            },
-            heartbeat,
-        );
-        if let Some(e) = failure {
-            return Err(e);
-        }
-        match outcome {
-            Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => {
-                info!("hint-attention: stopping");
-                return Ok(());
+        // Pushes first: a push and a cue in one wake-up are taken in that
+        // order, so "push two, then say left" goes to two.
+        let go_on = hint_bus::serve_once(&waitset, heartbeat, || -> Result<()> {
+            if router.drain_pushes(&lanes)? {
+                router.publish_attention()?;
             }
-            Ok(_) => {}
-            Err(e) => anyhow::bail!("waiting for cues: {e:?}"),
+            hints.take_events()?;
+            while let Some(h) = hints.receive()? {
+                router.on_hint(&lanes, &h)?;
+            }
+            Ok(())
+        })?;
+        if !go_on {
+            info!("hint-attention: stopping");
+            return Ok(());
         }
         router.refresh_poses(&lanes)?;
         if router.last_publish.elapsed() >= heartbeat {

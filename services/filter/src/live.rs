@@ -6,8 +6,6 @@ use crate::checkpoint::CheckpointFile;
 use crate::evidence::{EvidenceGate, Verdict};
 use crate::settings::{FilterSettings, Resolved};
 use anyhow::{Context, Result};
-use hint_bus::iceoryx2::prelude::CallbackProgression;
-use hint_bus::iceoryx2::waitset::WaitSetRunResult;
 use hint_bus::{Bus, BusConfig, TopicPublisher, TopicSubscriber};
 use hint_intent::{DirectionalHint, HintSource, IntentFilter, PushIncrement};
 use hint_msgs::{topics, Estimate, EvidenceKind, Intent};
@@ -262,29 +260,13 @@ pub fn run(args: RunArgs) -> Result<()> {
         "hint-filter run: waiting for evidence"
     );
     loop {
-        let mut failure = None;
-        let outcome = waitset.wait_and_process_once_with_timeout(
-            |_| {
-                let r = drain_increments(&mut live, &increments)
-                    .and_then(|_| drain_hints(&mut live, &hints));
-                if let Err(e) = r {
-                    failure = Some(e);
-                    return CallbackProgression::Stop;
-                }
-                CallbackProgression::Continue
-            },
-            heartbeat,
-        );
-        if let Some(e) = failure {
-            return Err(e);
-        }
-        match outcome {
-            Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => {
-                info!("hint-filter run: stopping");
-                return Ok(());
-            }
-            Ok(_) => {}
-            Err(e) => anyhow::bail!("waiting for evidence: {e:?}"),
+        let go_on = hint_bus::serve_once(&waitset, heartbeat, || {
+            drain_increments(&mut live, &increments)?;
+            drain_hints(&mut live, &hints)
+        })?;
+        if !go_on {
+            info!("hint-filter run: stopping");
+            return Ok(());
         }
         // Without evidence, a heartbeat keeps the estimate fresh for the radio's watchdog.
         if live.last_publish.elapsed() >= heartbeat {

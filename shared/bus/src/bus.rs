@@ -237,5 +237,40 @@ impl Bus {
     }
 }
 
+/// One turn of a service loop: waits on `waitset` until something attached
+/// wakes it or `timeout` passes, then runs `on_wake` once (also on a
+/// timeout, so a loop can drain ports it did not attach). Ok(false) when
+/// SIGINT or SIGTERM asks the service to stop; `on_wake`'s first error ends
+/// the wait and is returned.
+pub fn serve_once<E: From<BusError>>(
+    waitset: &WaitSet<Ipc>,
+    timeout: Duration,
+    mut on_wake: impl FnMut() -> Result<(), E>,
+) -> Result<bool, E> {
+    use iceoryx2::waitset::WaitSetRunResult;
+    let mut failure = None;
+    let outcome = waitset.wait_and_process_once_with_timeout(
+        |_| match on_wake() {
+            Ok(()) => CallbackProgression::Continue,
+            Err(e) => {
+                failure = Some(e);
+                CallbackProgression::Stop
+            }
+        },
+        timeout,
+    );
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    match outcome {
+        Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => Ok(false),
+        Ok(_) => Ok(true),
+        Err(e) => Err(BusError::WaitSet {
+            cause: format!("{e:?}"),
+        }
+        .into()),
+    }
+}
+
 /// The node name of [`Bus::sweep`], told apart from the nodes it sweeps.
 const SWEEP_NODE: &str = "hint-sweep";

@@ -40,7 +40,7 @@ mod subscriber;
 #[doc(hidden)]
 pub mod testing;
 
-pub use bus::{Bus, NodeSummary, CLEANUP_PERIOD};
+pub use bus::{serve_once, Bus, NodeSummary, CLEANUP_PERIOD};
 pub use domain::{stale_files, BusConfig, Domain, DEFAULT_DOMAIN, DOMAIN_ENV, ICEORYX2_CONFIG_ENV};
 pub use error::BusError;
 pub use events::TopicEvents;
