@@ -28,6 +28,17 @@ pub(crate) struct TopicServices<T: Message> {
     pub name: &'static str,
 }
 
+impl<T: Message> TopicServices<T> {
+    /// Creating a `port` (publisher, listener, ...) on these services failed.
+    pub(crate) fn port_error(&self, port: &'static str, cause: &dyn std::fmt::Debug) -> BusError {
+        BusError::CreatePort {
+            topic: self.name,
+            port,
+            cause: format!("{cause:?}"),
+        }
+    }
+}
+
 /// The service name of `topic` for `blimp`, kept for the life of the
 /// process: ports and errors hold names as `&'static str`, and a process
 /// opens a bounded set of them (topics × blimps), each stored once.

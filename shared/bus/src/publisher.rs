@@ -36,19 +36,14 @@ impl<T: Message> TopicPublisher<T> {
         blimp: &BlimpId,
     ) -> Result<Self, BusError> {
         let services = open_topic(node, topic, blimp)?;
-        let name = services.name;
-        let port_err = |port, e: &dyn std::fmt::Debug| BusError::CreatePort {
-            topic: name,
-            port,
-            cause: format!("{e:?}"),
-        };
+        let port_err = |port, e: &dyn std::fmt::Debug| services.port_error(port, e);
         let publisher = create_with_cleanup(node, || services.pubsub.publisher_builder().create())
             .map_err(|e| port_err("publisher", &e))?;
         let notifier = create_with_cleanup(node, || services.event.notifier_builder().create())
             .map_err(|e| port_err("notifier", &e))?;
         Ok(Self {
             topic: topic.name,
-            service: name,
+            service: services.name,
             publisher_id: publisher_id(publisher.id().value()),
             services,
             publisher,

@@ -44,12 +44,7 @@ impl<T: Message> TopicSubscriber<T> {
         blimp: &BlimpId,
     ) -> Result<Self, BusError> {
         let services = open_topic(node, topic, blimp)?;
-        let name = services.name;
-        let port_err = |port, e: &dyn std::fmt::Debug| BusError::CreatePort {
-            topic: name,
-            port,
-            cause: format!("{e:?}"),
-        };
+        let port_err = |port, e: &dyn std::fmt::Debug| services.port_error(port, e);
         // The listener first: a sample sent between the two creations then
         // still wakes us.
         let listener = create_with_cleanup(node, || services.event.listener_builder().create())
@@ -64,7 +59,7 @@ impl<T: Message> TopicSubscriber<T> {
         .map_err(|e| port_err("subscriber", &e))?;
         Ok(Self {
             topic: topic.name,
-            service: name,
+            service: services.name,
             services,
             subscriber,
             listener,
