@@ -5,9 +5,12 @@
 # a domain of its own, prints each trial's outcome, then stops everything and
 # checks that nothing of the domain is left in shared memory.
 #
-#   bash tools/run-lab.sh [--targets window,shelf,door,desk] [--seed N] [--keep]
+#   bash tools/run-lab.sh [--targets window,shelf,door,desk] [--seed N] [--keep] [--three]
 #
 #   --targets   the goals the participant sends the blimp to, in turn
+#               (with --three: one per blimp, default door,window,shelf)
+#   --three     three blimps (deploy/supervisord/sim-multi.conf): one sent by
+#               name, two by pushes, three by both; all must end at their targets
 #   --seed      the participant's and the mocap noise's seed
 #   --keep      keep the run directory (logs, trials.json) even on success
 #
@@ -16,12 +19,14 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 repo=$(pwd)
 
-targets=window,shelf,door,desk
+targets=
 seed=1
 keep=0
+three=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --targets) targets=$2; shift 2 ;;
+    --three) three=1; shift ;;
     --seed) seed=$2; shift 2 ;;
     --keep) keep=1; shift ;;
     *) echo "run-lab.sh: unknown option $1" >&2; exit 2 ;;
@@ -29,6 +34,14 @@ while [ $# -gt 0 ]; do
 done
 
 say() { echo "run-lab: $*" >&2; }
+
+if [ "$three" -eq 1 ]; then
+  targets=${targets:-door,window,shelf}
+  conf_name=sim-multi.conf
+else
+  targets=${targets:-window,shelf,door,desk}
+  conf_name=sim-lab.conf
+fi
 
 bash tools/setup.sh
 say "building the release binaries"
@@ -47,7 +60,7 @@ domain=${domain%-}
 
 export HINT_RUN_DIR=$run_dir HINT_DOMAIN=$domain HINT_BIN_DIR=$bin_dir
 export HINT_TARGETS=$targets HINT_SEED=$seed HINT_PARTICIPANT_AUTOSTART=true
-conf=$repo/deploy/supervisord/sim-lab.conf
+conf=$repo/deploy/supervisord/$conf_name
 ctl() { python3 -m supervisor.supervisorctl -c "$conf" "$@"; }
 
 say "run directory $run_dir, domain $domain"
@@ -72,7 +85,7 @@ log=$run_dir/log/participant.log
 print_new_outcomes() {
   [ -f "$log" ] || return 0
   local lines
-  lines=$(grep -E '^(trial [0-9]+:|[0-9]+ of [0-9]+ trials)' "$log" || true)
+  lines=$(grep -E '^(trial [0-9]+:|[0-9]+ of [0-9]+ trials|blimp [a-z0-9_-]+:|[0-9]+ blimps )' "$log" || true)
   local n
   n=$(printf '%s' "$lines" | grep -c . || true)
   if [ "$n" -gt "$printed" ]; then
@@ -95,7 +108,7 @@ done
 print_new_outcomes
 
 # Which services had to be restarted while the lab ran (supervisord's log).
-restarts=$(grep -cE "exited: (sim|filter|push|radio) " "$run_dir/log/supervisord.log" || true)
+restarts=$(grep -cE "exited: (sim|attention|filter|push|radio)(-[a-z0-9_-]+)? " "$run_dir/log/supervisord.log" || true)
 
 stop_lab
 left=$("$bin_dir/hint-bus" sweep "$domain" 2>/dev/null || true)
@@ -106,10 +119,16 @@ if [ ! -f "$run_dir/trials.json" ]; then
   say "no trial outcomes (see $run_dir/log/)"
   ok=0
 else
+  # One blimp: a list of trials. Several: {"trials": [...], "all_at_targets": bool},
+  # and a blimp that left its target later counts as a failed trial.
   read -r reached total < <(python3 -c '
 import json, sys
 t = json.load(open(sys.argv[1]))
-print(sum(1 for x in t if x["reached"]), len(t))' "$run_dir/trials.json")
+trials = t if isinstance(t, list) else t["trials"]
+ok = sum(1 for x in trials if x["reached"])
+if isinstance(t, dict) and not t["all_at_targets"]:
+    ok = min(ok, len(trials) - 1)
+print(ok, len(trials))' "$run_dir/trials.json")
   [ "$reached" -eq "$total" ] && [ "$total" -eq "$n_targets" ] || ok=0
 fi
 [ "$restarts" -eq 0 ] || say "warning: $restarts service restart(s) during the run (see log/supervisord.log)"
