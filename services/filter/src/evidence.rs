@@ -34,6 +34,14 @@ pub struct EvidenceGate {
 type HintKey = (u64, hint_msgs::Label, u64);
 
 impl EvidenceGate {
+    /// The push under way will not be finished (see `Live::abandon_stale_push`):
+    /// any late increment of it is refused, as after its last one.
+    pub fn abandon_push(&mut self) {
+        if let Some((key, _)) = self.push.take() {
+            self.finished_push = Some(key);
+        }
+    }
+
     pub fn increment(&mut self, m: &PushIncrement) -> Verdict {
         let key = (m.header.publisher_id, m.push_id);
         if self.finished_push == Some(key) {
@@ -90,6 +98,18 @@ mod tests {
 
     fn inc(push: u64, first: u32, n: usize, last: bool) -> PushIncrement {
         PushIncrement::new(push, 600, first, &vec![PushSample::default(); n], last).unwrap()
+    }
+
+    #[test]
+    fn an_abandoned_push_takes_no_more_increments() {
+        let mut g = EvidenceGate::default();
+        assert_eq!(g.increment(&inc(1, 0, 12, false)), Verdict::Apply);
+        g.abandon_push();
+        assert!(matches!(
+            g.increment(&inc(1, 12, 12, false)),
+            Verdict::Drop(_)
+        ));
+        assert_eq!(g.increment(&inc(2, 0, 12, false)), Verdict::Apply);
     }
 
     #[test]

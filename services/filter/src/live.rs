@@ -37,8 +37,14 @@ pub struct RunArgs {
     pub blimp: Option<String>,
 }
 
+/// A push whose increments stop for this long is over: its detector died
+/// mid-push (increments come every 100 ms while a push lasts).
+const PUSH_ABANDONED_AFTER: Duration = Duration::from_secs(1);
+
 struct Live {
     filter: IntentFilter,
+    /// When the push under way last sent an increment.
+    last_increment: Instant,
     gate: EvidenceGate,
     estimates: TopicPublisher<Estimate>,
     checkpoint: CheckpointFile,
@@ -106,6 +112,7 @@ impl Live {
                 return Ok(());
             }
         }
+        self.last_increment = Instant::now();
         self.positions.clear();
         self.velocities.clear();
         for s in m.samples() {
@@ -172,6 +179,23 @@ impl Live {
                 Ok(())
             }
         }
+    }
+
+    /// Ends a push whose increments stopped (a detector killed mid-push;
+    /// its successor starts afresh): commit on what arrived rather than wait
+    /// for a last increment that never comes.
+    fn abandon_stale_push(&mut self) -> Result<()> {
+        if !self.filter.push_active() || self.last_increment.elapsed() < PUSH_ABANDONED_AFTER {
+            return Ok(());
+        }
+        self.gate.abandon_push();
+        if let Some(out) = self.filter.abandon_push() {
+            warn!(committed = out.committed, goal = self.goal_name(), posterior = ?self.filter.posterior(),
+                "push abandoned: no increment for 1 s (its detector stopped mid-push); committed on the samples that arrived");
+            let now = hint_msgs::monotonic_ns();
+            self.stepped(EvidenceKind::Push, now, 0)?;
+        }
+        Ok(())
     }
 
     fn goal_name(&self) -> &str {
@@ -244,6 +268,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     let estimates = bus.publisher(&topics::ESTIMATE)?;
     let mut live = Live {
         gate: EvidenceGate::default(),
+        last_increment: Instant::now(),
         filter,
         estimates,
         checkpoint,
@@ -268,6 +293,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             info!("hint-filter run: stopping");
             return Ok(());
         }
+        live.abandon_stale_push()?;
         // Without evidence, a heartbeat keeps the estimate fresh for the radio's watchdog.
         if live.last_publish.elapsed() >= heartbeat {
             live.publish(EvidenceKind::None, 0, 0)?;

@@ -313,6 +313,19 @@ impl IntentFilter {
         Ok(outcome)
     }
 
+    /// Ends a push whose last increment will never come (its detector died
+    /// mid-push and the successor does not know it): commits on the samples
+    /// that arrived, with no new evidence. `None` when no push is under way.
+    pub fn abandon_push(&mut self) -> Option<StepOutcome> {
+        if !self.push.active {
+            return None;
+        }
+        self.log_w.fill(0.0);
+        let outcome = self.finish_step(true);
+        self.push.active = false;
+        Some(outcome)
+    }
+
     /// A directional hint (voice or gesture); commits at its own step.
     pub fn direction(&mut self, hint: &DirectionalHint) -> Result<StepOutcome, EvidenceError> {
         hint.validate()?;

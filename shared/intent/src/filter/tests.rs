@@ -185,6 +185,30 @@ fn a_push_towards_a_goal_commits_to_it_after_its_last_increment() {
 }
 
 #[test]
+fn an_abandoned_push_commits_on_the_samples_that_arrived() {
+    let mut f = IntentFilter::new(three_goals(), params(2000), 3).unwrap();
+    assert!(f.abandon_push().is_none(), "no push under way");
+    let (xs, vs) = push_towards(Vector2::new(3.0, 0.0), 600);
+    // Half the window arrives, then the detector dies.
+    for (x, v) in xs.chunks(12).zip(vs.chunks(12)).take(25) {
+        let out = f
+            .push(&PushIncrement {
+                positions: x,
+                velocities: v,
+                last: false,
+            })
+            .unwrap();
+        assert!(!out.committed);
+    }
+    let commitments = f.commitments();
+    let out = f.abandon_push().expect("a push was under way");
+    assert!(out.committed);
+    assert_eq!(f.commitments(), commitments + 1);
+    assert!(!f.push_active());
+    assert_eq!(f.committed().goal, 1, "{:?}", f.posterior());
+}
+
+#[test]
 fn shapes_are_frozen_before_the_first_push() {
     let mut f = IntentFilter::new(three_goals(), params(1000), 5).unwrap();
     let mut known = shapes(&f);
