@@ -42,7 +42,8 @@ struct Lane {
 
 struct Router {
     policy: Policy,
-    /// The newest tracked pose of each lane's blimp.
+    /// The newest tracked pose of each lane's blimp, taken when a cue needs
+    /// it (the subscriber's buffer keeps the newest; nothing older matters).
     poses: Vec<Option<Pose>>,
     attention: TopicPublisher<Attention>,
     last_publish: Instant,
@@ -105,17 +106,6 @@ impl Router {
         }
         self.publish_attention()
     }
-
-    /// Keep the newest pose of each blimp (poses come at 120 Hz; only the
-    /// last matters).
-    fn refresh_poses(&mut self, lanes: &[Lane]) -> Result<()> {
-        for (lane, pose) in lanes.iter().zip(&mut self.poses) {
-            if let Some(p) = lane.poses.latest()?.filter(|p| p.is_tracked()) {
-                *pose = Some(p);
-            }
-        }
-        Ok(())
-    }
 }
 
 fn main() -> Result<()> {
@@ -171,7 +161,6 @@ fn main() -> Result<()> {
             info!("hint-attention: stopping");
             return Ok(());
         }
-        router.refresh_poses(&lanes)?;
         if router.last_publish.elapsed() >= heartbeat {
             router.publish_attention()?;
         }

@@ -59,6 +59,9 @@ pub struct TrackedBody {
     /// When a frame last held this body.
     last_seen: Option<Instant>,
     last_lost_pose: Option<Instant>,
+    /// Tags the tracker's log lines with the blimp; made once, entered per
+    /// frame (making a span per frame would cost an allocation at 120 Hz).
+    span: tracing::Span,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -112,6 +115,7 @@ impl Session {
                     BodySelector::Name(_) => false,
                 };
                 TrackedBody {
+                    span: info_span!("body", blimp = %b.blimp),
                     blimp: b.blimp,
                     selector: b.selector,
                     tracker,
@@ -223,7 +227,7 @@ impl Session {
             for (i, b) in self.bodies.iter_mut().enumerate() {
                 let last = b.last_seen.unwrap_or(first);
                 if now - last >= stale && due(b.last_lost_pose, stale) {
-                    let _span = info_span!("body", blimp = %b.blimp).entered();
+                    let _span = b.span.enter();
                     step.poses.push(BodyPose {
                         body: i,
                         pose: b.tracker.on_silence(now_ns),
@@ -410,7 +414,7 @@ impl Session {
             if frame.tracked_models_changed() && matches!(b.selector, BodySelector::Name(_)) {
                 b.resolved = false;
             }
-            let _span = info_span!("body", blimp = %b.blimp).entered();
+            let _span = b.span.enter();
             let (pose, verdict) = b.tracker.on_frame(frame, arrival_ns);
             match verdict {
                 FrameVerdict::Stale => continue,

@@ -135,12 +135,11 @@ fn main() -> Result<()> {
     }
     let mut all_there = None;
     if !blimps.is_empty() && outcomes.len() == targets.len() {
-        let at_targets = |s: &Session| {
-            (0..targets.len()).all(|i| {
-                s.position(i)
-                    .is_some_and(|p| (p - goal_positions[targets[i]]).norm() <= args.reach_m)
-            })
+        let there = |s: &Session, i: usize| {
+            s.position(i)
+                .is_some_and(|p| (p - goal_positions[targets[i]]).norm() <= args.reach_m)
         };
+        let at_targets = |s: &Session| (0..targets.len()).all(|i| there(s, i));
         let mut waited = 0.0;
         while !at_targets(&session) && waited < args.settle_s {
             if !session.watch(0.5)? {
@@ -155,7 +154,7 @@ fn main() -> Result<()> {
                 "blimp {id}: target {} · at {} · {}",
                 goal_names[targets[i]],
                 p.map_or("?".into(), |p| format!("({:.2}, {:.2})", p.x, p.y)),
-                if p.is_some_and(|p| (p - goal_positions[targets[i]]).norm() <= args.reach_m) {
+                if there(&session, i) {
                     "there"
                 } else {
                     "NOT there"
