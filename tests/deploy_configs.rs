@@ -117,6 +117,10 @@ fn the_three_blimp_sim_config_runs_a_filter_push_and_radio_per_blimp() {
             conf.contains(&format!("hint-filter-{b}.ckpt")),
             "{b} has its own checkpoint"
         );
+        assert!(
+            conf.contains(&format!("hint-radio-{b}.estop")),
+            "{b}'s radio has its own e-stop latch"
+        );
     }
 }
 

@@ -174,6 +174,8 @@ pub struct Lab {
     supervisord: Option<Child>,
     probe: Option<Probe>,
     finished: bool,
+    /// The services of this lab's config: their logs are shown on a failure.
+    services: &'static [&'static str],
     /// Held while the lab runs: one lab at a time on this machine, so the
     /// watchdog bounds the tests check are not eaten by a second lab's load.
     _one_at_a_time: std::fs::File,
@@ -238,6 +240,7 @@ impl Lab {
             supervisord: Some(child),
             probe: None,
             finished: false,
+            services: opts.services,
             _one_at_a_time: lock,
         };
         assert!(
@@ -333,14 +336,10 @@ impl Lab {
     }
 
     fn dump_logs(&self) {
-        for name in [
-            "supervisord",
-            "sim",
-            "filter",
-            "push",
-            "radio",
-            "participant",
-        ] {
+        let names = std::iter::once("supervisord")
+            .chain(self.services.iter().copied())
+            .chain(std::iter::once("participant"));
+        for name in names {
             let text = self.log(name);
             let lines: Vec<&str> = text.lines().collect();
             let tail = &lines[lines.len().saturating_sub(25)..];

@@ -4,4 +4,5 @@
 pub mod command;
 pub mod config;
 pub mod crazyflie;
+pub mod estop_latch;
 pub mod link;

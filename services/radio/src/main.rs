@@ -8,6 +8,7 @@ use hint_msgs::{monotonic_ns, topics, EStop, Pose, PushPhase, Setpoint, Setpoint
 use hint_radio::command::{decide, Inputs, IntentInput, PoseInput, Reason, ReasonLog};
 use hint_radio::config::{LinkKind, RadioConfig};
 use hint_radio::crazyflie::CrazyflieLink;
+use hint_radio::estop_latch::{EStopLatch, Latched};
 use hint_radio::link::{SetpointLink, SimLink};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -29,6 +30,11 @@ struct Args {
     /// `hint/<blimp>/...` (else $HINT_BLIMP, else "one").
     #[arg(long, global = true)]
     blimp: Option<String>,
+    /// Keep an engaged e-stop in this file (one per radio), so a radio
+    /// restarted after a crash comes back stopped; `estop` given the same
+    /// file engages or resets it even while the radio is down.
+    #[arg(long, global = true, value_name = "FILE")]
+    estop_latch: Option<PathBuf>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -96,7 +102,14 @@ fn mode_of(reason: Reason) -> SetpointMode {
     }
 }
 
-fn send_estop(bus: &Bus, reset: bool, reason: &str) -> Result<()> {
+fn send_estop(bus: &Bus, reset: bool, reason: &str, latch: Option<&EStopLatch>) -> Result<()> {
+    if let Some(latch) = latch {
+        if reset {
+            latch.release()?;
+        } else {
+            latch.engage("hint-radio estop", reason)?;
+        }
+    }
     let msg = if reset {
         EStop::reset("hint-radio estop", reason)?
     } else {
@@ -121,8 +134,9 @@ fn main() -> Result<()> {
         &BusConfig::new("hint-radio", args.domain.as_deref()).for_blimp(args.blimp.as_deref()),
     )
     .context("opening the bus")?;
+    let latch = args.estop_latch.as_deref().map(EStopLatch::new);
     if let Some(Cmd::Estop { reset, reason }) = &args.command {
-        return send_estop(&bus, *reset, reason);
+        return send_estop(&bus, *reset, reason, latch.as_ref());
     }
     file.validate()?;
     info!(link = ?file.link, control = ?file.control, crazyflie = ?file.crazyflie, "hint-radio: configured");
@@ -138,6 +152,16 @@ fn main() -> Result<()> {
     let setpoints = bus.publisher(&topics::SETPOINT)?;
     let period = Duration::from_secs_f64(1.0 / cfg.rate_hz);
     let mut inputs = Inputs::default();
+    if let Some(latch) = &latch {
+        if let Latched::Engaged { requester, reason } = latch.read() {
+            warn!(file = %latch.path().display(), requester, reason,
+                "e-stop engaged before this radio started: stopped until `hint-radio estop --reset`");
+            inputs.estop = true;
+            if let Err(err) = link.estop(true) {
+                warn!(link = link.name(), error = %format!("{err:#}"), "link e-stop failed");
+            }
+        }
+    }
     let mut reasons = ReasonLog::default();
     let mut next_tick = Instant::now();
     info!(
@@ -200,6 +224,21 @@ fn main() -> Result<()> {
                 );
                 if let Err(err) = link.estop(e.is_engaged()) {
                     warn!(link = link.name(), error = %format!("{err:#}"), "link e-stop failed");
+                }
+                if let Some(latch) = &latch {
+                    let kept = if e.is_engaged() {
+                        latch.engage(
+                            e.requester.as_str().unwrap_or("?"),
+                            e.reason.as_str().unwrap_or("?"),
+                        )
+                    } else {
+                        latch.release()
+                    };
+                    // The radio stops the blimp either way; only a restart
+                    // would forget, so this is worth a loud line, not a crash.
+                    if let Err(err) = kept {
+                        warn!(error = %err, "e-stop not latched: a restarted radio will not know");
+                    }
                 }
             }
             inputs.estop = e.is_engaged();

@@ -4,42 +4,16 @@
 //! with the firmware's bytes, forwards every pose, obeys `hint-radio estop`,
 //! and on SIGTERM sends zero, then notify-setpoint-stop.
 
-use hint_bus::{Bus, BusConfig, Domain, DOMAIN_ENV};
-use hint_msgs::{topics, Estimate, EvidenceKind, Intent, Pose};
+mod support;
+
+use hint_bus::{Domain, DOMAIN_ENV};
 use hint_radio::crazyflie::fake::{Event, FakeCrazyflie, Record, Uplink};
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-
-/// Poses at 120 Hz (at the origin, facing +x) and a committed estimate
-/// (goal (1, 1), A = −I) at 10 Hz, until stopped.
-fn publish_world(domain: Domain, stop: Arc<AtomicBool>) -> std::thread::JoinHandle<()> {
-    std::thread::spawn(move || {
-        let bus = Bus::open(&BusConfig::with_fixed_domain("test-world", &domain)).unwrap();
-        let pose_pub = bus.publisher(&topics::POSE).unwrap();
-        let est_pub = bus.publisher(&topics::ESTIMATE).unwrap();
-        let intent = Intent::new(0, [1.0, 1.0], [-1.0, 0.0, 0.0, -1.0], 0.0, 1.5, 1.0);
-        let mut estimate =
-            Estimate::new(1, intent, intent, 1.0, &[1.0], EvidenceKind::Push, 1).unwrap();
-        estimate.commitments = 1;
-        let period = Duration::from_nanos(1_000_000_000 / 120);
-        let mut next = Instant::now();
-        let mut i = 0u64;
-        while !stop.load(Ordering::Relaxed) {
-            let mut pose = Pose::tracked([0.0, 0.0, 1.0], [0.0; 3], 0.0);
-            pose.mocap_frame_id = i;
-            pose_pub.publish(pose).unwrap();
-            if i.is_multiple_of(12) {
-                est_pub.publish(estimate).unwrap();
-            }
-            i += 1;
-            next += period;
-            std::thread::sleep(next.saturating_duration_since(Instant::now()));
-        }
-    })
-}
+use support::{publish_world, run_estop, wait_for, Cleanup};
 
 fn velocities_after(records: &[Record], from: Duration) -> Vec<(Duration, Vec<u8>, bool)> {
     records
@@ -54,60 +28,6 @@ fn velocities_after(records: &[Record], from: Duration) -> Vec<(Duration, Vec<u8
             _ => None,
         })
         .collect()
-}
-
-fn wait_for(what: &str, timeout: Duration, mut ok: impl FnMut() -> bool) {
-    let deadline = Instant::now() + timeout;
-    while !ok() {
-        assert!(Instant::now() < deadline, "timed out waiting for {what}");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-/// Whatever happens in the test (a failed assertion too): the radio is
-/// killed if it still runs, the config removed, the domain swept.
-struct Cleanup {
-    child: std::process::Child,
-    stop_world: Arc<AtomicBool>,
-    world: Option<std::thread::JoinHandle<()>>,
-    domain: Domain,
-    config: std::path::PathBuf,
-}
-
-impl Cleanup {
-    fn stop_world(&mut self) {
-        self.stop_world.store(true, Ordering::Relaxed);
-        if let Some(world) = self.world.take() {
-            world.join().expect("the world publisher");
-        }
-    }
-}
-
-impl Drop for Cleanup {
-    fn drop(&mut self) {
-        if self.child.try_wait().ok().flatten().is_none() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-        self.stop_world.store(true, Ordering::Relaxed);
-        if let Some(world) = self.world.take() {
-            let _ = world.join();
-        }
-        let _ = std::fs::remove_file(&self.config);
-        let _ = Bus::sweep(&self.domain);
-    }
-}
-
-fn run_estop(domain: &Domain, reset: bool) {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hint-radio"));
-    cmd.arg("estop").env(DOMAIN_ENV, domain.name());
-    if reset {
-        cmd.arg("--reset");
-    }
-    assert!(
-        cmd.status().unwrap().success(),
-        "hint-radio estop (reset {reset})"
-    );
 }
 
 #[test]
@@ -140,7 +60,7 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
         stop_world: stop,
         world: Some(world),
         domain: domain.clone(),
-        config: config.clone(),
+        scratch: config.clone(),
     };
     let log = Arc::new(Mutex::new(String::new()));
     {
@@ -207,7 +127,7 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
     );
 
     // E-stop from the command line: zero, notify-stop, emergency stop; no setpoints.
-    run_estop(&domain, false);
+    run_estop(&domain, false, &[]);
     wait_for("the emergency stop", Duration::from_secs(5), || {
         fake.records().iter().any(|r| {
             matches!(
@@ -238,7 +158,7 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
         velocities_after(&fake.records(), at + Duration::from_millis(1)).is_empty(),
         "setpoints after the e-stop"
     );
-    run_estop(&domain, true);
+    run_estop(&domain, true, &[]);
     std::thread::sleep(Duration::from_millis(500));
 
     // SIGTERM: zero velocity, then notify-setpoint-stop, then a clean exit.

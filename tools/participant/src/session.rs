@@ -262,9 +262,15 @@ impl Session {
                 }
             }
             let reached = (obs.position - goals[target]).norm() <= self.plan.reach_m;
+            // Arriving is not the end while a cue is still being taken in: a
+            // push given just before arrival may yet move the commitment
+            // elsewhere (CI saw a third shove, 0.4 s before arrival, send the
+            // blimp on to another goal after its trial had been scored).
+            let settled = !matches!(person.phase(), ParticipantPhase::AwaitingCommit { .. })
+                && obs.committed_goal == target;
             let timed_out = t - t0 > self.plan.timeout_s;
             let gave_up = person.phase() == ParticipantPhase::GaveUp;
-            if reached || timed_out || gave_up {
+            if (reached && settled) || timed_out || gave_up {
                 return Ok(Some(Outcome {
                     trial,
                     blimp: self.lanes[lane].id.to_string(),
