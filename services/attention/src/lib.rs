@@ -11,9 +11,13 @@
 //!    wrong blimp); in a lab of one it goes to that one.
 //! 5. A cue naming a blimp the roster does not list is dropped and logged,
 //!    and the attention does not move.
+//! 6. A restarted router carries on with the attention it had (its
+//!    `--state` file); without one, or with one it cannot use, it starts
+//!    with nobody.
 
 pub mod policy;
 pub mod restamp;
+pub mod saved;
 
 pub use policy::{Policy, Unrouted};
 pub use restamp::{for_blimp, Restamped};

@@ -6,6 +6,7 @@
 
 use anyhow::{Context, Result};
 use clap::Parser;
+use hint_attention::saved::{AttentionFile, Held};
 use hint_attention::{for_blimp, Policy, Restamped};
 use hint_bus::{Bus, BusConfig, TopicPublisher, TopicSubscriber};
 use hint_msgs::{monotonic_ns, topics, Attention, BlimpId, DirectionalHint, Pose, PushState};
@@ -26,6 +27,10 @@ struct Args {
     /// The attention is republished at this rate when nothing changes.
     #[arg(long, default_value_t = 2.0)]
     heartbeat_hz: f64,
+    /// Keep who holds the attention in this file, so a restarted router
+    /// carries on with it (without: it starts with nobody).
+    #[arg(long, value_name = "FILE")]
+    state: Option<PathBuf>,
     /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
     #[arg(long)]
     domain: Option<String>,
@@ -47,13 +52,31 @@ struct Router {
     poses: Vec<Option<Pose>>,
     attention: TopicPublisher<Attention>,
     last_publish: Instant,
+    /// Where the attention is kept across restarts, and what it last held.
+    file: Option<AttentionFile>,
+    saved: Option<Held>,
 }
 
 impl Router {
     fn publish_attention(&mut self) -> Result<()> {
         self.attention.publish(self.policy.snapshot())?;
         self.last_publish = Instant::now();
+        self.save();
         Ok(())
+    }
+
+    /// Keep the attention in the file when it changed. A failure is logged
+    /// and routing goes on: only a restart would forget.
+    fn save(&mut self) {
+        let Some(file) = &self.file else { return };
+        let held = self.policy.held();
+        if held == self.saved {
+            return;
+        }
+        match file.save(held.as_ref()) {
+            Ok(()) => self.saved = held,
+            Err(e) => warn!(error = %e, "attention not saved: a restarted router will not know it"),
+        }
     }
 
     fn drain_pushes(&mut self, lanes: &[Lane]) -> Result<bool> {
@@ -130,11 +153,31 @@ fn main() -> Result<()> {
             id: b.id.clone(),
         });
     }
+    let mut policy = Policy::new(roster);
+    let file = args.state.as_deref().map(AttentionFile::new);
+    let mut saved = None;
+    if let Some(file) = &file {
+        match file.load() {
+            Ok(None) => {}
+            Ok(Some(held)) => match policy.restore(&held) {
+                Ok(()) => {
+                    info!(blimp = %held.blimp, reason = ?held.reason,
+                        "attention: carried on from before the restart");
+                    saved = Some(held);
+                }
+                Err(e) => warn!(file = %file.path().display(), error = %e,
+                    "attention: the saved holder is not in the roster; starting with nobody"),
+            },
+            Err(e) => warn!(error = %e, "attention: starting with nobody"),
+        }
+    }
     let mut router = Router {
-        policy: Policy::new(roster),
+        policy,
         poses: vec![None; lanes.len()],
         attention: bus.publisher(&topics::ATTENTION)?,
         last_publish: Instant::now(),
+        file,
+        saved,
     };
     router.publish_attention()?;
     let waitset = bus.waitset()?;

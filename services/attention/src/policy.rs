@@ -1,5 +1,6 @@
 //! Who gets a cue: named, else last interacted with.
 
+use crate::saved::Held;
 use hint_msgs::{Attention, AttentionReason, BlimpId, DirectionalHint, PushPhase, PushState};
 use hint_runtime::Roster;
 use std::collections::HashMap;
@@ -50,6 +51,28 @@ impl Policy {
     /// The blimp holding the attention now.
     pub fn holder(&self) -> Option<&BlimpId> {
         self.held.as_ref().map(|(b, _, _)| b)
+    }
+
+    /// Who holds the attention, why and since when (what a restart needs).
+    pub fn held(&self) -> Option<Held> {
+        self.held.as_ref().map(|(blimp, reason, since_ns)| Held {
+            blimp: blimp.clone(),
+            reason: *reason,
+            since_ns: *since_ns,
+        })
+    }
+
+    /// Carry on from a saved attention (a restarted router). Refused, with
+    /// the attention left as it is, for a blimp the roster does not list, or
+    /// in a lab of one blimp (which always holds it).
+    pub fn restore(&mut self, saved: &Held) -> Result<(), Unrouted> {
+        if self.roster.get(&saved.blimp).is_none() {
+            return Err(Unrouted::UnknownBlimp(saved.blimp.to_string()));
+        }
+        if self.roster.blimps.len() > 1 {
+            self.held = Some((saved.blimp.clone(), saved.reason, saved.since_ns));
+        }
+        Ok(())
     }
 
     /// Feed one push state of `blimp`; true if the attention moved.
@@ -202,5 +225,26 @@ mod tests {
         assert_eq!(p.holder(), Some(&id("one")));
         let s = p.snapshot();
         assert_eq!((s.routed, s.dropped), (1, 1));
+    }
+
+    #[test]
+    fn a_restored_attention_takes_unaddressed_cues_and_an_unknown_one_is_refused() {
+        let mut p = Policy::new(roster3());
+        p.on_push_state(&id("two"), &pushing(4), 7);
+        let saved = p.held().unwrap();
+        assert_eq!((saved.reason, saved.since_ns), (AttentionReason::Pushed, 7));
+        let mut restarted = Policy::new(roster3());
+        restarted.restore(&saved).unwrap();
+        assert_eq!(restarted.route(&hint(None), 8), Ok(id("two")));
+        let mut other = Policy::new(roster3());
+        let stranger = Held {
+            blimp: id("four"),
+            ..saved
+        };
+        assert_eq!(
+            other.restore(&stranger),
+            Err(Unrouted::UnknownBlimp("four".into()))
+        );
+        assert_eq!(other.holder(), None);
     }
 }
