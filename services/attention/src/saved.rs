@@ -10,7 +10,6 @@
 //! attention drops cues, a wrong one would fly the wrong blimp.
 
 use hint_msgs::{AttentionReason, BlimpId};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -124,12 +123,9 @@ impl AttentionFile {
         }
     }
 
-    /// Save `held` (written beside the file, then renamed over it, so a
-    /// crash mid-write leaves the old state, never half of one).
+    /// Save `held` (atomically: a crash mid-write leaves the old state,
+    /// never half of one).
     pub fn save(&self, held: Option<&Held>) -> Result<(), SavedError> {
-        if let Some(dir) = self.path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| self.io(e))?;
-        }
         let text = match held {
             Some(h) => format!(
                 "blimp={}\nreason={}\nsince_ns={}\n",
@@ -139,14 +135,7 @@ impl AttentionFile {
             ),
             None => "reason=nobody\n".to_string(),
         };
-        let mut tmp = self.path.clone().into_os_string();
-        tmp.push(".tmp");
-        let tmp = PathBuf::from(tmp);
-        let mut f = std::fs::File::create(&tmp).map_err(|e| self.io(e))?;
-        f.write_all(text.as_bytes())
-            .and_then(|()| f.sync_all())
-            .map_err(|e| self.io(e))?;
-        std::fs::rename(&tmp, &self.path).map_err(|e| self.io(e))
+        hint_runtime::write_atomically(&self.path, text.as_bytes()).map_err(|e| self.io(e))
     }
 }
 

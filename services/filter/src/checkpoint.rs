@@ -1,10 +1,10 @@
-//! The filter's belief on disk: bincode 2, written atomically (write a
-//! temporary file, fsync, rename), so a kill -9 leaves either the previous
-//! checkpoint or the new one, never half of one.
+//! The filter's belief on disk: bincode 2, written atomically
+//! (`hint_runtime::write_atomically`: a temporary file, fsync, rename), so a
+//! kill -9 leaves either the previous checkpoint or the new one, never half
+//! of one.
 
 use anyhow::{Context, Result};
 use hint_intent::FilterCheckpoint;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Magic + version in front of the bincode body, so a foreign file is refused at once.
@@ -12,7 +12,6 @@ const MAGIC: &[u8; 8] = b"HINTCKP1";
 
 pub struct CheckpointFile {
     path: PathBuf,
-    tmp: PathBuf,
     buf: Vec<u8>,
 }
 
@@ -22,11 +21,8 @@ impl CheckpointFile {
             std::fs::create_dir_all(dir)
                 .with_context(|| format!("creating the checkpoint folder {}", dir.display()))?;
         }
-        let mut tmp = path.clone().into_os_string();
-        tmp.push(".tmp");
         Ok(Self {
             path,
-            tmp: tmp.into(),
             buf: Vec::with_capacity(64 * 1024),
         })
     }
@@ -40,13 +36,8 @@ impl CheckpointFile {
         self.buf.extend_from_slice(MAGIC);
         bincode::serde::encode_into_std_write(c, &mut self.buf, bincode::config::standard())
             .context("encoding the checkpoint")?;
-        let mut f = std::fs::File::create(&self.tmp)
-            .with_context(|| format!("creating {}", self.tmp.display()))?;
-        f.write_all(&self.buf)?;
-        f.sync_data()?;
-        std::fs::rename(&self.tmp, &self.path)
-            .with_context(|| format!("renaming into {}", self.path.display()))?;
-        Ok(())
+        hint_runtime::write_atomically(&self.path, &self.buf)
+            .with_context(|| format!("writing {}", self.path.display()))
     }
 
     /// The stored checkpoint, None if there is none.

@@ -8,7 +8,6 @@
 //! file that exists but cannot be read or parsed counts as engaged: a latch
 //! fails safe.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// What the latch file says.
@@ -73,31 +72,21 @@ impl EStopLatch {
         }
     }
 
-    /// Latch an engaged e-stop. Written beside the file and renamed over it,
-    /// so a crash mid-write never leaves a half file (which would read as
-    /// engaged anyway, but without who and why).
+    /// Latch an engaged e-stop. Written atomically, so a crash mid-write
+    /// never leaves a half file (which would read as engaged anyway, but
+    /// without who and why).
     pub fn engage(&self, requester: &str, reason: &str) -> Result<(), LatchError> {
         let err = |source| LatchError {
             path: self.path.clone(),
             source,
         };
-        if let Some(dir) = self.path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(err)?;
-        }
         let one_line = |s: &str| s.replace(['\n', '\r'], " ");
-        let mut tmp = self.path.clone().into_os_string();
-        tmp.push(".tmp");
-        let tmp = PathBuf::from(tmp);
-        let mut f = std::fs::File::create(&tmp).map_err(err)?;
-        writeln!(
-            f,
-            "{ENGAGED}\nrequester={}\nreason={}",
+        let text = format!(
+            "{ENGAGED}\nrequester={}\nreason={}\n",
             one_line(requester),
             one_line(reason)
-        )
-        .and_then(|()| f.sync_all())
-        .map_err(err)?;
-        std::fs::rename(&tmp, &self.path).map_err(err)
+        );
+        hint_runtime::write_atomically(&self.path, text.as_bytes()).map_err(err)
     }
 
     /// Release the latch (nothing to do if it was not engaged).

@@ -1,8 +1,10 @@
 //! What every HINT binary does the same way: read TOML configs, start logging,
-//! know the lab's blimps.
+//! know the lab's blimps, keep state files across restarts.
 
 mod roster;
+mod state_file;
 pub use roster::{Roster, RosterBlimp, RosterError};
+pub use state_file::write_atomically;
 
 use serde::de::DeserializeOwned;
 use std::path::{Path, PathBuf};
