@@ -8,10 +8,12 @@
 //!   or hint it is the step of (`evidence_kind` says which), its
 //!   `source_stamp_ns` that evidence's own source stamp;
 //! - a setpoint's `source_stamp_ns` is the stamp of the pose it steered by,
-//!   its `estimate_seq` the `seq` of the estimate it flew.
+//!   its `estimate_seq` the `seq` of the estimate it flew;
+//! - a cue routed to a blimp keeps the decoder and hint id of the cue as
+//!   said, so the router's hop is the routed publish minus the said one.
 
 use crate::histogram::{Durations, Quantiles};
-use hint_msgs::{Estimate, EvidenceKind, Header, Pose, PushIncrement, Setpoint};
+use hint_msgs::{DirectionalHint, Estimate, EvidenceKind, Header, Pose, PushIncrement, Setpoint};
 use serde::Serialize;
 use std::collections::HashMap;
 
@@ -25,18 +27,20 @@ pub enum Hop {
     EstimateToSetpoint,
     MocapToSetpoint,
     PushToSetpoint,
+    CueToRouted,
     HintToEstimate,
     HintToSetpoint,
 }
 
 impl Hop {
-    pub const ALL: [Hop; 8] = [
+    pub const ALL: [Hop; 9] = [
         Hop::MocapToPose,
         Hop::PoseToIncrement,
         Hop::IncrementToEstimate,
         Hop::EstimateToSetpoint,
         Hop::MocapToSetpoint,
         Hop::PushToSetpoint,
+        Hop::CueToRouted,
         Hop::HintToEstimate,
         Hop::HintToSetpoint,
     ];
@@ -50,6 +54,7 @@ impl Hop {
             Hop::EstimateToSetpoint => "estimate_to_setpoint",
             Hop::MocapToSetpoint => "mocap_to_setpoint",
             Hop::PushToSetpoint => "push_to_setpoint",
+            Hop::CueToRouted => "cue_to_routed",
             Hop::HintToEstimate => "hint_to_estimate",
             Hop::HintToSetpoint => "hint_to_setpoint",
         }
@@ -64,6 +69,7 @@ impl Hop {
             Hop::EstimateToSetpoint => "estimate → setpoint",
             Hop::MocapToSetpoint => "mocap sample → setpoint",
             Hop::PushToSetpoint => "mocap → increment → estimate → setpoint",
+            Hop::CueToRouted => "cue said → routed to a blimp",
             Hop::HintToEstimate => "hint → estimate",
             Hop::HintToSetpoint => "hint → estimate → setpoint",
         }
@@ -91,12 +97,22 @@ struct PendingEstimate {
 /// newest, so a few seconds' worth at 10 Hz is plenty.
 const PENDING_ESTIMATES: usize = 64;
 
+/// Cues remembered until the router gives them to a blimp (it does within
+/// milliseconds, or drops them: no blimp named or attended).
+const PENDING_CUES: usize = 64;
+
 /// Every hop's histogram, fed message by message.
 #[derive(Debug, Default)]
 pub struct HopLatencies {
     hops: HashMap<Hop, Durations>,
     /// Evidence estimates by `seq`, not yet flown.
     pending: HashMap<u64, PendingEstimate>,
+    /// Cues as said, by (decoder, hint id): their publish stamps.
+    said: HashMap<(String, u64), u64>,
+}
+
+fn cue_key(h: &DirectionalHint) -> (String, u64) {
+    (h.decoder.as_str().unwrap_or("?").to_string(), h.hint_id)
 }
 
 /// `later − earlier` when both are set and in order; a clock never runs back,
@@ -175,6 +191,29 @@ impl HopLatencies {
                 Hop::HintToSetpoint,
                 elapsed(e.evidence_stamp_ns, h.stamp_ns),
             ),
+        }
+    }
+
+    /// A cue as said or pointed (`hint/cue/direction`).
+    pub fn cue(&mut self, h: &DirectionalHint) {
+        if self.said.len() >= PENDING_CUES {
+            // Dropped by the router (nobody to give it to): forget the oldest.
+            if let Some(oldest) = self
+                .said
+                .iter()
+                .min_by_key(|(_, t)| **t)
+                .map(|(k, _)| k.clone())
+            {
+                self.said.remove(&oldest);
+            }
+        }
+        self.said.insert(cue_key(h), h.header.stamp_ns);
+    }
+
+    /// A cue the router gave to a blimp (`hint/<blimp>/cue/routed`).
+    pub fn routed(&mut self, h: &DirectionalHint) {
+        if let Some(said) = self.said.remove(&cue_key(h)) {
+            self.record(Hop::CueToRouted, elapsed(said, h.header.stamp_ns));
         }
     }
 
@@ -294,6 +333,40 @@ mod tests {
         assert_eq!(h.pending.len(), PENDING_ESTIMATES);
         assert!(!h.pending.contains_key(&1));
         assert!(h.pending.contains_key(&200));
+    }
+
+    fn cue(decoder: &str, hint_id: u64, stamp_ns: u64) -> DirectionalHint {
+        let mut h = DirectionalHint::new(
+            hint_msgs::HintSource::Voice,
+            hint_msgs::Label::new("decoder", decoder).unwrap(),
+            hint_id,
+            [1.0, 0.0],
+            [0.0, 0.0],
+            0.0,
+            1.0,
+        );
+        h.header.stamp_ns = stamp_ns;
+        h
+    }
+
+    #[test]
+    fn the_router_hop_matches_a_routed_cue_to_the_one_said_by_decoder_and_id() {
+        let mut h = HopLatencies::default();
+        h.cue(&cue("vosk", 1, 10 * MS));
+        h.cue(&cue("whisper", 1, 11 * MS)); // another decoder's hint 1
+        h.routed(&cue("whisper", 1, 14 * MS));
+        h.routed(&cue("vosk", 1, 12 * MS));
+        h.routed(&cue("vosk", 1, 30 * MS)); // routed twice: timed once
+        h.routed(&cue("vosk", 7, 31 * MS)); // never said here: not timed
+        let q = h.quantiles(Hop::CueToRouted).unwrap();
+        assert_eq!(q.n, 2);
+        assert!((1_990.0..=2_010.0).contains(&q.p50_us), "{q:?}");
+        assert!((2_990.0..=3_010.0).contains(&q.max_us), "{q:?}");
+        // Cues never routed are forgotten oldest first, never without bound.
+        for i in 0..200 {
+            h.cue(&cue("vosk", 100 + i, (100 + i) * MS));
+        }
+        assert_eq!(h.said.len(), PENDING_CUES);
     }
 
     #[test]

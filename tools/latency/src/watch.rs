@@ -3,7 +3,7 @@
 
 use crate::hops::{Hop, HopLatencies};
 use crate::traffic::TopicTraffic;
-use hint_msgs::{Estimate, Header, Pose, PushIncrement, Setpoint};
+use hint_msgs::{topics, DirectionalHint, Estimate, Header, Pose, PushIncrement, Setpoint};
 use hint_observe::Observed;
 use std::any::Any;
 
@@ -89,6 +89,13 @@ impl LabWatch {
             self.hops.estimate(e);
         } else if let Some(s) = message.downcast_ref::<Setpoint>() {
             self.hops.setpoint(s);
+        } else if let Some(h) = message.downcast_ref::<DirectionalHint>() {
+            // One type on two topics: as said, and as given to a blimp.
+            if topic == topics::DIRECTIONAL_HINT.name {
+                self.hops.cue(h);
+            } else if topic == topics::ROUTED_HINT.name {
+                self.hops.routed(h);
+            }
         }
     }
 

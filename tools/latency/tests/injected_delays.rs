@@ -6,8 +6,8 @@
 
 use hint_bus::{Bus, BusConfig, Domain};
 use hint_msgs::{
-    monotonic_ns, topics, Estimate, EvidenceKind, Intent, Pose, PushIncrement, PushSample,
-    Setpoint, SetpointMode,
+    monotonic_ns, topics, DirectionalHint, Estimate, EvidenceKind, HintSource, Intent, Label, Pose,
+    PushIncrement, PushSample, Setpoint, SetpointMode,
 };
 use serde_json::Value;
 use std::process::{Command, Stdio};
@@ -52,12 +52,16 @@ fn reported_hops_agree_with_injected_delays_and_a_broken_budget_fails_the_run() 
         let increments = bus.publisher(&topics::PUSH_INCREMENT).unwrap();
         let estimates = bus.publisher(&topics::ESTIMATE).unwrap();
         let setpoints = bus.publisher(&topics::SETPOINT).unwrap();
+        let said = bus.publisher(&topics::DIRECTIONAL_HINT).unwrap();
+        let routed = bus.publisher(&topics::ROUTED_HINT).unwrap();
         let up = Instant::now();
         while [
             poses.subscriber_count(),
             increments.subscriber_count(),
             estimates.subscriber_count(),
             setpoints.subscriber_count(),
+            said.subscriber_count(),
+            routed.subscriber_count(),
         ]
         .contains(&0)
         {
@@ -86,6 +90,19 @@ fn reported_hops_agree_with_injected_delays_and_a_broken_budget_fails_the_run() 
                 e.header.source_stamp_ns = pose.header.stamp_ns;
                 e
             } else {
+                // A cue said, then given to the blimp 3 ms later (a real sleep).
+                let cue = DirectionalHint::new(
+                    HintSource::Voice,
+                    Label::new("decoder", "test").unwrap(),
+                    round,
+                    [0.0, 1.0],
+                    [0.0, 0.0],
+                    0.0,
+                    1.0,
+                );
+                said.publish(cue).unwrap();
+                std::thread::sleep(Duration::from_millis(3));
+                routed.publish(cue).unwrap();
                 estimate(EvidenceKind::Hint, monotonic_ns() - 2 * MS) // hint → estimate: 2 ms
             };
             let e = estimates.publish(e).unwrap();
@@ -124,6 +141,7 @@ fn reported_hops_agree_with_injected_delays_and_a_broken_budget_fails_the_run() 
     assert_p50(&summary, "pose_to_increment", 3.0, 4.0);
     assert_p50(&summary, "increment_to_estimate", 5.0, 6.0);
     assert_p50(&summary, "hint_to_estimate", 2.0, 3.0);
+    assert_p50(&summary, "cue_to_routed", 3.0, 5.5);
     assert_p50(&summary, "mocap_to_setpoint", 7.0, 8.0);
     // A real 4 ms sleep between the estimate and the setpoint that flies it.
     assert_p50(&summary, "estimate_to_setpoint", 4.0, 6.5);
@@ -133,6 +151,7 @@ fn reported_hops_agree_with_injected_delays_and_a_broken_budget_fails_the_run() 
     assert_eq!(hop(&summary, "mocap_to_pose")["n"], sent);
     assert_eq!(hop(&summary, "increment_to_estimate")["n"], sent / 2);
     assert_eq!(hop(&summary, "estimate_to_setpoint")["n"], sent);
+    assert_eq!(hop(&summary, "cue_to_routed")["n"], sent / 2);
 
     let pose = topic(&summary, topics::POSE.name);
     assert_eq!(pose["received"], sent);
@@ -143,7 +162,7 @@ fn reported_hops_agree_with_injected_delays_and_a_broken_budget_fails_the_run() 
     assert_eq!(topic(&summary, topics::ESTIMATE.name)["received"], sent + 1);
     assert_eq!(
         topic(&summary, topics::DIRECTIONAL_HINT.name)["received"],
-        0
+        sent / 2
     );
 
     let budgets = summary["budgets"].as_array().unwrap();
