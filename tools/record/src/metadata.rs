@@ -9,6 +9,7 @@ use std::path::Path;
 /// read are noted as such, not fatal: the recording matters more.
 pub fn at_start(
     domain: &str,
+    blimp: &str,
     clock: WallClock,
     scene: Option<&Path>,
     lab_config_dir: Option<&Path>,
@@ -23,6 +24,9 @@ pub fn at_start(
 
     let mut recording = BTreeMap::new();
     recording.insert("domain".into(), domain.into());
+    // Per-blimp topics (`hint/<blimp>/...`) are recorded for one blimp, under
+    // their base names; this says whose they are.
+    recording.insert("blimp".into(), blimp.into());
     recording.insert(
         "clock".into(),
         "log and publish times are wall-clock ns; header stamps are CLOCK_MONOTONIC ns; wall = monotonic + monotonic_to_wall_offset_ns".into(),

@@ -254,6 +254,13 @@ fn the_lab_recorded_killed_replayed_compared_and_served_live() {
         );
     }
     assert!(ra.metadata["hint.lab"].contains_key("filter.toml"));
+    assert_eq!(
+        ra.metadata["hint.recording"]
+            .get("blimp")
+            .map(String::as_str),
+        Some("one"),
+        "the recording names whose per-blimp topics it holds"
+    );
     let py = python_read(&a);
     assert!(py["error"].is_null(), "{py}");
     let py_counts: BTreeMap<String, u64> = serde_json::from_value(py["counts"].clone()).unwrap();

@@ -110,6 +110,7 @@ fn record(args: RecordArgs) -> Result<()> {
     let mut translator = Translator::new(scene.as_ref(), clock, select);
     let start_metadata = metadata::at_start(
         bus.domain().name(),
+        bus.blimp().as_str(),
         clock,
         args.scene.as_deref(),
         args.lab_config.as_deref(),
