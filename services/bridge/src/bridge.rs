@@ -237,7 +237,7 @@ impl Outbound<'_> {
                 for (index, source) in &ports.sources {
                     let key = keys[*index].as_ref().expect("a source has a key");
                     let (counts, stream) = (counters.stream(*index), &self.routes[*index].stream);
-                    source.drain(stream, own[*index], origin, counts, &mut |bytes| {
+                    source.drain(own[*index], origin, counts, &mut |bytes| {
                         send(key, stream, bytes, counts)
                     });
                 }
@@ -309,7 +309,7 @@ fn inbound_loop(
         match arrivals.recv_timeout(TICK) {
             Ok((index, bytes)) => {
                 if let Some(sink) = sinks[index] {
-                    sink.publish_envelope(&routes[index].stream, &bytes, counters.stream(index));
+                    sink.publish_envelope(&bytes, counters.stream(index));
                 }
             }
             Err(RecvTimeoutError::Timeout) => {}
@@ -322,8 +322,8 @@ fn inbound_loop(
             if bus.stop_requested() {
                 break;
             }
-            for (index, sink) in &ports.sinks {
-                sink.serve_late_joiners(&routes[*index].stream);
+            for (_, sink) in &ports.sinks {
+                sink.serve_late_joiners();
             }
             bus.maintain();
         }

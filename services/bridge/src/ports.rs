@@ -12,8 +12,8 @@ use hint_msgs::topics::{self, TopicVisitor};
 use hint_msgs::{Message, Topic};
 use tracing::warn;
 
-/// A local subscriber whose messages go out over Zenoh. `stream` (the
-/// route's service name, `hint/two/mocap/pose`) is for the logs.
+/// A local subscriber whose messages go out over Zenoh. Logs name its
+/// stream by the port's service (`hint/two/mocap/pose`).
 pub trait LocalSource {
     fn attach<'w, 'a>(
         &'a self,
@@ -24,7 +24,6 @@ pub trait LocalSource {
     /// inbound publisher's id): they came from Zenoh and must not go back.
     fn drain(
         &self,
-        stream: &str,
         own: Option<u64>,
         origin: u64,
         counters: &StreamCounters,
@@ -32,13 +31,13 @@ pub trait LocalSource {
     );
 }
 
-/// A local publisher for what arrives over Zenoh (`stream` as for [`LocalSource`]).
+/// A local publisher for what arrives over Zenoh (logs as for [`LocalSource`]).
 pub trait LocalSink {
     fn publisher_id(&self) -> u64;
     /// Decodes, validates and publishes one envelope; refusals are counted and logged.
-    fn publish_envelope(&self, stream: &str, bytes: &[u8], counters: &StreamCounters);
+    fn publish_envelope(&self, bytes: &[u8], counters: &StreamCounters);
     /// State topics: history for subscribers that joined since.
-    fn serve_late_joiners(&self, stream: &str);
+    fn serve_late_joiners(&self);
 }
 
 impl<T: Message> LocalSource for TopicSubscriber<T> {
@@ -51,13 +50,13 @@ impl<T: Message> LocalSource for TopicSubscriber<T> {
 
     fn drain(
         &self,
-        stream: &str,
         own: Option<u64>,
         origin: u64,
         counters: &StreamCounters,
         send: &mut dyn FnMut(Vec<u8>),
     ) {
         // Events first, then samples (hint-bus NOTES, pitfall 2).
+        let stream = self.service();
         if let Err(e) = self.take_events() {
             warn!(stream, cause = %e, "taking wake-ups failed");
         }
@@ -82,7 +81,8 @@ impl<T: Message> LocalSink for TopicPublisher<T> {
         TopicPublisher::publisher_id(self)
     }
 
-    fn publish_envelope(&self, stream: &str, bytes: &[u8], counters: &StreamCounters) {
+    fn publish_envelope(&self, bytes: &[u8], counters: &StreamCounters) {
+        let stream = self.service();
         let msg = match envelope::decode::<T>(bytes) {
             Ok(msg) => msg,
             Err(e) => {
@@ -111,9 +111,9 @@ impl<T: Message> LocalSink for TopicPublisher<T> {
         }
     }
 
-    fn serve_late_joiners(&self, stream: &str) {
+    fn serve_late_joiners(&self) {
         if let Err(e) = TopicPublisher::serve_late_joiners(self) {
-            warn!(stream, cause = %e, "serving late joiners failed");
+            warn!(stream = self.service(), cause = %e, "serving late joiners failed");
         }
     }
 }

@@ -18,8 +18,6 @@ use std::collections::BTreeSet;
 pub struct TopicPublisher<T: Message> {
     /// The topic's name (`hint/mocap/pose`), the same for every blimp.
     topic: &'static str,
-    /// The iceoryx2 service (`hint/two/mocap/pose`), for errors and logs.
-    service: &'static str,
     services: TopicServices<T>,
     publisher: Publisher<Ipc, T, ()>,
     notifier: Notifier<Ipc>,
@@ -43,7 +41,6 @@ impl<T: Message> TopicPublisher<T> {
             .map_err(|e| port_err("notifier", &e))?;
         Ok(Self {
             topic: topic.name,
-            service: services.name,
             publisher_id: publisher_id(publisher.id().value()),
             services,
             publisher,
@@ -58,7 +55,7 @@ impl<T: Message> TopicPublisher<T> {
     /// wakes the subscribers. Returns the message as sent.
     pub fn publish(&self, msg: T) -> Result<T, BusError> {
         msg.validate().map_err(|cause| BusError::InvalidOutgoing {
-            topic: self.service,
+            topic: self.services.name,
             kind: T::KIND,
             cause,
         })?;
@@ -76,7 +73,7 @@ impl<T: Message> TopicPublisher<T> {
             header.source_stamp_ns = header.stamp_ns;
         }
         let publish_err = |e: &dyn std::fmt::Debug| BusError::Publish {
-            topic: self.service,
+            topic: self.services.name,
             cause: format!("{e:?}"),
         };
         let sample = self.publisher.loan_uninit().map_err(|e| publish_err(&e))?;
@@ -115,7 +112,7 @@ impl<T: Message> TopicPublisher<T> {
             return Ok(false);
         }
         let err = |e: &dyn std::fmt::Debug| BusError::Publish {
-            topic: self.service,
+            topic: self.services.name,
             cause: format!("{e:?}"),
         };
         self.publisher.update_connections().map_err(|e| err(&e))?;
@@ -132,7 +129,7 @@ impl<T: Message> TopicPublisher<T> {
 
     /// The iceoryx2 service name, with the blimp for a per-blimp topic.
     pub fn service(&self) -> &'static str {
-        self.service
+        self.services.name
     }
 
     /// The id every header from this publisher carries.

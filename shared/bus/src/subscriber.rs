@@ -28,8 +28,6 @@ const INVALID_LOG_EVERY: u64 = 100;
 pub struct TopicSubscriber<T: Message> {
     /// The topic's name (`hint/mocap/pose`), the same for every blimp.
     topic: &'static str,
-    /// The iceoryx2 service (`hint/two/mocap/pose`), for errors and logs.
-    service: &'static str,
     services: TopicServices<T>,
     subscriber: Subscriber<Ipc, T, ()>,
     listener: Listener<Ipc>,
@@ -59,7 +57,6 @@ impl<T: Message> TopicSubscriber<T> {
         .map_err(|e| port_err("subscriber", &e))?;
         Ok(Self {
             topic: topic.name,
-            service: services.name,
             services,
             subscriber,
             listener,
@@ -89,7 +86,7 @@ impl<T: Message> TopicSubscriber<T> {
             }
             Err(e) => {
                 return Err(BusError::Wait {
-                    topic: self.service,
+                    topic: self.services.name,
                     cause: format!("{e:?}"),
                 })
             }
@@ -107,7 +104,7 @@ impl<T: Message> TopicSubscriber<T> {
         self.listener
             .try_wait(|e| events.record(e.id, e.count))
             .map_err(|e| BusError::Wait {
-                topic: self.service,
+                topic: self.services.name,
                 cause: format!("{e:?}"),
             })?;
         Ok(events)
@@ -133,7 +130,7 @@ impl<T: Message> TopicSubscriber<T> {
                     let n = self.invalid_dropped.get() + 1;
                     self.invalid_dropped.set(n);
                     if n == 1 || n.is_multiple_of(INVALID_LOG_EVERY) {
-                        warn!(topic = self.service, kind = T::KIND, %cause, dropped_so_far = n,
+                        warn!(topic = self.services.name, kind = T::KIND, %cause, dropped_so_far = n,
                             seq = msg.header().seq, publisher = msg.header().publisher_id,
                             "dropped an invalid message");
                     }
@@ -150,7 +147,7 @@ impl<T: Message> TopicSubscriber<T> {
             .receive()
             .map(|sample| sample.map(|s| *s.payload()))
             .map_err(|e| BusError::Receive {
-                topic: self.service,
+                topic: self.services.name,
                 cause: format!("{e:?}"),
             })?;
         if let Some(m) = &msg {
@@ -180,7 +177,7 @@ impl<T: Message> TopicSubscriber<T> {
         self.subscriber
             .has_samples()
             .map_err(|e| BusError::Receive {
-                topic: self.service,
+                topic: self.services.name,
                 cause: format!("{e:?}"),
             })
     }
@@ -202,7 +199,7 @@ impl<T: Message> TopicSubscriber<T> {
 
     /// The iceoryx2 service name, with the blimp for a per-blimp topic.
     pub fn service(&self) -> &'static str {
-        self.service
+        self.services.name
     }
 
     /// Makes `waitset` wake when a publisher notifies this topic; the guard
@@ -215,7 +212,7 @@ impl<T: Message> TopicSubscriber<T> {
         waitset
             .attach_notification(self)
             .map_err(|e| BusError::WaitSet {
-                cause: format!("attaching {}: {e:?}", self.service),
+                cause: format!("attaching {}: {e:?}", self.services.name),
             })
     }
 }
@@ -223,7 +220,7 @@ impl<T: Message> TopicSubscriber<T> {
 impl<T: Message> std::fmt::Debug for TopicSubscriber<T> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("TopicSubscriber")
-            .field("topic", &self.service)
+            .field("topic", &self.services.name)
             .field("kind", &T::KIND)
             .finish()
     }
