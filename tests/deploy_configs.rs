@@ -22,7 +22,7 @@ for g in o.process_group_configs:
 "#;
 
 fn supervisord_programs(conf: &str, run_dir: &Path) -> Vec<Vec<String>> {
-    let out = Command::new("python3")
+    let out = Command::new(hint_system_tests::python::python())
         .args(["-c", READ_CONFIG])
         .arg(repo_root().join(conf))
         .env("HINT_RUN_DIR", run_dir)
@@ -32,7 +32,7 @@ fn supervisord_programs(conf: &str, run_dir: &Path) -> Vec<Vec<String>> {
         .env("HINT_SEED", "0")
         .env("HINT_PARTICIPANT_AUTOSTART", "true")
         .output()
-        .expect("python3 with supervisor (tools/setup.sh installs it)");
+        .expect("the venv's python3 with supervisor (tools/setup.sh installs it)");
     assert!(
         out.status.success(),
         "supervisord refuses {conf}: {}",

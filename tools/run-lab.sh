@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The simulated lab, end to end: sets up what is missing, builds the release
-# binaries, runs every service plus hint-sim and hint-participant under
+# The simulated lab, end to end: sets up what the lab needs (tools/setup.sh
+# --lab: not the tests' tools), builds the lab's binaries, runs every service plus hint-sim and hint-participant under
 # supervisord (deploy/supervisord/sim-lab.conf) in a fresh run directory and
 # a domain of its own, prints each trial's outcome, then stops everything and
 # checks that nothing of the domain is left in shared memory.
@@ -43,14 +43,19 @@ else
   conf_name=sim-lab.conf
 fi
 
-bash tools/setup.sh
-say "building the release binaries"
+bash tools/setup.sh --lab
+# $hint_python: the project's venv, which has supervisor (tools/venv.sh).
+source tools/venv.sh
+say "building the lab's binaries"
 # Only what the lab runs: the services, the world, the participant, hint-bus.
-cargo build --release --bins -p hint-sim-world -p hint-filter -p hint-push \
+# In the dev profile (optimised, see Cargo.toml), the one the tests build:
+# a release build would compile every dependency a second time, and the
+# simulated lab runs in real time either way.
+cargo build --bins -p hint-sim-world -p hint-filter -p hint-push \
   -p hint-radio -p hint-attention -p hint-participant -p hint-bus
 target_dir=$(cargo metadata --format-version 1 --no-deps |
-  python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
-bin_dir="$target_dir/release"
+  "$hint_python" -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
+bin_dir="$target_dir/debug"
 
 started=$(date +%s.%N)
 run_dir=$(mktemp -d "${TMPDIR:-/tmp}/hint-lab.XXXXXX")
@@ -61,10 +66,10 @@ domain=${domain%-}
 export HINT_RUN_DIR=$run_dir HINT_DOMAIN=$domain HINT_BIN_DIR=$bin_dir
 export HINT_TARGETS=$targets HINT_SEED=$seed HINT_PARTICIPANT_AUTOSTART=true
 conf=$repo/deploy/supervisord/$conf_name
-ctl() { python3 -m supervisor.supervisorctl -c "$conf" "$@"; }
+ctl() { "$hint_python" -m supervisor.supervisorctl -c "$conf" "$@"; }
 
 say "run directory $run_dir, domain $domain"
-python3 -m supervisor.supervisord -n -c "$conf" >"$run_dir/log/supervisord.out" 2>&1 &
+"$hint_python" -m supervisor.supervisord -n -c "$conf" >"$run_dir/log/supervisord.out" 2>&1 &
 supervisord_pid=$!
 
 stopped=0
@@ -112,7 +117,7 @@ restarts=$(grep -cE "exited: (sim|attention|filter|push|radio)(-[a-z0-9_-]+)? " 
 
 stop_lab
 left=$("$bin_dir/hint-bus" sweep "$domain" 2>/dev/null || true)
-elapsed=$(python3 -c "import time; print(f'{time.time() - $started:.1f}')")
+elapsed=$("$hint_python" -c "import time; print(f'{time.time() - $started:.1f}')")
 
 ok=1
 if [ ! -f "$run_dir/trials.json" ]; then
@@ -121,7 +126,7 @@ if [ ! -f "$run_dir/trials.json" ]; then
 else
   # One blimp: a list of trials. Several: {"trials": [...], "all_at_targets": bool},
   # and a blimp that left its target later counts as a failed trial.
-  read -r reached total < <(python3 -c '
+  read -r reached total < <("$hint_python" -c '
 import json, sys
 t = json.load(open(sys.argv[1]))
 trials = t if isinstance(t, list) else t["trials"]

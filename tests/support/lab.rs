@@ -9,7 +9,7 @@ use crate::{bin, repo_root};
 use hint_bus::{Bus, BusConfig, Domain};
 use hint_msgs::{monotonic_ns, topics, Estimate, Pose, PushState, Setpoint};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
@@ -211,8 +211,8 @@ impl Lab {
             .unwrap_or_else(|| "window".to_string());
         let conf = repo_root().join(opts.conf);
         let out = std::fs::File::create(run_dir.join("log/supervisord.out")).unwrap();
-        let child = Command::new("python3")
-            .args(["-m", "supervisor.supervisord", "-n", "-c"])
+        let child = crate::python::python_module("supervisor.supervisord")
+            .args(["-n", "-c"])
             .arg(&conf)
             .env("HINT_RUN_DIR", &run_dir)
             .env("HINT_DOMAIN", domain.name())
@@ -232,7 +232,7 @@ impl Lab {
             .stdout(out.try_clone().unwrap())
             .stderr(out)
             .spawn()
-            .expect("starting supervisord (python3 -m supervisor.supervisord; run tools/setup.sh)");
+            .expect("starting supervisord (the venv's python3 -m supervisor.supervisord; run tools/setup.sh)");
         let mut lab = Self {
             supervisor: Supervisorctl::new(run_dir.join("supervisor.sock")),
             domain: domain.clone(),

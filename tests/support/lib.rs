@@ -4,6 +4,7 @@
 //! command does that first); tests find them next to their own executable.
 
 pub mod lab;
+pub mod python;
 pub mod supervisor;
 
 use std::io::{BufRead, BufReader, Write};

@@ -3,8 +3,9 @@
 //! tools' lab tests, the bridge's two hosts).
 
 use crate::lab::wait_until;
+use crate::python::python_module;
 use std::path::PathBuf;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::Duration;
 
 /// `supervisorctl` against one supervisord's unix socket.
@@ -20,8 +21,8 @@ impl Supervisorctl {
 
     /// `supervisorctl <args>`: (success, stdout).
     pub fn ctl(&self, args: &[&str]) -> (bool, String) {
-        let out = Command::new("python3")
-            .args(["-m", "supervisor.supervisorctl", "-s"])
+        let out = python_module("supervisor.supervisorctl")
+            .arg("-s")
             .arg(format!("unix://{}", self.socket.display()))
             .args(args)
             .stdin(Stdio::null())

@@ -32,8 +32,9 @@ domain=${domain%-}
 export HINT_RUN_DIR=$run_dir HINT_DOMAIN=$domain HINT_BIN_DIR=$bin
 export HINT_TARGETS=window,desk HINT_SEED=1 HINT_PARTICIPANT_AUTOSTART=true
 conf=$repo/deploy/supervisord/sim-lab.conf
-ctl() { python3 -m supervisor.supervisorctl -c "$conf" "$@"; }
-python3 -m supervisor.supervisord -n -c "$conf" >"$run_dir/log/supervisord.out" 2>&1 &
+source "$repo/tools/venv.sh"  # $hint_python: HINT's venv, which has supervisor
+ctl() { "$hint_python" -m supervisor.supervisorctl -c "$conf" "$@"; }
+"$hint_python" -m supervisor.supervisord -n -c "$conf" >"$run_dir/log/supervisord.out" 2>&1 &
 sd=$!
 trap 'ctl shutdown >/dev/null 2>&1 || kill $sd 2>/dev/null; wait $sd 2>/dev/null; "$bin/hint-bus" sweep "$domain" >/dev/null 2>&1 || true; rm -rf "$run_dir"' EXIT
 sleep 2

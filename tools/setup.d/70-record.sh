@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # hint-record / hint-foxglove tests: readers and clients no one here wrote.
-# - PyPI `mcap` (the second reader of the recorder's files)
-# - npm `@foxglove/ws-protocol` with `ws` (a Foxglove WebSocket client, for hint-foxglove)
-# Installed into a per-machine cache, not the system or the repo:
-#   ${HINT_RECORD_CACHE:-$HOME/.cache/hint-record}/{python,npm}
+# - PyPI `mcap` (the second reader of the recorder's files), in the project's
+#   venv (tools/venv.sh; the tests run it with that interpreter)
+# - npm `@foxglove/ws-protocol` with `ws` (a Foxglove WebSocket client, for
+#   hint-foxglove), in a per-machine cache, not the system or the repo:
+#   ${HINT_RECORD_CACHE:-$HOME/.cache/hint-record}/npm
 # The tests find them there (same default, same variable). Safe to run again.
 set -euo pipefail
 
@@ -17,11 +18,7 @@ MCAP_PY_VERSION=1.6.0
 WS_PROTOCOL_VERSION=0.8.0
 WS_VERSION=8.18.3
 
-# The PyPI mcap reader, in its own --target folder (PYTHONPATH=$cache/python).
-if ! PYTHONPATH="$cache/python" python3 -c "import mcap, sys; sys.exit(0 if mcap.__version__ == '$MCAP_PY_VERSION' else 1)" 2>/dev/null; then
-  log "pip install mcap==$MCAP_PY_VERSION into $cache/python"
-  python3 -m pip install -q --disable-pip-version-check --upgrade --target "$cache/python" "mcap==$MCAP_PY_VERSION"
-fi
+venv_install mcap "$MCAP_PY_VERSION" "mcap==$MCAP_PY_VERSION"
 
 # Node for the WebSocket client (Debian's, if the machine has none).
 if ! { command -v node >/dev/null && command -v npm >/dev/null; }; then

@@ -21,6 +21,9 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 log() { echo "gesture-fetch: $*" >&2; }
+# $hint_python: HINT's venv (tools/venv.sh; tools/setup.sh makes it first),
+# whose pip downloads the onnxruntime wheel (a download installs nothing).
+source "$here/../../../tools/venv.sh"
 
 cache="${HINT_GESTURE_CACHE:-${XDG_CACHE_HOME:-${HOME:-/root}/.cache}/hint/gesture}"
 models="$cache/models"
@@ -73,7 +76,7 @@ pip=("$work/venv/bin/python" -m pip install -q --disable-pip-version-check)
 
 if [ "$need_ort" -eq 1 ]; then
   log "onnxruntime $ONNXRUNTIME_VERSION wheel → $ort_dir"
-  "$work/venv/bin/python" -m pip download -q --disable-pip-version-check --no-deps \
+  "$hint_python" -m pip download -q --disable-pip-version-check --no-deps \
     --only-binary=:all: "onnxruntime==$ONNXRUNTIME_VERSION" -d "$work/wheels"
   "$work/venv/bin/python" - "$work"/wheels/onnxruntime-*.whl "$ort_dir" "$ONNXRUNTIME_VERSION" <<'EOF'
 import os, sys, zipfile

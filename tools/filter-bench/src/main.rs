@@ -31,8 +31,9 @@ struct Args {
     /// Timed repetitions per measurement (the median is reported).
     #[arg(long, default_value_t = 200)]
     repeats: usize,
-    /// Python with NumPy for the baseline; `--no-numpy` skips it.
-    #[arg(long, default_value = "python3")]
+    /// Python with NumPy for the baseline (default: HINT's venv, which
+    /// `tools/setup.sh --bench` fills; tools/venv.sh); `--no-numpy` skips it.
+    #[arg(long, default_value_t = venv_python())]
     python: String,
     #[arg(long)]
     no_numpy: bool,
@@ -42,6 +43,17 @@ struct Args {
 }
 
 const SAMPLES: usize = 12;
+
+/// tools/venv.sh's rule: $HINT_VENV, else ${XDG_CACHE_HOME:-$HOME/.cache}/hint/venv.
+fn venv_python() -> String {
+    let var = |name| std::env::var(name).ok().filter(|v| !v.is_empty());
+    let venv = var("HINT_VENV").unwrap_or_else(|| {
+        let cache = var("XDG_CACHE_HOME")
+            .unwrap_or_else(|| format!("{}/.cache", var("HOME").unwrap_or_else(|| "/root".into())));
+        format!("{cache}/hint/venv")
+    });
+    format!("{venv}/bin/python3")
+}
 
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 struct Timing {

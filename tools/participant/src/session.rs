@@ -38,11 +38,12 @@ pub struct Outcome {
 impl Outcome {
     pub fn line(&self) -> String {
         format!(
-            "trial {}: blimp {} · target {} · {} interactions · committed {} · {} after {:.1} s",
+            "trial {}: blimp {} · target {} · {} interaction{} · committed {} · {} after {:.1} s",
             self.trial + 1,
             self.blimp,
             self.target,
             self.interactions,
+            if self.interactions == 1 { "" } else { "s" },
             self.committed,
             if self.reached {
                 "reached"

@@ -98,12 +98,11 @@ fn payloads(r: &Recording) -> BTreeMap<String, Vec<Value>> {
 }
 
 fn python_read(path: &Path) -> Value {
-    let out = Command::new("python3")
+    let out = Command::new(hint_system_tests::python::python())
         .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/clients/read_mcap.py"))
         .arg(path)
-        .env("PYTHONPATH", cache().join("python"))
         .output()
-        .expect("python3 with PyPI mcap (tools/setup.d/70-record.sh)");
+        .expect("the venv's python3 with PyPI mcap (tools/setup.d/70-record.sh)");
     assert!(
         out.status.success(),
         "{}",

@@ -501,7 +501,7 @@ impl Supervised {
         let conf = repo_root().join("deploy/bridge/supervisord").join(conf);
         let out = std::fs::File::create(run_dir.join("log/supervisord.out")).unwrap();
         let bin_dir = bin("hint-bridge").parent().unwrap().to_path_buf();
-        let mut c = net.command(host, "python3");
+        let mut c = net.command(host, hint_system_tests::python::python());
         c.args(["-m", "supervisor.supervisord", "-n", "-c"])
             .arg(&conf)
             .env("HINT_RUN_DIR", &run_dir)
