@@ -3,7 +3,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Identity and timing of one message, for ordering, drop counting and latency
-/// attribution per hop (issue 8's `hint-latency` reads only headers).
+/// attribution per hop (`hint-latency` reads only headers: docs/decisions/latency-from-headers.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[repr(C)]

@@ -17,8 +17,8 @@
 //!   subscriber that stalls briefly (a filter step, a log flush) loses nothing,
 //!   while one that stalls for long loses only stale samples.
 //! - Publisher, subscriber and node slots: what the lab runs, plus spares for
-//!   the tools of issue 8 (recorder, latency, live view, monitor), the bridge
-//!   of issue 9, a replay, and an `iox2` tap or two. Slots cost shared
+//!   the workstation tools (recorder, latency, live view, monitor), the
+//!   bridge, a replay, and an `iox2` tap or two. Slots cost shared
 //!   memory (each subscriber slot reserves `subscriber_buffer` samples in every
 //!   publisher's data segment), so they are generous but not unbounded.
 
@@ -170,7 +170,7 @@ pub const SETPOINT: Topic<Setpoint> = Topic::per_blimp(
     },
 );
 
-/// Emergency stop (issue 5 names this topic). Anyone may publish: 16 slots.
+/// Emergency stop, lab-wide (docs/decisions/estop-lab-wide.md). Anyone may publish: 16 slots.
 /// History 1 so a radio that (re)starts while an e-stop is engaged sees it,
 /// as long as the publisher that sent it is alive (history lives in the
 /// publisher).

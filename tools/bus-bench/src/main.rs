@@ -1,5 +1,5 @@
 //! Measures the bus on this machine: the ping-pong round trip between two
-//! processes (the floor for issue 4's latency benchmark) and the CPU use of
+//! processes (the floor for the live lab's latency, BENCHMARKS.md) and the CPU use of
 //! an idle, waiting service. Figures go to `shared/bus/NOTES.md`.
 
 mod idle;
