@@ -42,7 +42,14 @@ fi
 [ "$want_tests" -eq 1 ] || exit 0
 
 # --- The tests: tools/test.sh and .ci/run. ---
-cargo nextest --version >/dev/null 2>&1 || { log "cargo install cargo-nextest"; cargo install --locked cargo-nextest; }
+# Without self-update (nextest's own "distributor and CI" feature set: no
+# HTTP/TLS stack to compile) and at opt-level 1 (a test runner waits on its
+# tests): the install was 7.5 min of a fresh machine's build before.
+if ! cargo nextest --version >/dev/null 2>&1; then
+  log "cargo install cargo-nextest"
+  CARGO_PROFILE_RELEASE_OPT_LEVEL=1 CARGO_PROFILE_RELEASE_DEBUG=false \
+    cargo install --locked cargo-nextest --no-default-features --features default-no-update
+fi
 
 # systemd-analyze: tests/deploy_configs.rs verifies every unit in deploy/systemd.
 command -v systemd-analyze >/dev/null || apt_install systemd
