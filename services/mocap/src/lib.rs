@@ -4,6 +4,7 @@
 //! - [`natnet`]: the wire protocol, one module per message type.
 //! - [`axes`], [`velocity`], [`tracker`]: frames to z-up poses with a velocity.
 //! - [`session`]: the handshake and timers, without sockets; [`sockets`]: UDP.
+//! - [`throttle`]: counts of per-frame trouble, logged at most once a second.
 
 pub mod axes;
 pub mod config;
@@ -11,5 +12,6 @@ pub mod natnet;
 pub mod rate;
 pub mod session;
 pub mod sockets;
+pub mod throttle;
 pub mod tracker;
 pub mod velocity;

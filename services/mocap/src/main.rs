@@ -8,11 +8,12 @@ use hint_mocap::config::{MocapConfig, StreamMode};
 use hint_mocap::natnet::{self, Version};
 use hint_mocap::session::Session;
 use hint_mocap::sockets::NatNetSockets;
+use hint_mocap::throttle::LogThrottle;
 use hint_msgs::{monotonic_ns, topics};
 use std::path::PathBuf;
 use std::sync::mpsc::RecvTimeoutError;
 use std::time::{Duration, Instant};
-use tracing::info;
+use tracing::{info, warn};
 
 /// Streams tracked rigid bodies' poses from OptiTrack Motive (NatNet 3.x/4.x)
 /// to `hint/<blimp>/mocap/pose`, one stream per body, in our z-up world with
@@ -98,6 +99,10 @@ fn main() -> Result<()> {
     // Timers run at least this often; a datagram wakes the loop at once.
     let tick = Duration::from_millis(5);
     let mut next_tick = Instant::now();
+    // The tracker publishes only poses the contract allows; a publish the
+    // bus still refuses (a full or broken port) loses that pose, not the
+    // service: counted, logged at most once a second.
+    let mut refused_publishes = LogThrottle::new(Duration::from_secs(1));
     loop {
         if bus.stop_requested() {
             break;
@@ -121,7 +126,12 @@ fn main() -> Result<()> {
             }
         }
         for p in step.poses {
-            poses[p.body].publish(p.pose)?;
+            if let Err(e) = poses[p.body].publish(p.pose) {
+                if let Some(n) = refused_publishes.note(monotonic_ns()) {
+                    warn!(blimp = %session.bodies()[p.body].blimp, error = %e, refused = n,
+                        refused_total = refused_publishes.total, "the bus refused a pose: dropped");
+                }
+            }
         }
         bus.maintain();
     }
@@ -132,7 +142,10 @@ fn main() -> Result<()> {
             frames = s.frames,
             dropped = s.dropped,
             lost = s.lost,
+            refused = s.refused,
+            renumbered = s.renumbered,
             malformed = session.counters.malformed,
+            refused_publishes = refused_publishes.total,
             "hint-mocap: stopping"
         );
     }

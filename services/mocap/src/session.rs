@@ -250,6 +250,7 @@ impl Session {
                     rate_hz = format!("{:.1}", self.last_hz),
                     dropped = s.dropped,
                     lost = s.lost,
+                    refused = s.refused,
                     malformed = self.counters.malformed,
                     latency_ms = format!("{:.2}", self.last_latency_ns as f64 / 1e6),
                     "mocap summary"
@@ -419,7 +420,7 @@ impl Session {
             match verdict {
                 FrameVerdict::Stale => continue,
                 FrameVerdict::Missing => {}
-                FrameVerdict::Tracked | FrameVerdict::Lost => {
+                FrameVerdict::Tracked | FrameVerdict::Lost | FrameVerdict::Refused => {
                     b.last_seen = Some(now);
                     b.last_lost_pose = None;
                 }

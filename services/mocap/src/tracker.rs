@@ -1,12 +1,23 @@
 //! From NatNet frames to poses of one tracked body: selection, axes,
-//! velocity, tracking loss, frame gaps and drop counting. Pure: frames in,
-//! poses out; the sockets live in `session`.
+//! velocity, tracking loss, frame gaps and drop counting, and the pose
+//! contract (a pose the bus would refuse is published as lost). Pure:
+//! frames in, poses out; the sockets live in `session`.
 
 use crate::axes::{heading, orientation_to_world, position_to_world, UpAxis};
 use crate::natnet::frame::FrameOfData;
+use crate::throttle::LogThrottle;
 use crate::velocity::LineFitVelocity;
-use hint_msgs::Pose;
+use hint_msgs::{Message, Pose};
+use std::time::Duration;
 use tracing::{info, warn};
+
+/// A frame number this far behind the last one is not a late datagram but
+/// a new numbering (Motive restarted, or a corrupt number that went
+/// ahead): taken as the new last frame, or one bad number would make every
+/// later frame stale. 1 s at 120 Hz; reordering on a LAN is a few frames.
+pub const RENUMBERED_AFTER_FRAMES: i64 = 120;
+/// Refused poses and renumberings: at most one log line per this.
+const LOG_EVERY: Duration = Duration::from_secs(1);
 
 /// What happened to one frame, for the service's counters and logs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -15,6 +26,11 @@ pub enum FrameVerdict {
     Tracked,
     /// In the frame but not tracked (valid bit clear, or not finite).
     Lost,
+    /// Tracked by Motive, but outside the pose contract
+    /// (`hint_msgs::Pose::validate`: a coordinate beyond `MAX_POSITION_M`,
+    /// a speed beyond `MAX_SPEED_M_S`, as a marker swap or a jump gives):
+    /// published as lost, so nobody steers on it.
+    Refused,
     /// The selected body is not in this frame at all.
     Missing,
     /// Not newer than the last frame: a duplicate or reordered datagram,
@@ -24,11 +40,20 @@ pub enum FrameVerdict {
 
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct TrackStats {
+    /// Frames taken (every verdict but `Stale`).
     pub frames: u64,
     /// Frames the frame numbers say never arrived.
     pub dropped: u64,
     pub stale: u64,
+    /// Frames of the tracked body without a tracked pose: lost, refused, or
+    /// the body not in the frame.
     pub lost: u64,
+    /// Of `lost`: poses outside the pose contract.
+    pub refused: u64,
+    /// Frames the body was not in (with or without an id to look for).
+    pub missing: u64,
+    /// Frame numbers that started again (see [`RENUMBERED_AFTER_FRAMES`]).
+    pub renumbered: u64,
 }
 
 #[derive(Debug, Clone)]
@@ -41,6 +66,8 @@ pub struct PoseTracker {
     velocity: LineFitVelocity,
     last_frame: Option<i32>,
     tracked: bool,
+    refusals: LogThrottle,
+    renumberings: LogThrottle,
     pub stats: TrackStats,
 }
 
@@ -54,6 +81,8 @@ impl PoseTracker {
             velocity: LineFitVelocity::new(velocity_window),
             last_frame: None,
             tracked: false,
+            refusals: LogThrottle::new(LOG_EVERY),
+            renumberings: LogThrottle::new(LOG_EVERY),
             stats: TrackStats::default(),
         }
     }
@@ -105,11 +134,18 @@ impl PoseTracker {
     ) -> (Option<Pose>, FrameVerdict) {
         if let Some(last) = self.last_frame {
             let step = i64::from(frame.frame_number) - i64::from(last);
-            if step <= 0 {
+            if step < -RENUMBERED_AFTER_FRAMES {
+                self.stats.renumbered += 1;
+                self.velocity.reset();
+                if let Some(times) = self.renumberings.note(arrival_ns) {
+                    warn!(frame = frame.frame_number, last, body = self.body_id, times,
+                        "mocap frame numbers started again (Motive restarted?): going on from this frame");
+                }
+            } else if step <= 0 {
                 self.stats.stale += 1;
                 return (None, FrameVerdict::Stale);
             }
-            let missing = (step - 1) as u64;
+            let missing = step.max(1) as u64 - 1;
             if missing > 0 {
                 self.stats.dropped += missing;
                 if missing > u64::from(self.max_gap_frames) {
@@ -131,6 +167,7 @@ impl PoseTracker {
         // publishes the body as lost once it has been away for
         // `stale_after_ms`, as when frames stop; other bodies go on.
         let Some(rb) = self.body_id.and_then(|id| frame.rigid_body(id)) else {
+            self.stats.missing += 1;
             if self.body_id.is_some() {
                 self.note(FrameVerdict::Missing, frame.frame_number);
             }
@@ -145,11 +182,28 @@ impl PoseTracker {
         let verdict = if rb.tracking_valid() && finite {
             let p = position_to_world(self.up, rb.position);
             let q = orientation_to_world(self.up, rb.orientation);
-            pose.velocity = self.velocity.push(self.frame_time_s(frame), p);
-            pose.position = p;
-            pose.heading = heading(q);
-            pose.valid = 1;
-            FrameVerdict::Tracked
+            let mut tracked = pose;
+            tracked.velocity = self.velocity.push(self.frame_time_s(frame), p);
+            tracked.position = p;
+            tracked.heading = heading(q);
+            tracked.valid = 1;
+            // The same check the bus makes on publish: a pose it would
+            // refuse goes out as lost instead (and never ends the service).
+            match tracked.validate() {
+                Ok(()) => {
+                    pose = tracked;
+                    FrameVerdict::Tracked
+                }
+                Err(why) => {
+                    self.stats.refused += 1;
+                    if let Some(refused) = self.refusals.note(arrival_ns) {
+                        warn!(frame = frame.frame_number, body = self.body_id, error = %why,
+                            refused, refused_total = self.stats.refused,
+                            "pose outside the pose contract: published as lost");
+                    }
+                    FrameVerdict::Refused
+                }
+            }
         } else {
             FrameVerdict::Lost
         };
@@ -179,6 +233,11 @@ impl PoseTracker {
         if !tracked {
             self.velocity.reset();
             self.stats.lost += 1;
+        }
+        // A refusal has its own log line, at most once a second: tracked,
+        // refused, tracked… at the frame rate must not be a line per frame.
+        if verdict == FrameVerdict::Refused {
+            return;
         }
         if tracked != self.tracked {
             if tracked {
