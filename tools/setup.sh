@@ -44,11 +44,17 @@ fi
 # --- The tests: tools/test.sh and .ci/run. ---
 # Without self-update (nextest's own "distributor and CI" feature set: no
 # HTTP/TLS stack to compile) and at opt-level 1 (a test runner waits on its
-# tests): the install was 7.5 min of a fresh machine's build before.
+# tests): the install was 7.5 min of a fresh machine's build before. It
+# compiles in the background while the rest below downloads and unpacks,
+# and setup waits for it at the end.
+nextest_pid=
 if ! cargo nextest --version >/dev/null 2>&1; then
-  log "cargo install cargo-nextest"
+  log "cargo install cargo-nextest (in the background)"
   CARGO_PROFILE_RELEASE_OPT_LEVEL=1 CARGO_PROFILE_RELEASE_DEBUG=false \
-    cargo install --locked cargo-nextest --no-default-features --features default-no-update
+    cargo install --locked --quiet cargo-nextest --no-default-features --features default-no-update &
+  nextest_pid=$!
+  # A failing step below ends setup: do not leave the install running.
+  trap 'kill "$nextest_pid" 2>/dev/null || true' EXIT
 fi
 
 # systemd-analyze: tests/deploy_configs.rs verifies every unit in deploy/systemd.
@@ -73,3 +79,9 @@ for step in tools/setup.d/*.sh; do
   log "running $step"
   bash "$step"
 done
+
+if [ -n "$nextest_pid" ]; then
+  wait "$nextest_pid" || { log "cargo install cargo-nextest failed"; exit 1; }
+  trap - EXIT
+  log "cargo-nextest installed"
+fi
