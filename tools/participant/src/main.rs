@@ -8,8 +8,16 @@
 //! turn, to its own target (the `--targets` in roster order), pushing that
 //! blimp and naming it when turning to speak to it ("two, go left"); at the
 //! end every blimp must be at its target.
+//!
+//! With `--draw N` (a soak) the targets are drawn at random from `--targets`,
+//! never the goal the blimp stands at nor the one just reached.
+//!
+//! Layout: `person` (the participant plus what a person does when a cue
+//! draws nothing), `trial` (one trial as logic, no bus), `session` (the bus).
 
+mod person;
 mod session;
+mod trial;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, ValueEnum};
@@ -17,8 +25,10 @@ use hint_intent::SceneFile;
 use hint_msgs::BlimpId;
 use hint_runtime::Roster;
 use hint_sim::{LabScene, SimConfig, Strategy};
-use session::{Session, TrialPlan};
-use std::path::PathBuf;
+use person::PersonRules;
+use rand::{Rng, SeedableRng};
+use session::{Outcome, Session, TrialPlan};
+use std::path::{Path, PathBuf};
 
 /// Drives the live simulated lab through trials, one target after another.
 #[derive(Parser, Debug)]
@@ -62,6 +72,68 @@ struct Args {
     /// take to be at its target at once (s).
     #[arg(long, default_value_t = 30.0)]
     settle_s: f64,
+    /// Draw this many targets at random from `--targets` instead of taking
+    /// them in turn (else $HINT_PARTICIPANT_DRAW; 0: in turn). Never the goal
+    /// the blimp stands at, nor the last target.
+    #[arg(long)]
+    draw: Option<u32>,
+    /// With --draw: draw no new target once the session has run this long
+    /// (s; else $HINT_PARTICIPANT_FOR_S).
+    #[arg(long)]
+    for_s: Option<f64>,
+    #[command(flatten)]
+    rules: PersonRules,
+}
+
+/// A flag, else its environment variable (so a supervisord config need not
+/// change to soak), else none.
+fn flag_or_env<T: std::str::FromStr>(flag: Option<T>, var: &str) -> Result<Option<T>>
+where
+    T::Err: std::fmt::Display,
+{
+    if flag.is_some() {
+        return Ok(flag);
+    }
+    match std::env::var(var) {
+        Ok(v) if !v.trim().is_empty() => v
+            .trim()
+            .parse()
+            .map(Some)
+            .map_err(|e| anyhow::anyhow!("${var}={v}: {e}")),
+        _ => Ok(None),
+    }
+}
+
+/// The next target of a drawn session: any of `pool` but the last target
+/// and the goal nearest the blimp (where it stands, or is bound).
+fn draw_target(
+    rng: &mut impl Rng,
+    pool: &[usize],
+    last: Option<usize>,
+    nearest: Option<usize>,
+) -> usize {
+    let choices: Vec<usize> = pool
+        .iter()
+        .copied()
+        .filter(|&g| Some(g) != last && Some(g) != nearest)
+        .collect();
+    if choices.is_empty() {
+        pool[rng.random_range(0..pool.len())]
+    } else {
+        choices[rng.random_range(0..choices.len())]
+    }
+}
+
+fn write_summary(path: &Path, outcomes: &[Outcome], all_there: Option<bool>) -> Result<()> {
+    let json = match all_there {
+        None => serde_json::to_string_pretty(outcomes)?,
+        Some(ok) => serde_json::to_string_pretty(&serde_json::json!({
+            "trials": outcomes,
+            "all_at_targets": ok,
+        }))?,
+    };
+    hint_runtime::write_atomically(path, json.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -108,11 +180,18 @@ fn main() -> Result<()> {
         timeout_s: args.trial_timeout_s,
         reach_m: args.reach_m,
         seed: args.seed,
+        rules: args.rules,
     };
+    args.rules.validate().context("participant rules")?;
+    let draw = flag_or_env(args.draw, "HINT_PARTICIPANT_DRAW")?.unwrap_or(0);
+    let for_s = flag_or_env(args.for_s, "HINT_PARTICIPANT_FOR_S")?;
     let blimps: Vec<BlimpId> = match &args.roster {
         Some(path) => Roster::load(path)?.ids().cloned().collect(),
         None => Vec::new(),
     };
+    if draw > 0 && !blimps.is_empty() {
+        bail!("--draw: one blimp only (with a roster each blimp has its own target)");
+    }
     if !blimps.is_empty() && blimps.len() != targets.len() {
         bail!(
             "--targets: {} targets for {} blimps (one per blimp, in roster order)",
@@ -124,14 +203,44 @@ fn main() -> Result<()> {
     let goal_names: Vec<String> = lab.scene.goals.iter().map(|g| g.name.clone()).collect();
     let mut session = Session::open(lab, sim, plan, args.domain.as_deref(), &blimps)?;
     let mut outcomes = Vec::new();
-    for (i, &target) in targets.iter().enumerate() {
+    let mut rng = rand::rngs::SmallRng::seed_from_u64(args.seed ^ 0x5eed_d4a3);
+    let started = std::time::Instant::now();
+    let trials = if draw > 0 {
+        draw as usize
+    } else {
+        targets.len()
+    };
+    let mut last = None;
+    for i in 0..trials {
         let lane = if blimps.is_empty() { 0 } else { i };
+        let target = if draw > 0 {
+            if for_s.is_some_and(|s| started.elapsed().as_secs_f64() >= s) {
+                break;
+            }
+            let nearest = session.position(0).map(|p| {
+                (0..goal_positions.len())
+                    .min_by(|&a, &b| {
+                        (goal_positions[a] - p)
+                            .norm()
+                            .total_cmp(&(goal_positions[b] - p).norm())
+                    })
+                    .expect("a scene has goals")
+            });
+            draw_target(&mut rng, &targets, last, nearest)
+        } else {
+            targets[i]
+        };
+        last = Some(target);
         session.set_strategy(strategies[i.min(strategies.len() - 1)]);
         let Some(outcome) = session.run_trial(i as u64, lane, target)? else {
             break; // asked to stop
         };
         println!("{}", outcome.line());
         outcomes.push(outcome);
+        if let Some(path) = &args.summary_json {
+            // After every trial, so a long session stopped early keeps its record.
+            write_summary(path, &outcomes, None)?;
+        }
     }
     let mut all_there = None;
     if !blimps.is_empty() && outcomes.len() == targets.len() {
@@ -169,14 +278,7 @@ fn main() -> Result<()> {
         all_there = Some(ok);
     }
     if let Some(path) = &args.summary_json {
-        let json = match all_there {
-            None => serde_json::to_string_pretty(&outcomes)?,
-            Some(ok) => serde_json::to_string_pretty(&serde_json::json!({
-                "trials": outcomes,
-                "all_at_targets": ok,
-            }))?,
-        };
-        std::fs::write(path, json).with_context(|| format!("writing {}", path.display()))?;
+        write_summary(path, &outcomes, all_there)?;
     }
     let reached = outcomes.iter().filter(|o| o.reached).count();
     println!(

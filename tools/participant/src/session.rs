@@ -1,13 +1,12 @@
 //! One participant session on the bus: trials one after another.
 
+use crate::person::{Person, PersonRules};
+use crate::trial::{Deed, RestWatch, TrialRun};
 use anyhow::{Context, Result};
 use hint_bus::{Bus, BusConfig, TopicPublisher, TopicSubscriber};
 use hint_msgs::{topics, BlimpId, DirectionalHint, Estimate, HintSource, Impulse, Label, Pose};
 use hint_sim::participant::ParticipantTask;
-use hint_sim::{
-    Action, LabScene, Observation, Participant, ParticipantPhase, Recognizer, SimConfig, Strategy,
-    Word,
-};
+use hint_sim::{LabScene, Observation, Participant, Recognizer, SimConfig, Strategy, Word};
 use nalgebra::Vector2;
 use serde::Serialize;
 use std::time::{Duration, Instant};
@@ -21,6 +20,8 @@ pub struct TrialPlan {
     pub timeout_s: f64,
     pub reach_m: f64,
     pub seed: u64,
+    /// What the person does when a cue draws nothing.
+    pub rules: PersonRules,
 }
 
 /// What one trial came to.
@@ -30,9 +31,17 @@ pub struct Outcome {
     pub blimp: String,
     pub target: String,
     pub interactions: u32,
+    /// Of those, cues given again because one drew nothing or the blimp went elsewhere.
+    pub retries: u32,
     pub committed: String,
     pub reached: bool,
+    /// The blimp stood at the target, committed to it, before any cue.
+    pub already_there: bool,
+    /// Every allowed cue was used without the blimp going there.
+    pub gave_up: bool,
     pub seconds: f64,
+    /// When the trial began, s since the session opened.
+    pub started_s: f64,
 }
 
 impl Outcome {
@@ -45,8 +54,12 @@ impl Outcome {
             self.interactions,
             if self.interactions == 1 { "" } else { "s" },
             self.committed,
-            if self.reached {
+            if self.already_there {
+                "already there (nothing to do)"
+            } else if self.reached {
                 "reached"
+            } else if self.gave_up {
+                "NOT reached (gave up)"
             } else {
                 "NOT reached"
             },
@@ -212,11 +225,20 @@ impl Session {
         Ok(())
     }
 
-    /// One trial: cue until satisfied (or out of cues), then watch the blimp
+    /// One trial: cue until satisfied (cueing again when a cue draws nothing
+    /// or the blimp heads elsewhere, up to the limit), then watch the blimp
     /// arrive. None if asked to stop.
     pub fn run_trial(&mut self, trial: u64, lane: usize, target: usize) -> Result<Option<Outcome>> {
-        // Wait for the lab to be up: a pose and an estimate.
-        while self.observation(lane).is_none() {
+        // Wait for the lab to be up (a pose and an estimate), then for the
+        // blimp to come to rest from the last trial, as a person would.
+        let mut rest = RestWatch::new();
+        loop {
+            let at_rest = self
+                .observation(lane)
+                .is_some_and(|o| rest.done(o.t, o.velocity.norm()));
+            if at_rest {
+                break;
+            }
             if !self.look()? {
                 return Ok(None);
             }
@@ -230,9 +252,23 @@ impl Session {
             max_cues: self.plan.max_cues,
         };
         let seed = self.plan.seed.wrapping_mul(1_000_003).wrapping_add(trial);
-        let mut person = Participant::new(self.sim.participant, self.plan.strategy, task, seed, t0);
-        let mut recognizer = Recognizer::new(self.sim.speech, self.plan.seed ^ (trial << 32));
-        let mut pending: Option<(f64, Word)> = None;
+        let inner = Participant::new(self.sim.participant, self.plan.strategy, task, seed, t0);
+        let rules = PersonRules {
+            reach_m: self.plan.reach_m,
+            ..self.plan.rules
+        };
+        let person = Person::new(inner, rules, goals[target]);
+        let recognizer = Recognizer::new(self.sim.speech, self.plan.seed ^ (trial << 32));
+        let mut run = TrialRun::new(
+            person,
+            recognizer,
+            target,
+            goals[target],
+            self.plan.reach_m,
+            self.plan.timeout_s,
+            t0,
+        );
+        let mut deeds = Vec::new();
         info!(trial = trial + 1, blimp = %self.lanes[lane].id,
             target = %self.lab.scene.goals[target].name, "trial started");
         loop {
@@ -242,44 +278,31 @@ impl Session {
             let Some(obs) = self.observation(lane) else {
                 continue;
             };
-            let t = obs.t;
-            if let Some(action) = person.step(&obs) {
-                match action {
-                    Action::Push { delta_v } => {
-                        info!(delta_v = ?delta_v, blimp = %self.lanes[lane].id, "shove");
+            let end = run.tick(&obs, &mut deeds);
+            for deed in deeds.drain(..) {
+                match deed {
+                    Deed::Shove(delta_v) => {
+                        info!(delta_v = ?delta_v, speed = delta_v.norm(), blimp = %self.lanes[lane].id, "shove");
                         self.lanes[lane]
                             .impulses
                             .publish(Impulse::new([delta_v.x, delta_v.y]))?;
                     }
-                    Action::Say(word) => {
-                        pending = Some((t + recognizer.latency(), recognizer.decode(word)));
-                    }
+                    Deed::Say(word) => self.say(lane, word)?,
                 }
             }
-            if let Some((at, word)) = pending {
-                if t >= at {
-                    self.say(lane, word)?;
-                    pending = None;
-                }
-            }
-            let reached = (obs.position - goals[target]).norm() <= self.plan.reach_m;
-            // Arriving is not the end while a cue is still being taken in: a
-            // push given just before arrival may yet move the commitment
-            // elsewhere (CI saw a third shove, 0.4 s before arrival, send the
-            // blimp on to another goal after its trial had been scored).
-            let settled = !matches!(person.phase(), ParticipantPhase::AwaitingCommit { .. })
-                && obs.committed_goal == target;
-            let timed_out = t - t0 > self.plan.timeout_s;
-            let gave_up = person.phase() == ParticipantPhase::GaveUp;
-            if (reached && settled) || timed_out || gave_up {
+            if let Some(end) = end {
                 return Ok(Some(Outcome {
                     trial,
                     blimp: self.lanes[lane].id.to_string(),
                     target: self.lab.scene.goals[target].name.clone(),
-                    interactions: person.cues(),
-                    committed: self.lab.scene.goals[obs.committed_goal].name.clone(),
-                    reached,
-                    seconds: t - t0,
+                    interactions: end.cues,
+                    retries: end.retries,
+                    committed: self.lab.scene.goals[end.committed_goal].name.clone(),
+                    reached: end.reached,
+                    already_there: end.already_there,
+                    gave_up: end.gave_up,
+                    seconds: end.seconds,
+                    started_s: t0,
                 }));
             }
         }

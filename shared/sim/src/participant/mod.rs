@@ -131,6 +131,19 @@ impl Participant {
         )
     }
 
+    /// Another cue after a reaction time (or give up when none is left): for
+    /// a caller that saw the last cue draw no reaction, or the robot head
+    /// away after the participant was satisfied.
+    pub fn cue_again(&mut self, t: f64) {
+        self.phase = if self.cues >= self.max_cues {
+            ParticipantPhase::GaveUp
+        } else {
+            ParticipantPhase::Deciding {
+                act_at: t + self.reaction(),
+            }
+        };
+    }
+
     /// Observe the world at `obs.t`; maybe act.
     pub fn step(&mut self, obs: &Observation) -> Option<Action> {
         match self.phase {
