@@ -30,6 +30,12 @@ pub struct DetectorConfig {
     pub controller_tau_s: f64,
     /// Tracking lost for this long (s) ends a push early.
     pub lost_timeout_s: f64,
+    /// A deviation above this (m/s, below `threshold_m_s`) for `onset_samples`
+    /// that never became a push is reported as a weak shove when it ends,
+    /// so a lab sees the shoves its threshold misses. Above the mocap's
+    /// velocity noise (0.02 m/s per axis: three in a row past 0.06 are rarer
+    /// than one an hour at 120 Hz).
+    pub weak_shove_m_s: f64,
 }
 
 impl Default for DetectorConfig {
@@ -43,6 +49,7 @@ impl Default for DetectorConfig {
             cooldown_s: 1.5,
             controller_tau_s: 0.6,
             lost_timeout_s: 0.25,
+            weak_shove_m_s: 0.06,
         }
     }
 }
@@ -90,6 +97,12 @@ impl DetectorConfig {
                 self.lost_timeout_s,
                 self.lost_timeout_s > 0.0,
                 "> 0",
+            ),
+            (
+                "weak_shove_m_s",
+                self.weak_shove_m_s,
+                self.weak_shove_m_s > 0.0 && self.weak_shove_m_s < self.threshold_m_s,
+                "in (0, threshold_m_s)",
             ),
         ])?;
         if self.window_len() < self.onset_samples {
@@ -143,6 +156,18 @@ pub enum DetectorEvent {
     },
     /// The cooldown ended; detection is armed again.
     Armed,
+    /// The velocity left the expected one by more than `weak_shove_m_s`
+    /// for at least `onset_samples`, but never became a push.
+    WeakShove { peak_m_s: f64, duration_s: f64 },
+}
+
+/// A deviation above `weak_shove_m_s` while idle, not (yet) a push.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Deviation {
+    first_ns: u64,
+    last_ns: u64,
+    peak: f64,
+    samples: u32,
 }
 
 /// The detector's state machine.
@@ -162,6 +187,11 @@ pub struct PushDetector {
     collected: u32,
     last_tracked_ns: u64,
     cooldown_until_ns: u64,
+    deviation: Option<Deviation>,
+    /// The largest |v − v_expected| of the current (or last) push.
+    push_peak: f64,
+    weak_shoves: u32,
+    last_weak_peak: f64,
 }
 
 impl PushDetector {
@@ -178,6 +208,10 @@ impl PushDetector {
             collected: 0,
             last_tracked_ns: 0,
             cooldown_until_ns: 0,
+            deviation: None,
+            push_peak: 0.0,
+            weak_shoves: 0,
+            last_weak_peak: 0.0,
             cfg,
         })
     }
@@ -197,6 +231,16 @@ impl PushDetector {
 
     pub fn window_len(&self) -> u32 {
         self.cfg.window_len()
+    }
+
+    /// The largest |v − v_expected| of the current (or last) push (m/s).
+    pub fn push_peak(&self) -> f64 {
+        self.push_peak
+    }
+
+    /// Weak shoves seen so far, and the newest one's peak (m/s).
+    pub fn weak_shoves(&self) -> (u32, f64) {
+        (self.weak_shoves, self.last_weak_peak)
     }
 
     /// Feed one mocap sample with the velocity the radio currently commands
@@ -240,13 +284,16 @@ impl PushDetector {
     fn watch(&mut self, obs: Observation, out: &mut Vec<DetectorEvent>) {
         if !obs.tracked {
             self.onset.clear();
+            self.end_deviation(out);
             return;
         }
         let dv = [
             obs.velocity[0] - self.expected[0],
             obs.velocity[1] - self.expected[1],
         ];
-        if dv[0].hypot(dv[1]) <= self.cfg.threshold_m_s {
+        let dv = dv[0].hypot(dv[1]);
+        self.follow_deviation(obs.stamp_ns, dv, out);
+        if dv <= self.cfg.threshold_m_s {
             self.onset.clear();
             return;
         }
@@ -254,6 +301,8 @@ impl PushDetector {
         if self.onset.len() < self.cfg.onset_samples as usize {
             return;
         }
+        // It is a push after all: not a weak shove.
+        self.push_peak = self.deviation.take().map_or(dv, |d| d.peak.max(dv));
         self.push_id += 1;
         self.phase = Phase::InPush;
         self.sent = 0;
@@ -270,8 +319,41 @@ impl PushDetector {
         }
     }
 
+    /// Track a deviation above `weak_shove_m_s`; report it when it ends.
+    fn follow_deviation(&mut self, stamp_ns: u64, dv: f64, out: &mut Vec<DetectorEvent>) {
+        if dv <= self.cfg.weak_shove_m_s {
+            self.end_deviation(out);
+            return;
+        }
+        let d = self.deviation.get_or_insert(Deviation {
+            first_ns: stamp_ns,
+            last_ns: stamp_ns,
+            peak: 0.0,
+            samples: 0,
+        });
+        d.last_ns = stamp_ns;
+        d.peak = d.peak.max(dv);
+        d.samples += 1;
+    }
+
+    fn end_deviation(&mut self, out: &mut Vec<DetectorEvent>) {
+        let Some(d) = self.deviation.take() else {
+            return;
+        };
+        if d.samples >= self.cfg.onset_samples {
+            self.weak_shoves += 1;
+            self.last_weak_peak = d.peak;
+            out.push(DetectorEvent::WeakShove {
+                peak_m_s: d.peak,
+                duration_s: (d.last_ns - d.first_ns) as f64 * 1e-9,
+            });
+        }
+    }
+
     fn collect(&mut self, obs: Observation, out: &mut Vec<DetectorEvent>) {
         if obs.tracked {
+            let dv = (obs.velocity[0] - self.expected[0]).hypot(obs.velocity[1] - self.expected[1]);
+            self.push_peak = self.push_peak.max(dv);
             self.last_tracked_ns = obs.stamp_ns;
             self.add(Self::sample(&obs), out);
             return;
@@ -390,7 +472,10 @@ mod tests {
         d.observe(obs(100, [0.5, 0.0]), [0.0, 0.0], &mut out);
         d.observe(obs(101, [0.5, 0.0]), [0.0, 0.0], &mut out);
         d.observe(obs(102, [0.0, 0.0]), [0.0, 0.0], &mut out);
-        assert!(out.is_empty());
+        // No push: the 0.07 m/s deviation, ended by the return to rest, is
+        // reported as one weak shove (its blip included), and only that.
+        assert_eq!(weak_shoves(&out).len(), 1, "{out:?}");
+        assert_eq!(out.len(), 1, "{out:?}");
         assert_eq!(d.phase(), Phase::Idle);
     }
 
@@ -442,6 +527,61 @@ mod tests {
         assert!(ev.contains(&DetectorEvent::Armed));
         let ev = run(&mut d, 900..910, [0.0, 0.5], [0.0, 0.0]);
         assert!(ev.contains(&DetectorEvent::Started { push_id: 2 }));
+    }
+
+    fn weak_shoves(events: &[DetectorEvent]) -> Vec<(f64, f64)> {
+        events
+            .iter()
+            .filter_map(|e| match e {
+                DetectorEvent::WeakShove {
+                    peak_m_s,
+                    duration_s,
+                } => Some((*peak_m_s, *duration_s)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_shove_below_the_threshold_is_reported_once_when_it_ends_and_is_no_push() {
+        let mut d = PushDetector::new(DetectorConfig::default()).unwrap();
+        run(&mut d, 0..50, [0.0, 0.0], [0.0, 0.0]);
+        // 0.09 m/s for 24 samples (0.2 s), then still again.
+        let during = run(&mut d, 50..74, [0.09, 0.0], [0.0, 0.0]);
+        assert!(during.is_empty(), "nothing until it ends: {during:?}");
+        let after = run(&mut d, 74..100, [0.0, 0.0], [0.0, 0.0]);
+        let weak = weak_shoves(&after);
+        assert_eq!(weak.len(), 1, "{after:?}");
+        assert!((weak[0].0 - 0.09).abs() < 1e-12);
+        assert!((weak[0].1 - 23.0 * DT_NS as f64 * 1e-9).abs() < 1e-6);
+        assert_eq!(d.weak_shoves(), (1, weak[0].0));
+        assert_eq!(d.phase(), Phase::Idle);
+        assert_eq!(d.push_id(), 0);
+    }
+
+    #[test]
+    fn noise_and_a_push_are_not_weak_shoves() {
+        let mut d = PushDetector::new(DetectorConfig::default()).unwrap();
+        // Mocap-like noise under 0.06 m/s, and two samples above it.
+        let mut ev = run(&mut d, 0..100, [0.03, -0.03], [0.0, 0.0]);
+        ev.extend(run(&mut d, 100..102, [0.08, 0.0], [0.0, 0.0]));
+        ev.extend(run(&mut d, 102..110, [0.0, 0.0], [0.0, 0.0]));
+        assert!(weak_shoves(&ev).is_empty(), "{ev:?}");
+        // A real push rises through the weak band on its way up.
+        ev.extend(run(&mut d, 110..113, [0.08, 0.0], [0.0, 0.0]));
+        ev.extend(run(&mut d, 113..900, [0.4, 0.0], [0.0, 0.0]));
+        assert!(ev.contains(&DetectorEvent::Started { push_id: 1 }));
+        assert!(weak_shoves(&ev).is_empty(), "{ev:?}");
+        assert!((d.push_peak() - 0.4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_weak_shove_band_at_or_above_the_threshold_is_refused() {
+        let cfg = DetectorConfig {
+            weak_shove_m_s: 0.12,
+            ..DetectorConfig::default()
+        };
+        assert_eq!(PushDetector::new(cfg).unwrap_err().field, "weak_shove_m_s");
     }
 
     #[test]

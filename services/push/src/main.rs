@@ -64,7 +64,7 @@ fn main() -> Result<()> {
     let states = bus.publisher(&topics::PUSH_STATE)?;
     let mut commanded = [0.0; 2];
     let mut events = Vec::new();
-    let mut last_state: Option<(PushPhase, u64)> = None;
+    let mut last_state: Option<(PushPhase, u64, u32)> = None;
     let mut last_state_at = Instant::now();
     info!(
         domain = bus.domain().name(),
@@ -96,6 +96,16 @@ fn main() -> Result<()> {
                 match e {
                     DetectorEvent::Started { push_id } => info!(push = push_id, "push started"),
                     DetectorEvent::Armed => info!("push detection armed again"),
+                    DetectorEvent::WeakShove {
+                        peak_m_s,
+                        duration_s,
+                    } => info!(
+                        peak_m_s = format!("{peak_m_s:.3}"),
+                        threshold_m_s = cfg.detector.threshold_m_s,
+                        duration_s = format!("{duration_s:.2}"),
+                        seen = det.weak_shoves().0,
+                        "shove below the threshold: not a push"
+                    ),
                     DetectorEvent::Increment {
                         push_id,
                         first_index,
@@ -112,22 +122,31 @@ fn main() -> Result<()> {
                             increments.publish(m)?;
                         }
                         if last {
-                            info!(push = push_id, samples = det.collected(), "push ended");
+                            info!(
+                                push = push_id,
+                                samples = det.collected(),
+                                peak_m_s = format!("{:.3}", det.push_peak()),
+                                "push ended"
+                            );
                         }
                     }
                 }
             }
         }
-        let state = (phase_code(det.phase()), det.push_id());
+        let state = (phase_code(det.phase()), det.push_id(), det.weak_shoves().0);
         if last_state != Some(state) || last_state_at.elapsed() >= STATE_PERIOD {
             let window = if det.phase() == Phase::InPush {
                 det.window_len()
             } else {
                 0
             };
-            if let Err(e) =
-                states.publish(PushState::new(state.0, state.1, window, det.collected()))
-            {
+            let (weak, weak_peak) = det.weak_shoves();
+            let msg = PushState::new(state.0, state.1, window, det.collected()).with_weak_shoves(
+                weak,
+                weak_peak as f32,
+                cfg.detector.threshold_m_s as f32,
+            );
+            if let Err(e) = states.publish(msg) {
                 warn!(error = %e, "could not publish the push state");
             }
             last_state = Some(state);

@@ -179,7 +179,7 @@ impl PushPhase {
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[repr(C)]
-#[type_name("hint.PushState.v1")]
+#[type_name("hint.PushState.v2")]
 pub struct PushState {
     pub header: Header,
     /// The current (or last) push's id; 0 before the first push.
@@ -188,12 +188,22 @@ pub struct PushState {
     pub window_len: u32,
     /// Samples of the current push seen so far.
     pub samples_seen: u32,
+    /// Shoves seen in the velocity that stayed below the threshold (not
+    /// pushes), since the detector started: what a lab tunes the threshold by.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub weak_shoves: u32,
+    /// The newest of those shoves' peak |v − v_expected| (m/s); 0 before the first.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub weak_peak_m_s: f32,
+    /// The detector's threshold (m/s), to read the peak against.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub threshold_m_s: f32,
     /// A [`PushPhase`] code.
     pub phase: u8,
     #[cfg_attr(feature = "serde", serde(skip))]
-    _reserved: [u8; 7],
+    _reserved: [u8; 3],
 }
-const _: () = assert!(core::mem::size_of::<PushState>() == 32 + 8 + 8 + 8);
+const _: () = assert!(core::mem::size_of::<PushState>() == 32 + 8 + 8 + 8 + 8);
 
 impl PushState {
     pub fn new(phase: PushPhase, push_id: u64, window_len: u32, samples_seen: u32) -> Self {
@@ -202,9 +212,20 @@ impl PushState {
             push_id,
             window_len,
             samples_seen,
+            weak_shoves: 0,
+            weak_peak_m_s: 0.0,
+            threshold_m_s: 0.0,
             phase: phase as u8,
-            _reserved: [0; 7],
+            _reserved: [0; 3],
         }
+    }
+
+    /// With the detector's count of shoves below `threshold_m_s` and the newest one's peak.
+    pub fn with_weak_shoves(mut self, count: u32, peak_m_s: f32, threshold_m_s: f32) -> Self {
+        self.weak_shoves = count;
+        self.weak_peak_m_s = peak_m_s;
+        self.threshold_m_s = threshold_m_s;
+        self
     }
 
     pub fn phase(&self) -> Result<PushPhase, InvalidMessage> {
@@ -223,6 +244,18 @@ impl Message for PushState {
                 why: "more samples seen than the window holds",
             });
         }
+        crate::error::in_range(
+            "push state weak_peak_m_s",
+            self.weak_peak_m_s as f64,
+            0.0,
+            f64::MAX,
+        )?;
+        crate::error::in_range(
+            "push state threshold_m_s",
+            self.threshold_m_s as f64,
+            0.0,
+            f64::MAX,
+        )?;
         Ok(())
     }
 }
@@ -291,6 +324,15 @@ mod tests {
             inc.validate(),
             Err(InvalidMessage::Inconsistent { .. })
         ));
+    }
+
+    #[test]
+    fn a_weak_shove_peak_that_is_negative_or_not_a_number_is_invalid() {
+        let s = PushState::new(PushPhase::Idle, 2, 0, 0).with_weak_shoves(3, 0.07, 0.12);
+        assert!(s.is_valid());
+        assert_eq!(s.weak_shoves, 3);
+        assert!(!s.with_weak_shoves(3, -0.1, 0.12).is_valid());
+        assert!(!s.with_weak_shoves(3, f32::NAN, 0.12).is_valid());
     }
 
     #[test]
