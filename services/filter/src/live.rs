@@ -5,10 +5,11 @@
 use crate::checkpoint::CheckpointFile;
 use crate::evidence::{EvidenceGate, Verdict};
 use crate::settings::{FilterSettings, Resolved};
+use crate::task::{ArrivalWatch, TaskConfig, TaskState};
 use anyhow::{Context, Result};
 use hint_bus::{Bus, BusConfig, TopicPublisher, TopicSubscriber};
 use hint_intent::{DirectionalHint, HintSource, IntentFilter, PushIncrement};
-use hint_msgs::{topics, Estimate, EvidenceKind, Intent};
+use hint_msgs::{topics, Estimate, EvidenceKind, Intent, Pose};
 use nalgebra::Vector2;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -24,6 +25,10 @@ pub struct RunArgs {
     /// Start from the prior even if a matching checkpoint exists.
     #[arg(long)]
     pub fresh: bool,
+    /// Never start a new task after an arrival, whatever the config's
+    /// `[task] new_after_arrival` says (one belief for the whole session).
+    #[arg(long)]
+    pub no_new_task: bool,
     /// The estimate is republished at this rate without evidence, so the
     /// radio can tell a quiet filter from a dead one.
     #[arg(long, default_value_t = 10.0)]
@@ -51,6 +56,9 @@ struct Live {
     last_publish: Instant,
     positions: Vec<Vector2<f64>>,
     velocities: Vec<Vector2<f64>>,
+    task_config: TaskConfig,
+    task: TaskState,
+    arrival: ArrivalWatch,
 }
 
 fn intent(filter: &IntentFilter, e: &hint_intent::Estimate) -> Intent {
@@ -85,6 +93,7 @@ impl Live {
         )?;
         msg.header.source_stamp_ns = source_stamp_ns;
         msg.commitments = f.commitments();
+        msg.task = self.task.task;
         self.estimates.publish(msg)?;
         self.last_publish = Instant::now();
         Ok(())
@@ -92,7 +101,7 @@ impl Live {
 
     fn stepped(&mut self, kind: EvidenceKind, stamp: u64, source: u64) -> Result<()> {
         self.publish(kind, stamp, source)?;
-        if let Err(e) = self.checkpoint.write(&self.filter.checkpoint()) {
+        if let Err(e) = self.checkpoint.write(&self.filter.checkpoint(), &self.task) {
             // Flying on matters more than the file: log and go on.
             warn!(error = %format!("{e:#}"), "could not write the checkpoint");
         }
@@ -198,6 +207,40 @@ impl Live {
         Ok(())
     }
 
+    /// A new task once the robot has settled at the goal it was last
+    /// committed to on evidence (see `task`).
+    fn watch_arrival(&mut self, pose: Option<&Pose>) -> Result<()> {
+        if !self.task_config.new_after_arrival {
+            return Ok(());
+        }
+        let Some(pose) = pose else {
+            return Ok(());
+        };
+        let f = &self.filter;
+        let may_begin = f.commitments() > self.task.commitments_at_start && !f.push_active();
+        let goal = f.scene().position(f.committed().goal);
+        let position = pose
+            .is_tracked()
+            .then(|| [pose.position[0], pose.position[1]]);
+        if !self
+            .arrival
+            .settled(pose.header.stamp_ns, position, [goal.x, goal.y], may_begin)
+        {
+            return Ok(());
+        }
+        let before = self.filter.posterior().to_vec();
+        if !self.filter.new_task(self.task_config.shapes) {
+            return Ok(());
+        }
+        self.task = TaskState {
+            task: self.task.task + 1,
+            commitments_at_start: self.filter.commitments(),
+        };
+        info!(task = self.task.task, at = self.goal_name(), shapes = ?self.task_config.shapes,
+            posterior_before = ?before, "new task: the blimp settled at its goal; the goals are back to the scene prior");
+        self.stepped(EvidenceKind::None, 0, 0)
+    }
+
     fn goal_name(&self) -> &str {
         &self.filter.scene().goals[self.filter.committed().goal].name
     }
@@ -224,14 +267,18 @@ fn drain_hints(live: &mut Live, sub: &TopicSubscriber<hint_msgs::DirectionalHint
 
 /// Start from the checkpoint if it was made for this scene and these
 /// parameters, else from the prior.
-fn start_filter(args: &RunArgs, r: Resolved, file: &CheckpointFile) -> Result<IntentFilter> {
+fn start_filter(
+    args: &RunArgs,
+    r: Resolved,
+    file: &CheckpointFile,
+) -> Result<(IntentFilter, TaskState)> {
     if !args.fresh {
         match file.read() {
-            Ok(Some(c)) => match IntentFilter::restore(r.scene.clone(), r.params, c) {
+            Ok(Some((c, task))) => match IntentFilter::restore(r.scene.clone(), r.params, c) {
                 Ok(f) => {
-                    info!(path = %file.path().display(), step = f.step(), posterior = ?f.posterior(),
+                    info!(path = %file.path().display(), step = f.step(), task = task.task, posterior = ?f.posterior(),
                         "restored the belief from the checkpoint");
-                    return Ok(f);
+                    return Ok((f, task));
                 }
                 Err(e) => {
                     warn!(path = %file.path().display(), error = %e, "checkpoint not used; starting from the prior")
@@ -245,7 +292,10 @@ fn start_filter(args: &RunArgs, r: Resolved, file: &CheckpointFile) -> Result<In
             }
         }
     }
-    Ok(IntentFilter::new(r.scene, r.params, args.filter.seed)?)
+    Ok((
+        IntentFilter::new(r.scene, r.params, args.filter.seed)?,
+        TaskState::default(),
+    ))
 }
 
 pub fn run(args: RunArgs) -> Result<()> {
@@ -253,11 +303,15 @@ pub fn run(args: RunArgs) -> Result<()> {
         args.heartbeat_hz > 0.0 && args.heartbeat_hz.is_finite(),
         "--heartbeat-hz must be > 0"
     );
-    let resolved = args.filter.resolve()?;
+    let mut resolved = args.filter.resolve()?;
+    if args.no_new_task {
+        resolved.task.new_after_arrival = false;
+    }
+    let task_config = resolved.task;
     info!(scene = %args.filter.scene.display(), goals = resolved.scene.len(), seed = args.filter.seed,
-        config = ?resolved.config, checkpoint = %args.checkpoint.display(), "hint-filter run: configured");
+        config = ?resolved.config, task = ?task_config, checkpoint = %args.checkpoint.display(), "hint-filter run: configured");
     let checkpoint = CheckpointFile::new(args.checkpoint.clone())?;
-    let filter = start_filter(&args, resolved, &checkpoint)?;
+    let (filter, task) = start_filter(&args, resolved, &checkpoint)?;
     let bus = Bus::open(
         &BusConfig::new("hint-filter", args.domain.as_deref()).for_blimp(args.blimp.as_deref()),
     )
@@ -265,6 +319,8 @@ pub fn run(args: RunArgs) -> Result<()> {
     let increments = bus.subscriber(&topics::PUSH_INCREMENT)?;
     // Cues come routed to this blimp by hint-attention, with its pose.
     let hints = bus.subscriber(&topics::ROUTED_HINT)?;
+    // Read at the loop's pace (10 Hz or on evidence), only to see an arrival.
+    let poses = bus.subscriber(&topics::POSE)?;
     let estimates = bus.publisher(&topics::ESTIMATE)?;
     let mut live = Live {
         gate: EvidenceGate::default(),
@@ -275,7 +331,11 @@ pub fn run(args: RunArgs) -> Result<()> {
         last_publish: Instant::now(),
         positions: Vec::with_capacity(hint_msgs::MAX_PUSH_SAMPLES),
         velocities: Vec::with_capacity(hint_msgs::MAX_PUSH_SAMPLES),
+        arrival: ArrivalWatch::new(&task_config),
+        task_config,
+        task,
     };
+    let mut pose = None;
     live.publish(EvidenceKind::None, 0, 0)?;
     let waitset = bus.waitset()?;
     let _guards = [increments.attach_to(&waitset)?, hints.attach_to(&waitset)?];
@@ -294,6 +354,10 @@ pub fn run(args: RunArgs) -> Result<()> {
             return Ok(());
         }
         live.abandon_stale_push()?;
+        if let Some(p) = poses.latest()? {
+            pose = Some(p);
+        }
+        live.watch_arrival(pose.as_ref())?;
         // Without evidence, a heartbeat keeps the estimate fresh for the radio's watchdog.
         if live.last_publish.elapsed() >= heartbeat {
             live.publish(EvidenceKind::None, 0, 0)?;

@@ -5,6 +5,7 @@ mod evidence;
 mod live;
 mod replay;
 mod settings;
+mod task;
 
 use clap::{Parser, Subcommand};
 

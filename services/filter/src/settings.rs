@@ -1,5 +1,6 @@
 //! Scene and filter parameters from files and `--set` flags.
 
+use crate::task::TaskConfig;
 use anyhow::{Context, Result};
 use hint_intent::{FilterConfig, FilterParams, Scene, SceneFile};
 use std::path::{Path, PathBuf};
@@ -10,7 +11,8 @@ pub struct FilterSettings {
     /// or a top-level prior_fractions = [...].
     #[arg(long)]
     pub scene: PathBuf,
-    /// Filter parameters (TOML; any field omitted keeps its default).
+    /// Filter parameters (TOML; any field omitted keeps its default), and a
+    /// `[task]` table for `run`: when a new task begins after an arrival.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Seed of the filter's random generator.
@@ -27,12 +29,16 @@ pub struct Resolved {
     pub scene: Scene,
     pub config: FilterConfig,
     pub params: FilterParams,
+    pub task: TaskConfig,
 }
 
 impl FilterSettings {
     pub fn resolve(&self) -> Result<Resolved> {
         let scene = load_scene(&self.scene)?;
-        let mut config: FilterConfig = hint_runtime::load_toml_or_default(self.config.as_deref())?;
+        let (mut config, task) = match &self.config {
+            Some(path) => load_config(path)?,
+            None => (FilterConfig::default(), TaskConfig::default()),
+        };
         for kv in &self.overrides {
             let (key, value) = kv
                 .split_once('=')
@@ -42,11 +48,57 @@ impl FilterSettings {
                 .with_context(|| format!("--set {kv}"))?;
         }
         let params = config.validate()?;
+        task.validate()?;
         Ok(Resolved {
             scene,
             config,
             params,
+            task,
         })
+    }
+}
+
+/// The filter's parameters and its `[task]` table from one file; each part
+/// refuses keys it does not know, and the error names the file and the key.
+fn load_config(path: &Path) -> Result<(FilterConfig, TaskConfig)> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    parse_config(&text).with_context(|| format!("in {}", path.display()))
+}
+
+fn parse_config(text: &str) -> Result<(FilterConfig, TaskConfig)> {
+    let mut table: toml::Table = hint_runtime::parse_toml(text).map_err(anyhow::Error::msg)?;
+    let task = match table.remove("task") {
+        Some(t) => t
+            .try_into()
+            .map_err(|e: toml::de::Error| anyhow::anyhow!("[task]: {}", e.message()))?,
+        None => TaskConfig::default(),
+    };
+    let config = toml::Value::Table(table)
+        .try_into()
+        .map_err(|e: toml::de::Error| anyhow::anyhow!("{}", e.message()))?;
+    Ok((config, task))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_task_table_sits_beside_the_filters_parameters() {
+        let (c, t) = parse_config("kappa_d = 20.0\n[task]\ndwell_s = 2.5\n").unwrap();
+        assert_eq!(c.kappa_d, 20.0);
+        assert_eq!(t.dwell_s, 2.5);
+        let (c, t) = parse_config("").unwrap();
+        assert_eq!((c, t), (FilterConfig::default(), TaskConfig::default()));
+    }
+
+    #[test]
+    fn unknown_keys_in_either_part_are_named() {
+        let e = format!("{:#}", parse_config("kapa_d = 20.0").unwrap_err());
+        assert!(e.contains("kapa_d"), "{e}");
+        let e = format!("{:#}", parse_config("[task]\nradius = 1.0").unwrap_err());
+        assert!(e.contains("[task]") && e.contains("radius"), "{e}");
     }
 }
 

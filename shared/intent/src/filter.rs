@@ -467,5 +467,8 @@ pub fn fingerprint(scene: &Scene, p: &FilterParams) -> u64 {
     h
 }
 
+mod task;
+pub use task::TaskShapes;
+
 #[cfg(test)]
 mod tests;

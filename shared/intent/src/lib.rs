@@ -22,6 +22,7 @@ pub mod shape;
 pub use evidence::{DirectionalHint, EvidenceError, HintSource, PushIncrement};
 pub use filter::{
     fingerprint, Estimate, FilterCheckpoint, FilterError, FilterRng, IntentFilter, StepOutcome,
+    TaskShapes,
 };
 pub use params::{FilterConfig, FilterParams, ParamError, CONFIG_KEYS};
 pub use particles::ParticleSet;

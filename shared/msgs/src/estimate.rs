@@ -97,7 +97,7 @@ const POSTERIOR_SUM_TOLERANCE: f64 = 1e-6;
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[repr(C)]
-#[type_name("hint.Estimate.v2")]
+#[type_name("hint.Estimate.v3")]
 pub struct Estimate {
     /// `source_stamp_ns`: the originating mocap sample of the evidence.
     pub header: Header,
@@ -106,6 +106,11 @@ pub struct Estimate {
     /// Commitments made on evidence (ends of pushes, hints). 0: the committed
     /// intent is still the prior's, and the radio holds still.
     pub commitments: u64,
+    /// Tasks begun: the filter starts a new one (the goals back to the scene
+    /// prior) once the robot has settled at its committed goal; 0 before the
+    /// first. A change marks a task boundary. (Absent in older recordings: 0.)
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub task: u64,
     /// `header.stamp_ns` of the push increment or hint that produced this
     /// step, so hint → estimate latency can be measured; 0 for none.
     pub evidence_stamp_ns: u64,
@@ -153,6 +158,7 @@ impl Estimate {
             header: Header::default(),
             step,
             commitments: 0,
+            task: 0,
             evidence_stamp_ns,
             committed,
             provisional,

@@ -119,6 +119,10 @@ pub struct MonitorState {
     pub setpoint: Option<(Setpoint, u64)>,
     pub estop: Option<EStop>,
     pub push: Option<PushState>,
+    /// Pushes started and ended, shoves below the threshold.
+    pub pushes: crate::pushes::PushLog,
+    /// When the filter's current task began (its counter changed), if seen.
+    pub task_began_ns: Option<u64>,
     pub pose: Option<Pose>,
     pub trail: Vec<[f64; 2]>,
     /// The last thing the operator did (a key), for the footer.
@@ -163,6 +167,9 @@ impl MonitorState {
             ) {
                 self.last_evidence = Some(*e);
             }
+            if self.estimate.is_some_and(|old| old.task != e.task) {
+                self.task_began_ns = Some(received_ns);
+            }
             self.estimate = Some(*e);
         } else if let Some(h) = message.downcast_ref::<DirectionalHint>() {
             // What people said or pointed; the routed copies would list each twice.
@@ -178,6 +185,7 @@ impl MonitorState {
         } else if let Some(s) = message.downcast_ref::<EStop>() {
             self.estop = Some(*s);
         } else if let Some(s) = message.downcast_ref::<PushState>() {
+            self.pushes.observe(s, received_ns);
             self.push = Some(*s);
         } else if let Some(t) = message.downcast_ref::<Transcript>() {
             self.transcript = Some(*t);

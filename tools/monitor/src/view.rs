@@ -15,7 +15,7 @@ pub fn draw(frame: &mut Frame, s: &MonitorState, now_ns: u64) {
             Constraint::Length(1),
             Constraint::Min(8),
             Constraint::Length(12),
-            Constraint::Length(9),
+            Constraint::Length(11),
             Constraint::Length(1),
         ])
         .split(frame.area());
@@ -201,6 +201,14 @@ fn committed(frame: &mut Frame, area: Rect, s: &MonitorState, now_ns: u64) {
                     e.commitments,
                     s.scene.goal_name(e.provisional.goal as usize)
                 )),
+                Line::from(match s.task_began_ns {
+                    Some(at) => format!(
+                        "task {} · began {:.1} s ago",
+                        e.task,
+                        now_ns.saturating_sub(at) as f64 * 1e-9
+                    ),
+                    None => format!("task {}", e.task),
+                }),
             ];
             if let Some(ev) = &s.last_evidence {
                 let kind = match ev.evidence_kind() {
@@ -316,7 +324,14 @@ fn radio(frame: &mut Frame, area: Rect, s: &MonitorState, now_ns: u64) {
         });
     }
     if let Some(phase) = s.push_phase() {
-        lines.push(Line::from(format!("push: {phase:?}")));
+        lines.push(Line::from(format!(
+            "push: {phase:?} · {} shoves under the threshold",
+            s.pushes.weak_shoves()
+        )));
+    }
+    for e in &s.pushes.events {
+        let age = now_ns.saturating_sub(e.received_ns) as f64 * 1e-9;
+        lines.push(Line::from(format!("{age:5.1} s  {}", e.text)));
     }
     frame.render_widget(Paragraph::new(lines).block(boxed("radio")), area);
 }
@@ -418,6 +433,53 @@ mod tests {
             !text.contains("hint-monitor  "),
             "the monitor's own node is not listed:\n{text}"
         );
+    }
+
+    #[test]
+    fn the_screen_shows_a_task_boundary_and_what_happened_to_each_push() {
+        use crate::state::tests::{committed_to_window, feed, stamped, state_with_traffic};
+        use hint_msgs::{topics, PushPhase, PushState};
+        let mut s = state_with_traffic();
+        let push = |phase, id, seen, weak| {
+            PushState::new(phase, id, 600, seen).with_weak_shoves(weak, 0.07, 0.12)
+        };
+        for (i, p) in [
+            push(PushPhase::Idle, 0, 0, 0),
+            push(PushPhase::Idle, 0, 0, 1),
+            push(PushPhase::InPush, 1, 12, 1),
+            push(PushPhase::Cooldown, 1, 600, 1),
+        ]
+        .iter()
+        .enumerate()
+        {
+            let at = 2_000_000_000 + i as u64 * 1_000_000_000;
+            feed(
+                &mut s,
+                topics::PUSH_STATE.name,
+                at,
+                true,
+                &stamped(*p, i as u64, at),
+            );
+        }
+        let mut next = committed_to_window();
+        next.task = 1;
+        feed(
+            &mut s,
+            topics::ESTIMATE.name,
+            4_000_000_000,
+            true,
+            &stamped(next, 2, 4_000_000_000),
+        );
+        let text = render_text(&s, 6_500_000_000, 120, 40);
+        for want in [
+            "task 1 · began 2.5 s ago",
+            "shove of 0.07 m/s, under 0.12: no push",
+            "push 1 started",
+            "push 1 ended (600 samples)",
+            "1 shoves under the threshold",
+        ] {
+            assert!(text.contains(want), "{want:?} not on screen:\n{text}");
+        }
     }
 
     #[test]

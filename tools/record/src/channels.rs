@@ -94,6 +94,8 @@ pub struct Translator {
     scene: SceneView,
     clock: WallClock,
     last_layout_ns: u64,
+    /// The filter's task counter last seen: a change is a task boundary.
+    last_task: Option<u64>,
 }
 
 fn encode<T: Encode>(msg: &T) -> Vec<u8> {
@@ -157,6 +159,7 @@ impl Translator {
             scene: SceneView::new(scene),
             clock,
             last_layout_ns: 0,
+            last_task: None,
         }
     }
 
@@ -231,7 +234,17 @@ impl Translator {
                 out.extend(self.frame(SCENE, log_time, publish_time, encode(&update)));
             }
         }
-        if let Some(line) = log_line(obs) {
+        let task_began = obs.downcast::<Estimate>().and_then(|e| {
+            let began = self.last_task.is_some_and(|t| t != e.task);
+            self.last_task = Some(e.task);
+            began.then(|| {
+                format!(
+                    "task {} began: the goals are back to the scene prior",
+                    e.task
+                )
+            })
+        });
+        if let Some(line) = task_began.or_else(|| log_line(obs)) {
             let log = Log {
                 timestamp: Some(stamp),
                 level: foxglove::messages::log::Level::Info as i32,
