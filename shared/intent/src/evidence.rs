@@ -33,6 +33,23 @@ pub struct DirectionalHint {
     pub source: HintSource,
 }
 
+/// "The window": a goal named by the person (an answer to the robot's
+/// question, or a name said unprompted), from a recognizer that confuses
+/// one goal's name with another's at `confusion` (uniformly among the others).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NamedGoal {
+    /// The goal the recognizer heard, an index into the scene.
+    pub goal: usize,
+    /// P(heard a different goal than was said), in (0, 1): 0 would make one
+    /// answer infinitely sure, beyond any later cue's power to correct.
+    pub confusion: f64,
+    pub source: HintSource,
+}
+
+/// The confusion rate HINT documents for a goal's name: a few percent, as for
+/// the four direction words (a small closed vocabulary of distinct names).
+pub const NAME_CONFUSION: f64 = 0.05;
+
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum EvidenceError {
     #[error("push increment holds no samples")]
@@ -45,6 +62,10 @@ pub enum EvidenceError {
     NonFiniteHint { what: &'static str },
     #[error("directional hint: direction has zero length")]
     ZeroDirection,
+    #[error("named goal {goal}: the scene has {goals} goals")]
+    UnknownGoal { goal: usize, goals: usize },
+    #[error("named goal: confusion rate {0} is not in (0, 1)")]
+    BadConfusion(f64),
 }
 
 fn finite(v: &Vector2<f64>) -> bool {
@@ -99,6 +120,21 @@ impl DirectionalHint {
         }
         if self.direction.norm_squared() == 0.0 {
             return Err(EvidenceError::ZeroDirection);
+        }
+        Ok(())
+    }
+}
+
+impl NamedGoal {
+    pub fn validate(&self, goals: usize) -> Result<(), EvidenceError> {
+        if self.goal >= goals {
+            return Err(EvidenceError::UnknownGoal {
+                goal: self.goal,
+                goals,
+            });
+        }
+        if !(self.confusion > 0.0 && self.confusion < 1.0) {
+            return Err(EvidenceError::BadConfusion(self.confusion));
         }
         Ok(())
     }

@@ -1,6 +1,7 @@
 //! The intent filter: evidence steps, commitment and the confidence ς.
 
-use crate::evidence::{DirectionalHint, EvidenceError, PushIncrement};
+use crate::evidence::{DirectionalHint, EvidenceError, NamedGoal, PushIncrement};
+use crate::likelihood::named_goal_log_likelihood;
 use crate::frames::{bearing_right, command_bearing, wrap_pi};
 use crate::kernels::{self, PushSample, MIN_SPEED};
 use crate::params::FilterParams;
@@ -52,12 +53,14 @@ pub struct StepOutcome {
     pub committed: bool,
 }
 
-/// Running sums over the samples of the current push, at the committed estimate.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+/// The samples of the current push so far: ς is their mean cosine at the
+/// estimate after each step, and that estimate moves from step to step, so
+/// a running sum would not do.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 struct PushProgress {
     active: bool,
-    cos_sum: f64,
-    samples: usize,
+    /// Each sample as (x, y, vx, vy).
+    samples: Vec<[f64; 4]>,
 }
 
 #[derive(Debug, Clone)]
@@ -66,7 +69,8 @@ pub struct IntentFilter {
     scene: Scene,
     particles: ParticleSet,
     rng: FilterRng,
-    /// ς: 1 until the first push (shapes frozen), then the latest push's agreement.
+    /// ς: 1 until the first push (shapes frozen), then the latest push step's
+    /// agreement with the estimate that step left.
     varsigma: f64,
     push: PushProgress,
     step: u64,
@@ -112,12 +116,16 @@ impl IntentFilter {
         let mut rng = FilterRng::seed_from_u64(seed);
         let particles = ParticleSet::from_prior(&scene, &params, &mut rng);
         let n = params.particles;
+        let push_capacity = window_capacity(&params);
         let mut f = Self {
             params,
             particles,
             rng,
             varsigma: 1.0,
-            push: PushProgress::default(),
+            push: PushProgress {
+                active: false,
+                samples: Vec::with_capacity(push_capacity),
+            },
             step: 0,
             commitments: 0,
             committed: Estimate {
@@ -161,7 +169,7 @@ impl IntentFilter {
             goal: goal.to_vec(),
             rng: self.rng.clone(),
             varsigma: self.varsigma,
-            push: self.push,
+            push: self.push.clone(),
             step: self.step,
             commitments: self.commitments,
             committed: self.committed,
@@ -194,6 +202,14 @@ impl IntentFilter {
                 "estimates out of range".into(),
             ));
         }
+        if !c.push.samples.iter().flatten().all(|v| v.is_finite()) {
+            return Err(FilterError::CheckpointCorrupt(
+                "a push sample is not finite".into(),
+            ));
+        }
+        let mut push = c.push;
+        push.samples
+            .reserve(window_capacity(&params).saturating_sub(push.samples.len()));
         let mut rng = c.rng;
         let particles = ParticleSet::restore(&mut rng, k, c.theta1, c.theta2, c.r, c.goal, &params)
             .map_err(FilterError::CheckpointCorrupt)?;
@@ -204,7 +220,7 @@ impl IntentFilter {
             particles,
             rng,
             varsigma: c.varsigma,
-            push: c.push,
+            push,
             step: c.step,
             commitments: c.commitments,
             committed: c.committed,
@@ -265,10 +281,8 @@ impl IntentFilter {
     pub fn push(&mut self, inc: &PushIncrement) -> Result<StepOutcome, EvidenceError> {
         inc.validate()?;
         if !self.push.active {
-            self.push = PushProgress {
-                active: true,
-                ..PushProgress::default()
-            };
+            self.push.active = true;
+            self.push.samples.clear();
         }
         self.samples.clear();
         self.samples
@@ -298,15 +312,12 @@ impl IntentFilter {
         let scale = self.params.kappa_p / self.params.window_samples;
         self.log_w.iter_mut().for_each(|l| *l *= scale);
 
-        // ς at the estimate the robot was flying while it was pushed.
-        let g = self.scene.position(self.committed.goal);
-        let a = self.committed.shape.matrix();
-        let a = [a[(0, 0)], a[(0, 1)], a[(1, 0)], a[(1, 1)]];
-        self.push.cos_sum += kernels::push_cosine_single(a, [g.x, g.y], &self.samples);
-        self.push.samples += self.samples.len();
+        self.push
+            .samples
+            .extend(self.samples.iter().map(|s| [s.x, s.y, s.vx, s.vy]));
         let last = inc.last;
         let outcome = self.finish_step(last);
-        self.varsigma = (self.push.cos_sum / self.push.samples as f64).max(0.0);
+        self.varsigma = self.push_agreement();
         if last {
             self.push.active = false;
         }
@@ -322,8 +333,26 @@ impl IntentFilter {
         }
         self.log_w.fill(0.0);
         let outcome = self.finish_step(true);
+        self.varsigma = self.push_agreement();
         self.push.active = false;
         Some(outcome)
+    }
+
+    /// ς_k (the paper's definition): the mean cosine between observed and
+    /// predicted velocity over every sample of the push so far, the
+    /// prediction made by the estimate θ*_k this step left (the provisional
+    /// argmax goal and its best particle, which the last increment commits),
+    /// floored at zero.
+    fn push_agreement(&self) -> f64 {
+        let n = self.push.samples.len();
+        if n == 0 {
+            return self.varsigma;
+        }
+        let g = self.scene.position(self.provisional.goal);
+        let a = self.provisional.shape.matrix();
+        let a = [a[(0, 0)], a[(0, 1)], a[(1, 0)], a[(1, 1)]];
+        let cos_sum = kernels::push_cosine_at(a, [g.x, g.y], &self.push.samples);
+        (cos_sum / n as f64).max(0.0)
     }
 
     /// A directional hint (voice or gesture); commits at its own step.
@@ -338,6 +367,20 @@ impl IntentFilter {
             let d = wrap_pi(alpha_cmd - alpha);
             let gamma = (-d * d / two_var).exp().max(self.params.eps_d);
             self.log_w[self.particles.group(goal)].fill(gamma * ln_kappa);
+        }
+        Ok(self.finish_step(true))
+    }
+
+    /// A goal named (an answer to a question); commits at its own step.
+    /// Every particle on the named goal gains ln(1 − c), every other one
+    /// ln(c / (K − 1)).
+    pub fn named_goal(&mut self, named: &NamedGoal) -> Result<StepOutcome, EvidenceError> {
+        let k = self.scene.len();
+        named.validate(k)?;
+        self.diffuse();
+        for goal in 0..k {
+            let l = named_goal_log_likelihood(goal, named.goal, k, named.confusion);
+            self.log_w[self.particles.group(goal)].fill(l);
         }
         Ok(self.finish_step(true))
     }
@@ -395,79 +438,15 @@ impl IntentFilter {
     }
 }
 
-/// A filter's whole state, for a file (the live service writes it with bincode).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct FilterCheckpoint {
-    format: u32,
-    /// Of the scene and parameters it was made with.
-    fingerprint: u64,
-    theta1: Vec<f64>,
-    theta2: Vec<f64>,
-    r: Vec<f64>,
-    goal: Vec<u16>,
-    rng: FilterRng,
-    varsigma: f64,
-    push: PushProgress,
-    step: u64,
-    commitments: u64,
-    committed: Estimate,
-    provisional: Estimate,
-    posterior: Vec<f64>,
+/// Room for one push window's samples (τ·f_m), so a push allocates nothing.
+fn window_capacity(p: &FilterParams) -> usize {
+    p.window_samples.ceil().max(1.0) as usize
 }
 
-impl FilterCheckpoint {
-    /// Bumped whenever the layout or the meaning of a field changes.
-    pub const FORMAT: u32 = 1;
-
-    pub fn step(&self) -> u64 {
-        self.step
-    }
-}
-
-/// FNV-1a over the scene's and parameters' exact values: stable across builds
-/// and Rust versions (std's hasher is not), so a checkpoint written by one
-/// build is recognised by the next.
-pub fn fingerprint(scene: &Scene, p: &FilterParams) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |bytes: &[u8]| {
-        for &b in bytes {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-    };
-    for g in &scene.goals {
-        eat(g.name.as_bytes());
-        eat(&[0xff]);
-        eat(&g.position.x.to_le_bytes());
-        eat(&g.position.y.to_le_bytes());
-    }
-    let (kind, masses) = match &scene.prior {
-        crate::scene::GoalPrior::Plausibility(m) => (0u8, m),
-        crate::scene::GoalPrior::Fractions(m) => (1u8, m),
-    };
-    eat(&[kind]);
-    for m in masses {
-        eat(&m.to_le_bytes());
-    }
-    for v in [
-        p.kappa_p,
-        p.kappa_d,
-        p.sigma_d,
-        p.eps_d,
-        p.sigma_theta,
-        p.sigma_r,
-        p.r_min,
-        p.min_sep,
-        p.window_samples,
-    ] {
-        eat(&v.to_le_bytes());
-    }
-    eat(&(p.particles as u64).to_le_bytes());
-    eat(&(p.floor_m as u64).to_le_bytes());
-    h
-}
-
+mod checkpoint;
 mod task;
+
+pub use checkpoint::{fingerprint, FilterCheckpoint};
 pub use task::TaskShapes;
 
 #[cfg(test)]

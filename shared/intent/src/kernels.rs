@@ -124,18 +124,20 @@ fn add_push_cosines_generic(
     }
 }
 
-/// Σₜ cos(ẋₜ, A(xₜ − g)) for a single matrix (the committed estimate), in f64.
-pub fn push_cosine_single(a: [f64; 4], goal: [f64; 2], samples: &[PushSample]) -> f64 {
+/// Σₜ cos(ẋₜ, A(xₜ − g)) for a single matrix (the estimate ς is taken at), in
+/// f64, over samples stored as (x, y, vx, vy). A sample whose observed or
+/// predicted speed is below MIN_SPEED contributes 0, as in the likelihood.
+pub fn push_cosine_at(a: [f64; 4], goal: [f64; 2], samples: &[[f64; 4]]) -> f64 {
     samples
         .iter()
-        .filter(|s| s.inv_speed != 0.0)
-        .map(|s| {
-            let (dx, dy) = (s.x - goal[0], s.y - goal[1]);
+        .map(|&[x, y, vx, vy]| {
+            let observed = vx.hypot(vy);
+            let (dx, dy) = (x - goal[0], y - goal[1]);
             let px = a[0] * dx + a[1] * dy;
             let py = a[2] * dx + a[3] * dy;
-            let speed = px.hypot(py);
-            if speed >= MIN_SPEED {
-                (px * s.vx + py * s.vy) * s.inv_speed / speed
+            let predicted = px.hypot(py);
+            if observed >= MIN_SPEED && predicted >= MIN_SPEED {
+                (px * vx + py * vy) / observed / predicted
             } else {
                 0.0
             }

@@ -16,15 +16,19 @@ mod kernels;
 pub mod likelihood;
 pub mod params;
 pub mod particles;
+pub mod question;
 pub mod scene;
 pub mod shape;
 
-pub use evidence::{DirectionalHint, EvidenceError, HintSource, PushIncrement};
+pub use evidence::{
+    DirectionalHint, EvidenceError, HintSource, NamedGoal, PushIncrement, NAME_CONFUSION,
+};
 pub use filter::{
     fingerprint, Estimate, FilterCheckpoint, FilterError, FilterRng, IntentFilter, StepOutcome,
     TaskShapes,
 };
 pub use params::{FilterConfig, FilterParams, ParamError, CONFIG_KEYS};
 pub use particles::ParticleSet;
+pub use question::{Question, QuestionAsker, QuestionPolicy};
 pub use scene::{Goal, GoalPrior, Scene, SceneError, SceneFile, MAX_GOALS};
 pub use shape::Shape;

@@ -103,3 +103,17 @@ mod tests {
         assert_eq!(push_cosine(&s, goal, goal, Vector2::new(0.2, 0.0)), 0.0);
     }
 }
+
+/// ln P(heard `named` | the intent's goal is `goal`) for a recognizer that
+/// hears the goal said with probability 1 − c and each of the other K − 1
+/// goals with c / (K − 1). With one goal the name says nothing.
+pub fn named_goal_log_likelihood(goal: usize, named: usize, goals: usize, confusion: f64) -> f64 {
+    if goals <= 1 {
+        return 0.0;
+    }
+    if goal == named {
+        (1.0 - confusion).ln()
+    } else {
+        (confusion / (goals - 1) as f64).ln()
+    }
+}

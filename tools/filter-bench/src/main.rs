@@ -121,11 +121,16 @@ fn time_rust(n: usize, k: usize, repeats: usize) -> Result<Timing> {
     }
     let mut push = Vec::with_capacity(repeats);
     let mut dir = Vec::with_capacity(repeats);
+    // Pushes of a real window's length (50 increments of 12 samples at 10 Hz
+    // from 120 Hz mocap): ς is taken over every sample of the push so far,
+    // so an endless push would time a longer push than the lab ever sends.
+    let last_inc = PushIncrement { last: true, ..inc };
     let mut allocations = 0;
-    for _ in 0..repeats {
+    for i in 0..repeats {
         let a = alloc_count::allocations();
         let t = cpu_clock::ThreadTime::now();
-        filter.push(&inc)?;
+        // The warm-up push above was the first increment of this push.
+        filter.push(if (i + 2) % 50 == 0 { &last_inc } else { &inc })?;
         push.push(t.elapsed_s());
         let b = alloc_count::allocations();
         let t = cpu_clock::ThreadTime::now();

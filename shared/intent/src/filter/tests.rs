@@ -1,8 +1,8 @@
 //! The filter's rules, each against numbers worked by hand.
 
 use super::*;
-use crate::evidence::HintSource;
-use crate::likelihood::{direction_log_likelihood, push_log_likelihood};
+use crate::evidence::{HintSource, NAME_CONFUSION};
+use crate::likelihood::{direction_log_likelihood, named_goal_log_likelihood, push_log_likelihood};
 use crate::params::FilterConfig;
 use crate::scene::{Goal, GoalPrior};
 use nalgebra::Vector2;
@@ -227,41 +227,139 @@ fn shapes_are_frozen_before_the_first_push() {
     }
 }
 
-#[test]
-fn varsigma_is_the_mean_cosine_at_the_committed_estimate() {
-    let mut f = IntentFilter::new(three_goals(), params(500), 6).unwrap();
-    let est = *f.committed();
+/// ς worked by hand: the mean cosine between each sample's velocity and the
+/// velocity `est` predicts there, over `xs`/`vs`, floored at 0.
+fn mean_cosine_at(f: &IntentFilter, est: &Estimate, xs: &[Vector2<f64>], vs: &[Vector2<f64>]) -> f64 {
     let g = f.scene().position(est.goal);
-    // Velocities exactly along the committed flow: ς = 1; exactly against it: ς = 0.
-    let xs: Vec<_> = (0..12).map(|t| Vector2::new(0.1 * t as f64, 0.5)).collect();
-    let along: Vec<_> = xs.iter().map(|x| est.matrix() * (x - g)).collect();
-    let against: Vec<_> = along.iter().map(|v| -v).collect();
-    let mut g1 = f.clone();
-    g1.push(&PushIncrement {
-        positions: &xs,
-        velocities: &along,
-        last: false,
-    })
-    .unwrap();
-    assert!((g1.varsigma() - 1.0).abs() < 1e-12);
-    f.push(&PushIncrement {
-        positions: &xs,
-        velocities: &against,
-        last: false,
-    })
-    .unwrap();
-    assert_eq!(f.varsigma(), 0.0);
-    // Half along, half against over the same push: mean 0.
-    f.push(&PushIncrement {
-        positions: &xs,
-        velocities: &along,
-        last: true,
-    })
-    .unwrap();
-    assert!(f.varsigma().abs() < 1e-12);
+    let sum: f64 = xs
+        .iter()
+        .zip(vs)
+        .map(|(x, v)| {
+            let predicted = est.matrix() * (x - g);
+            predicted.dot(v) / (predicted.norm() * v.norm())
+        })
+        .sum();
+    (sum / xs.len() as f64).max(0.0)
+}
+
+#[test]
+fn varsigma_is_the_mean_cosine_so_far_at_the_estimate_each_step_leaves() {
+    let mut f = IntentFilter::new(three_goals(), params(1000), 6).unwrap();
+    // A push that sets off towards "ahead" and swings round towards "left":
+    // the estimate moves during the push, and ς follows the estimate of
+    // each step over every sample so far, the last step included.
+    let xs: Vec<_> = (0..240)
+        .map(|t| Vector2::new(0.002 * t as f64, 0.2 * (t as f64 / 240.0).powi(2)))
+        .collect();
+    let vs: Vec<_> = (0..240)
+        .map(|t| {
+            let turn = std::f64::consts::FRAC_PI_2 * t as f64 / 240.0;
+            Vector2::new(turn.cos(), turn.sin()) * 0.3
+        })
+        .collect();
+    let committed_before = *f.committed();
+    let mut provisional_goals = Vec::new();
+    for (i, (x, v)) in xs.chunks(12).zip(vs.chunks(12)).enumerate() {
+        let last = i == 19;
+        f.push(&PushIncrement {
+            positions: x,
+            velocities: v,
+            last,
+        })
+        .unwrap();
+        let so_far = 12 * (i + 1);
+        let want = mean_cosine_at(&f, f.provisional(), &xs[..so_far], &vs[..so_far]);
+        assert!(
+            (f.varsigma() - want).abs() < 1e-12,
+            "step {i}: ς {} but the mean cosine at the provisional estimate is {want}",
+            f.varsigma()
+        );
+        provisional_goals.push(f.provisional().goal);
+        if !last {
+            assert_eq!(*f.committed(), committed_before, "no commitment mid-push");
+        }
+    }
+    // After the last increment the estimate ς was taken at is the committed one.
+    assert_eq!(f.committed(), f.provisional());
+    let at_committed = mean_cosine_at(&f, f.committed(), &xs, &vs);
+    assert!((f.varsigma() - at_committed).abs() < 1e-12);
     // ς keeps its value after the push, through a hint.
+    let kept = f.varsigma();
     f.direction(&hint(1.0, 0.0)).unwrap();
-    assert!(f.varsigma().abs() < 1e-12);
+    assert_eq!(f.varsigma(), kept);
+    // A new push starts its own mean.
+    let (px, pv) = push_towards(Vector2::new(0.0, -2.0), 12);
+    f.push(&PushIncrement {
+        positions: &px,
+        velocities: &pv,
+        last: false,
+    })
+    .unwrap();
+    let want = mean_cosine_at(&f, f.provisional(), &px, &pv);
+    assert!((f.varsigma() - want).abs() < 1e-12);
+}
+
+#[test]
+fn during_a_first_push_varsigma_rises_as_samples_agree_with_the_provisional_estimate() {
+    let mut f = IntentFilter::new(three_goals(), params(2000), 3).unwrap();
+    let (xs, mut vs) = push_towards(Vector2::new(3.0, 0.0), 600);
+    // The hand fumbles first: the first increment's velocities turn a full
+    // circle, which no estimate agrees with; then the blimp coasts straight
+    // at "ahead".
+    for (t, v) in vs.iter_mut().take(12).enumerate() {
+        let a = std::f64::consts::TAU * t as f64 / 12.0;
+        *v = Vector2::new(a.cos(), a.sin()) * 0.3;
+    }
+    let mut sigmas = Vec::new();
+    for (i, (x, v)) in xs.chunks(12).zip(vs.chunks(12)).enumerate() {
+        f.push(&PushIncrement {
+            positions: x,
+            velocities: v,
+            last: i == 49,
+        })
+        .unwrap();
+        sigmas.push(f.varsigma());
+    }
+    assert_eq!(f.committed().goal, 1, "{:?}", f.posterior());
+    // Scored at each step's own estimate, ς climbs as the straight samples
+    // outweigh the fumble: low after the first increment, near 1 at the end.
+    assert!(sigmas[0] < 0.5, "first increment: ς = {}", sigmas[0]);
+    assert!(sigmas[5] > sigmas[0] + 0.2, "{sigmas:?}");
+    assert!(sigmas[49] > sigmas[5] && sigmas[49] > 0.9, "{sigmas:?}");
+}
+
+#[test]
+fn varsigma_is_floored_at_zero() {
+    // r_min = 1 makes every particle's A = −I: each predicts the straight
+    // flow to its goal, so a push away from every goal has a negative mean
+    // cosine at any estimate, and ς is its floor.
+    let mut c = FilterConfig::default();
+    c.particles = 300;
+    c.r_min = 1.0;
+    let mut f = IntentFilter::new(three_goals(), c.validate().unwrap(), 4).unwrap();
+    // Far out beyond "ahead" (3, 0) and drifting further: away from all three.
+    let xs: Vec<_> = (0..24).map(|t| Vector2::new(10.0 + 0.01 * t as f64, 0.0)).collect();
+    let vs = vec![Vector2::new(0.3, 0.0); 24];
+    for (i, (x, v)) in xs.chunks(12).zip(vs.chunks(12)).enumerate() {
+        f.push(&PushIncrement {
+            positions: x,
+            velocities: v,
+            last: i == 1,
+        })
+        .unwrap();
+        let g = f.scene().position(f.provisional().goal);
+        let raw: f64 = xs[..12 * (i + 1)]
+            .iter()
+            .zip(&vs)
+            .map(|(x, v)| {
+                let p = f.provisional().matrix() * (x - g);
+                p.dot(v) / (p.norm() * v.norm())
+            })
+            .sum::<f64>()
+            / (12 * (i + 1)) as f64;
+        assert!(raw < -0.9, "the push disagrees with the estimate: {raw}");
+        assert_eq!(f.varsigma(), 0.0);
+    }
 }
 
 #[test]
@@ -418,4 +516,62 @@ fn a_restored_checkpoint_continues_exactly() {
         Err(FilterError::CheckpointMismatch)
     );
     assert!(IntentFilter::restore(three_goals(), params(900), c).is_err());
+}
+
+fn named(goal: usize, confusion: f64) -> NamedGoal {
+    NamedGoal {
+        goal,
+        confusion,
+        source: HintSource::Voice,
+    }
+}
+
+#[test]
+fn a_named_goal_posterior_is_the_prior_times_the_confusion_likelihood() {
+    // Worked by hand: K = 3, c = 0.1: the named goal's particles are each
+    // worth 0.9, the other two goals' 0.05.
+    let mut f = IntentFilter::new(three_goals(), params(3000), 4).unwrap();
+    let counts: Vec<f64> = f.particles().counts().iter().map(|&c| c as f64).collect();
+    let out = f.named_goal(&named(2, 0.1)).unwrap();
+    assert!(out.committed);
+    let lik = [0.05, 0.05, 0.9];
+    for (k, l) in lik.iter().enumerate() {
+        assert!((named_goal_log_likelihood(k, 2, 3, 0.1).exp() - l).abs() < 1e-15);
+    }
+    let z: f64 = counts.iter().zip(&lik).map(|(c, l)| c * l).sum();
+    for k in 0..3 {
+        assert!((f.posterior()[k] - counts[k] * lik[k] / z).abs() < 1e-12);
+    }
+    assert_eq!(f.committed().goal, 2);
+    // With one goal a name says nothing.
+    assert_eq!(named_goal_log_likelihood(0, 0, 1, 0.1), 0.0);
+}
+
+#[test]
+fn a_misheard_name_is_outweighed_by_the_next_cues() {
+    // "right" heard as the name of "left", then two hints that say "right":
+    // a documented 5% confusion leaves room for the truth.
+    let mut f = IntentFilter::new(three_goals(), params(2000), 5).unwrap();
+    f.named_goal(&named(0, NAME_CONFUSION)).unwrap();
+    assert_eq!(f.committed().goal, 0);
+    f.direction(&hint(0.0, 1.0)).unwrap();
+    f.direction(&hint(0.0, 1.0)).unwrap();
+    assert_eq!(f.committed().goal, 2, "{:?}", f.posterior());
+}
+
+#[test]
+fn a_bad_named_goal_is_refused_and_changes_nothing() {
+    let mut f = IntentFilter::new(three_goals(), params(300), 9).unwrap();
+    let before = f.clone();
+    assert_eq!(
+        f.named_goal(&named(3, 0.05)),
+        Err(EvidenceError::UnknownGoal { goal: 3, goals: 3 })
+    );
+    for c in [0.0, 1.0, -0.1, f64::NAN] {
+        assert!(matches!(
+            f.named_goal(&named(1, c)),
+            Err(EvidenceError::BadConfusion(_))
+        ));
+    }
+    assert_eq!(f, before);
 }
