@@ -74,7 +74,7 @@ impl SimConfig {
             return Err(unknown());
         }
         let parsed: serde_json::Value = match serde_json::from_str(value.trim()) {
-            Ok(v @ serde_json::Value::Number(_)) => v,
+            Ok(v @ (serde_json::Value::Number(_) | serde_json::Value::Bool(_))) => v,
             _ => serde_json::Value::String(value.trim().to_string()),
         };
         *slot = parsed;
@@ -188,6 +188,8 @@ mod tests {
         assert_eq!(c.radio_yield, RadioYield::Brake);
         c.set("blimp.substeps", "8").unwrap();
         assert_eq!(c.blimp.substeps, 8);
+        c.set("autopilot.speed_by_posterior", "true").unwrap();
+        assert!(c.autopilot.speed_by_posterior);
         let e = c.set("participant.push_sd", "3").unwrap_err().to_string();
         assert!(
             e.contains("participant.push_sd") && e.contains("participant.watch_s"),

@@ -90,6 +90,20 @@ impl Recognizer {
         self.params.decode_latency_s
     }
 
+    /// A goal's name out of `goals` names: misheard at the word error rate,
+    /// as uniformly one of the others.
+    pub fn decode_name(&mut self, said: usize, goals: usize) -> usize {
+        if goals < 2 || self.rng.random::<f64>() >= self.params.word_error_rate {
+            return said;
+        }
+        let other = self.rng.random_range(0..goals - 1);
+        if other >= said {
+            other + 1
+        } else {
+            other
+        }
+    }
+
     pub fn decode(&mut self, said: Word) -> Word {
         if self.rng.random::<f64>() >= self.params.word_error_rate {
             return said;
@@ -130,6 +144,25 @@ mod tests {
     fn right_means_clockwise_of_the_heading_in_the_world() {
         let w = hint_intent::frames::command_to_world(Word::Right.command_direction(), 0.0);
         assert!((w - Vector2::new(0.0, -1.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_goal_name_is_misheard_at_the_word_error_rate_as_another_goal() {
+        let mut r = Recognizer::new(
+            SpeechParams {
+                word_error_rate: 0.2,
+                decode_latency_s: 1.0,
+            },
+            4,
+        );
+        let heard: Vec<usize> = (0..5000).map(|_| r.decode_name(2, 8)).collect();
+        let wrong = heard.iter().filter(|&&h| h != 2).count();
+        assert!((wrong as f64 / 5000.0 - 0.2).abs() < 0.02, "{wrong}");
+        assert!(heard.iter().all(|&h| h < 8));
+        for g in [0, 1, 3, 7] {
+            assert!(heard.contains(&g), "every other goal can be heard: {g}");
+        }
+        assert_eq!(r.decode_name(0, 1), 0);
     }
 
     #[test]

@@ -19,8 +19,8 @@ use crate::participant::{
 use crate::seeds::{derive, stream};
 use crate::speech::{Recognizer, Word};
 use hint_intent::{
-    DirectionalHint, EvidenceError, FilterError, FilterParams, HintSource, IntentFilter,
-    PushIncrement, Scene,
+    DirectionalHint, EvidenceError, FilterError, FilterParams, HintSource, IntentFilter, NamedGoal,
+    PushIncrement, Question, QuestionAsker, QuestionPolicy, Scene, NAME_CONFUSION,
 };
 use nalgebra::Vector2;
 use thiserror::Error;
@@ -51,7 +51,12 @@ pub struct TrialSetup {
     pub fly_to_arrival: bool,
     /// Record the true position every this many mocap samples (0: none).
     pub trajectory_every: usize,
+    /// The robot asks "shelf or lamp?" when two goals are close (None: never).
+    pub questions: Option<QuestionPolicy>,
 }
+
+/// How long the robot takes to say "shelf or lamp?", s.
+pub const QUESTION_SPEECH_S: f64 = 1.5;
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum TrialError {
@@ -77,6 +82,43 @@ struct PendingHint {
     cue: usize,
     decode_at: f64,
     word: Word,
+}
+
+/// A question asked, waiting for the participant to answer at `answer_at`.
+struct PendingQuestion {
+    answer_at: f64,
+    question: Question,
+}
+
+/// The robot's questions in a trial: the policy, the one waiting for its
+/// answer, and how many were asked.
+struct Questions {
+    asker: Option<QuestionAsker>,
+    pending: Option<PendingQuestion>,
+    asked: u32,
+    /// From the decision to ask to the participant's answer: the robot says
+    /// the question, the participant reacts.
+    answer_delay_s: f64,
+}
+
+impl Questions {
+    /// After a commitment at `t`: maybe ask.
+    fn consider(&mut self, t: f64, filter: &IntentFilter) {
+        if let Some(q) = self.asker.as_mut().and_then(|a| a.after_cue(t, filter)) {
+            self.asked += 1;
+            self.pending = Some(PendingQuestion {
+                answer_at: t + self.answer_delay_s,
+                question: q,
+            });
+        }
+    }
+}
+
+/// An answer said, reaching the filter at `decode_at` as the goal heard.
+struct PendingName {
+    cue: usize,
+    decode_at: f64,
+    heard: usize,
 }
 
 pub fn run_trial(setup: &TrialSetup) -> Result<TrialRecord, TrialError> {
@@ -129,6 +171,13 @@ pub fn run_trial(setup: &TrialSetup) -> Result<TrialRecord, TrialError> {
     let mut trajectory: Vec<[f64; 3]> = Vec::new();
     let mut since_recorded = 0usize;
     let mut reached_at: Option<f64> = None;
+    let mut questions = Questions {
+        asker: setup.questions.map(QuestionAsker::new),
+        pending: None,
+        asked: 0,
+        answer_delay_s: QUESTION_SPEECH_S + sim.participant.reaction_s,
+    };
+    let mut name: Option<PendingName> = None;
 
     loop {
         let t = tick as f64 * dt;
@@ -178,12 +227,16 @@ pub fn run_trial(setup: &TrialSetup) -> Result<TrialRecord, TrialError> {
             Drive::Yield(sim.radio_yield)
         } else if commitments > 0 {
             let est = filter.committed();
-            Drive::Track(autopilot::command(
-                &sim.autopilot,
-                est,
-                goals[est.goal],
-                pose.position,
-            ))
+            let v = autopilot::command(&sim.autopilot, est, goals[est.goal], pose.position);
+            Drive::Track(if sim.autopilot.speed_by_posterior {
+                autopilot::scaled_by_belief(
+                    v,
+                    sim.blimp.speed_limit_mps,
+                    filter.posterior()[est.goal],
+                )
+            } else {
+                v
+            })
         } else {
             // Before the first cue the robot holds station.
             Drive::Track(Vector2::zeros())
@@ -213,6 +266,7 @@ pub fn run_trial(setup: &TrialSetup) -> Result<TrialRecord, TrialError> {
                 window = None;
                 commitments += 1;
                 cues[cue].commit(&pose, &filter);
+                questions.consider(t, &filter);
             }
         }
         if hint.as_ref().is_some_and(|h| t >= h.decode_at) {
@@ -225,6 +279,45 @@ pub fn run_trial(setup: &TrialSetup) -> Result<TrialRecord, TrialError> {
             })?;
             commitments += 1;
             cues[h.cue].commit(&pose, &filter);
+            questions.consider(t, &filter);
+        }
+        if questions.pending.as_ref().is_some_and(|q| t >= q.answer_at) {
+            let q = questions.pending.take().expect("checked").question;
+            let obs = Observation {
+                t,
+                position: blimp.position,
+                velocity: blimp.velocity,
+                heading: blimp.heading,
+                committed_goal: filter.committed().goal,
+                commitments,
+            };
+            if let Some(said) = participant.answer(&obs) {
+                let heard = recognizer.decode_name(said, k);
+                cues.push(CueRecord::given(
+                    t,
+                    CueKind::Answer {
+                        asked: [q.first, q.second],
+                        said,
+                        heard,
+                    },
+                ));
+                name = Some(PendingName {
+                    cue: cues.len() - 1,
+                    decode_at: t + recognizer.latency(),
+                    heard,
+                });
+            }
+        }
+        if name.as_ref().is_some_and(|n| t >= n.decode_at) {
+            let n = name.take().expect("checked");
+            filter.named_goal(&NamedGoal {
+                goal: n.heard,
+                confusion: NAME_CONFUSION,
+                source: HintSource::Voice,
+            })?;
+            commitments += 1;
+            cues[n.cue].commit(&pose, &filter);
+            questions.consider(t, &filter);
         }
 
         if setup.trajectory_every > 0 {
@@ -254,6 +347,7 @@ pub fn run_trial(setup: &TrialSetup) -> Result<TrialRecord, TrialError> {
                 t,
                 &filter,
                 trajectory,
+                questions.asked,
             ));
         }
     }

@@ -31,6 +31,10 @@ pub enum Command {
     Exp3(Common),
     /// Success and mean cues of one condition over grids of filter parameters (heat maps).
     Sweep(SweepArgs),
+    /// Fit the simulated participant's physical parameters to the paper's
+    /// Experiment 1 and 3 figures (compass search on --seed, 101 by default),
+    /// then report it on fresh seeds with 95% intervals.
+    Calibrate(CalibrateArgs),
 }
 
 #[derive(Debug, Clone, Args)]
@@ -69,6 +73,10 @@ pub struct Common {
     /// Skip the plots (tables and JSON only).
     #[arg(long)]
     pub no_plots: bool,
+    /// The participant of shared/sim's defaults instead of the calibrated one
+    /// (deploy/participant/calibrated.toml, built in); --sim-config replaces both.
+    #[arg(long)]
+    pub uncalibrated: bool,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -83,4 +91,21 @@ pub struct SweepArgs {
     /// Default: κ_p × κ_d and σ_d × N.
     #[arg(long, value_name = "X=..;Y=..")]
     pub grid: Vec<String>,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct CalibrateArgs {
+    /// --seed is the fitting seed (101 by default), --trials the Experiment 1
+    /// trials per condition in each evaluation (100 by default).
+    #[command(flatten)]
+    pub common: Common,
+    /// Experiment 3 trials per prior in each evaluation.
+    #[arg(long, default_value_t = 40)]
+    pub exp3_trials: usize,
+    /// Evaluations the search may make (each one batch of the six conditions).
+    #[arg(long, default_value_t = 70)]
+    pub max_evals: usize,
+    /// Seed of the report on fresh trials (100 per Experiment 1 condition, 40 per prior).
+    #[arg(long, default_value_t = 1001)]
+    pub report_seed: u64,
 }

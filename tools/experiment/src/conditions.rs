@@ -2,7 +2,7 @@
 
 use crate::lab::{Lab, EXP1_SCENE, EXP2_SCENE, EXP3_SCENE};
 use anyhow::Result;
-use hint_intent::GoalPrior;
+use hint_intent::{GoalPrior, QuestionPolicy};
 use hint_sim::seeds::{derive, stream};
 use hint_sim::{Strategy, TrialSetup};
 
@@ -19,6 +19,8 @@ pub enum ConditionName {
     Exp1Push,
     Exp1Voice,
     Exp1Combined,
+    /// Combined, and the robot asks "shelf or lamp?" when two goals are close.
+    Exp1CombinedQuestions,
     Exp2,
     Exp3Uniform,
     Exp3Helpful,
@@ -52,7 +54,9 @@ impl PriorKind {
 impl ConditionName {
     pub fn builtin_scene(self) -> &'static str {
         match self {
-            Self::Exp1Push | Self::Exp1Voice | Self::Exp1Combined => EXP1_SCENE,
+            Self::Exp1Push | Self::Exp1Voice | Self::Exp1Combined | Self::Exp1CombinedQuestions => {
+                EXP1_SCENE
+            }
             Self::Exp2 => EXP2_SCENE,
             _ => EXP3_SCENE,
         }
@@ -63,6 +67,7 @@ impl ConditionName {
             Self::Exp1Push => "exp1-push",
             Self::Exp1Voice => "exp1-voice",
             Self::Exp1Combined => "exp1-combined",
+            Self::Exp1CombinedQuestions => "exp1-combined-questions",
             Self::Exp2 => "exp2",
             Self::Exp3Uniform => "exp3-uniform",
             Self::Exp3Helpful => "exp3-helpful",
@@ -75,6 +80,13 @@ impl ConditionName {
             Self::Exp1Push => exp1(lab, Strategy::Push, trials, seed),
             Self::Exp1Voice => exp1(lab, Strategy::Voice, trials, seed),
             Self::Exp1Combined => exp1(lab, Strategy::Combined, trials, seed),
+            Self::Exp1CombinedQuestions => {
+                let mut setups = exp1(lab, Strategy::Combined, trials, seed)?;
+                for s in &mut setups {
+                    s.questions = Some(QuestionPolicy::default());
+                }
+                Ok(setups)
+            }
             Self::Exp2 => exp2(lab, trials, seed),
             Self::Exp3Uniform => exp3(lab, PriorKind::Uniform, trials, seed),
             Self::Exp3Helpful => exp3(lab, PriorKind::Helpful, trials, seed),

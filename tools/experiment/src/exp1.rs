@@ -4,7 +4,7 @@
 use crate::cli::Common;
 use crate::conditions::{ConditionName, EXP1_MAX_CUES};
 use crate::lab::{ensure_dir, Lab, EXP1_SCENE};
-use crate::metrics::{success_figures, SuccessFigures};
+use crate::metrics::{success_by_target, success_figures, SuccessFigures};
 use crate::output::{merge_summary, write_trials};
 use crate::paper::{self, opt2, opt_pct, pct};
 use crate::plots::{self, BarChart};
@@ -12,10 +12,12 @@ use crate::runner::run_all;
 use anyhow::Result;
 use serde_json::json;
 
-const CONDITIONS: [(&str, ConditionName); 3] = [
+const CONDITIONS: [(&str, ConditionName); 4] = [
     ("push", ConditionName::Exp1Push),
     ("voice", ConditionName::Exp1Voice),
     ("combined", ConditionName::Exp1Combined),
+    // Not in the paper: the robot asks when two goals are close.
+    ("combined+questions", ConditionName::Exp1CombinedQuestions),
 ];
 
 pub fn run(args: &Common) -> Result<()> {
@@ -26,14 +28,28 @@ pub fn run(args: &Common) -> Result<()> {
     ensure_dir(&out)?;
 
     let mut figures: Vec<(&str, SuccessFigures)> = Vec::new();
+    let mut by_target = Vec::new();
+    let mut asked = 0u32;
     let mut all = Vec::new();
     for (name, cond) in CONDITIONS {
         let records = run_all(&cond.setups(&lab, trials, seed)?, args.jobs, cond.label())?;
+        asked += records.iter().map(|r| r.questions).sum::<u32>();
         figures.push((name, success_figures(&records, EXP1_MAX_CUES)));
+        by_target.push((name, success_by_target(&records, lab.scene.len())));
         all.push((cond.label(), records));
     }
     write_trials(&out.join("trials.json"), &all)?;
     print_table(&lab, &figures, trials, seed);
+    println!("combined+questions: the robot asked {asked} questions in {trials} trials (each answer counts as a cue)");
+    println!("success by target goal (successes/trials; the paper's hardest are 3 and 6):");
+    for (name, by) in &by_target {
+        let cells: Vec<String> = by
+            .iter()
+            .enumerate()
+            .map(|(i, (s, n))| format!("{}:{s}/{n}", i + 1))
+            .collect();
+        println!("  {name:<9} {}", cells.join("  "));
+    }
 
     if let Some(path) = &args.summary_json {
         let mut v = serde_json::Map::new();
@@ -41,7 +57,8 @@ pub fn run(args: &Common) -> Result<()> {
             v.insert(
                 name.to_string(),
                 json!({"success_rate": f.success_rate, "interactions_histogram": f.interactions_histogram,
-                       "mean_interactions": f.mean_interactions, "trials": f.trials}),
+                       "mean_interactions": f.mean_interactions, "trials": f.trials,
+                       "success_by_target": by_target.iter().find(|b| b.0 == *name).map(|b| &b.1)}),
             );
         }
         merge_summary(path, "exp1", serde_json::Value::Object(v))?;
@@ -58,13 +75,13 @@ fn print_table(lab: &Lab, figures: &[(&str, SuccessFigures)], trials: usize, see
         lab.scene.len()
     );
     println!(
-        "{:<10} {:>8} {:>8}   {:>4} {:>4} {:>4} {:>4} {:>4}   {:>9}",
+        "{:<19} {:>8} {:>8}   {:>4} {:>4} {:>4} {:>4} {:>4}   {:>9}",
         "modality", "success", "paper", "1", "2", "3", "4", "5", "mean cues"
     );
     for (name, f) in figures {
         let h = &f.interactions_histogram;
         println!(
-            "{:<10} {:>8} {:>8}   {:>4} {:>4} {:>4} {:>4} {:>4}   {:>9}",
+            "{:<19} {:>8} {:>8}   {:>4} {:>4} {:>4} {:>4} {:>4}   {:>9}",
             name,
             pct(f.success_rate),
             opt_pct(paper::exp1_success(name)),

@@ -145,6 +145,11 @@ fn plot(out: &std::path::Path, lab: &Lab, target: usize, records: &[TrialRecord]
                 .and_then(|v| v.as_str().map(String::from))
                 .unwrap_or_default()
         ),
+        CueKind::Answer { heard, .. } => format!(
+            "{}: \"{}\"",
+            k + 1,
+            goal_names.get(*heard).map(String::as_str).unwrap_or("?")
+        ),
     };
     let posterior = BarChart {
         title: "goal posterior after each cue".into(),

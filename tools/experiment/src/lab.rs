@@ -14,6 +14,9 @@ pub const FILTER_RATE_HZ: f64 = 10.0;
 pub const EXP1_SCENE: &str = include_str!("../../../deploy/scenes/exp1.toml");
 pub const EXP2_SCENE: &str = include_str!("../../../deploy/scenes/exp2.toml");
 pub const EXP3_SCENE: &str = include_str!("../../../deploy/scenes/exp3.toml");
+/// The participant fitted by `hint-experiment calibrate`: the default sim config.
+pub const CALIBRATED_PARTICIPANT: &str =
+    include_str!("../../../deploy/participant/calibrated.toml");
 
 #[derive(Debug, Clone)]
 pub struct Lab {
@@ -45,7 +48,10 @@ impl Lab {
         filter.validate().context("filter parameters")?;
         let mut sim: SimConfig = match &args.sim_config {
             Some(p) => hint_runtime::load_toml(p).context("reading the sim config")?,
-            None => SimConfig::default(),
+            None if args.uncalibrated => SimConfig::default(),
+            None => hint_runtime::parse_toml(CALIBRATED_PARTICIPANT)
+                .map_err(anyhow::Error::msg)
+                .context("parsing the built-in calibrated participant")?,
         };
         for kv in &args.sim_set {
             let (k, v) = split_kv(kv)?;
@@ -107,6 +113,7 @@ impl Lab {
             time_limit_s: 40.0 + 15.0 * max_cues as f64,
             fly_to_arrival: false,
             trajectory_every: 0,
+            questions: None,
         })
     }
 }

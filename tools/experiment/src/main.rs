@@ -2,6 +2,7 @@
 //! simulated lab, prints our figures beside the paper's, writes every trial as
 //! JSON and the figures as PNG and SVG; `sweep` maps the filter's parameters.
 
+mod calibrate;
 mod cli;
 mod conditions;
 mod exp1;
@@ -27,5 +28,6 @@ fn main() -> Result<()> {
         cli::Command::Exp2(args) => exp2::run(&args),
         cli::Command::Exp3(args) => exp3::run(&args),
         cli::Command::Sweep(args) => sweep::run(&args),
+        cli::Command::Calibrate(args) => calibrate::run(&args),
     }
 }

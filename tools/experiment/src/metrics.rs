@@ -33,6 +33,46 @@ pub fn success_figures(records: &[TrialRecord], max_cues: u32) -> SuccessFigures
     }
 }
 
+/// 95% Wilson score interval of a proportion of `n` in `d` (sound at 0 and d,
+/// unlike the normal approximation).
+pub fn wilson_95(n: usize, d: usize) -> (f64, f64) {
+    if d == 0 {
+        return (0.0, 1.0);
+    }
+    let z = 1.959_964;
+    let (p, d) = (n as f64 / d as f64, d as f64);
+    let centre = (p + z * z / (2.0 * d)) / (1.0 + z * z / d);
+    let half = z / (1.0 + z * z / d) * (p * (1.0 - p) / d + z * z / (4.0 * d * d)).sqrt();
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
+/// Mean and its 95% interval (normal approximation, sample standard deviation).
+pub fn mean_95(xs: &[f64]) -> Option<(f64, f64, f64)> {
+    let n = xs.len();
+    if n == 0 {
+        return None;
+    }
+    let m = xs.iter().sum::<f64>() / n as f64;
+    if n == 1 {
+        return Some((m, m, m));
+    }
+    let var = xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1) as f64;
+    let half = 1.959_964 * (var / n as f64).sqrt();
+    Some((m, m - half, m + half))
+}
+
+/// Success rate by target goal: (successes, trials) per goal index.
+pub fn success_by_target(records: &[TrialRecord], goals: usize) -> Vec<(usize, usize)> {
+    let mut by = vec![(0usize, 0usize); goals];
+    for r in records {
+        if let Some(b) = by.get_mut(r.target) {
+            b.1 += 1;
+            b.0 += r.success as usize;
+        }
+    }
+    by
+}
+
 pub fn ratio(n: usize, d: usize) -> f64 {
     if d == 0 {
         0.0
@@ -144,6 +184,19 @@ pub fn median(mut xs: Vec<f64>) -> Option<f64> {
 mod tests {
     use super::*;
     use std::f64::consts::FRAC_PI_2;
+
+    #[test]
+    fn wilson_interval_holds_the_rate_and_stays_in_range() {
+        let (lo, hi) = wilson_95(86, 100);
+        assert!(lo < 0.86 && hi > 0.86, "{lo} {hi}");
+        assert!((lo - 0.779).abs() < 0.002 && (hi - 0.915).abs() < 0.002, "{lo} {hi}");
+        let (lo, hi) = wilson_95(0, 40);
+        assert_eq!(lo, 0.0);
+        assert!(hi > 0.05 && hi < 0.1, "{hi}");
+        let (m, lo, hi) = mean_95(&[1.0, 2.0, 3.0]).unwrap();
+        assert_eq!(m, 2.0);
+        assert!((hi - m - 1.959_964 / 3f64.sqrt()).abs() < 1e-9 && (m - lo - (hi - m)).abs() < 1e-12);
+    }
 
     #[test]
     fn an_isotropic_lds_flies_straight_and_a_skewed_one_curves() {

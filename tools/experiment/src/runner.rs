@@ -8,10 +8,7 @@ use rayon::prelude::*;
 
 /// Run every setup on `jobs` threads, with a progress bar on stderr labelled `label`.
 pub fn run_all(setups: &[TrialSetup], jobs: usize, label: &str) -> Result<Vec<TrialRecord>> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .context("starting the worker threads")?;
+    let pool = pool(jobs)?;
     let bar = ProgressBar::new(setups.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{prefix:>18} [{bar:30}] {pos}/{len} trials ({elapsed})")
@@ -19,19 +16,39 @@ pub fn run_all(setups: &[TrialSetup], jobs: usize, label: &str) -> Result<Vec<Tr
             .progress_chars("=> "),
     );
     bar.set_prefix(label.to_string());
+    let out = run_in(&pool, setups, Some(&bar));
+    bar.finish_and_clear();
+    tracing::debug!(label, trials = setups.len(), "condition done");
+    out.with_context(|| format!("running {label}"))
+}
+
+/// `jobs` worker threads (at least one).
+pub fn pool(jobs: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .context("starting the worker threads")
+}
+
+/// Run every setup on `pool`, in trial order, ticking `bar` per trial if given.
+pub fn run_in(
+    pool: &rayon::ThreadPool,
+    setups: &[TrialSetup],
+    bar: Option<&ProgressBar>,
+) -> Result<Vec<TrialRecord>> {
     let out: Result<Vec<TrialRecord>, _> = pool.install(|| {
         setups
             .par_iter()
             .map(|s| {
                 let r = run_trial(s);
-                bar.inc(1);
+                if let Some(b) = bar {
+                    b.inc(1);
+                }
                 r
             })
             .collect()
     });
-    bar.finish_and_clear();
-    tracing::debug!(label, trials = setups.len(), "condition done");
-    out.with_context(|| format!("running {label}"))
+    Ok(out?)
 }
 
 #[cfg(test)]

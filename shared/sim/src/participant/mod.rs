@@ -179,6 +179,28 @@ impl Participant {
         }
     }
 
+    /// The robot asked "first or second?" at `t`: the goal the participant
+    /// names (always the target: a person names what they want, even when
+    /// it is neither), or None if it is busy with a cue of its own, has no
+    /// interaction left or is already satisfied. The answer counts as a cue; the participant then waits
+    /// for its commitment like any other.
+    pub fn answer(&mut self, obs: &Observation) -> Option<usize> {
+        // Busy with a cue of its own (it acted since the question), done, or
+        // out of interactions: no answer.
+        let listening = matches!(
+            self.phase,
+            ParticipantPhase::Watching { .. } | ParticipantPhase::Deciding { .. }
+        );
+        if !listening || self.cues >= self.max_cues {
+            return None;
+        }
+        self.cues += 1;
+        self.phase = ParticipantPhase::AwaitingCommit {
+            commitments_before: obs.commitments,
+        };
+        Some(self.target)
+    }
+
     /// Which goal the robot seems to be going to.
     pub fn perceived_goal(&self, obs: &Observation) -> usize {
         if self.params.perception == IntentPerception::Exact {
@@ -255,7 +277,11 @@ impl Participant {
         } else {
             Vector2::new(obs.heading.cos(), obs.heading.sin())
         };
-        let noise = gaussian(&mut self.rng, p.push_direction_sd_deg.to_radians());
+        let sd = match self.strategy {
+            Strategy::Combined => p.coarse_push_sd_deg,
+            Strategy::Push | Strategy::Voice => p.push_direction_sd_deg,
+        };
+        let noise = gaussian(&mut self.rng, sd.to_radians());
         let dir = Rotation2::new(noise) * dir;
         let s = p.push_speed_spread_mps;
         let speed = p.push_speed_mps

@@ -53,6 +53,10 @@ pub struct ParticipantParams {
     /// Standard deviation of the push direction around the aim, degrees
     /// (a hand shove at a floating envelope is a coarse gesture: a few tens of degrees).
     pub push_direction_sd_deg: f64,
+    /// Standard deviation of the push direction in the two-stage (combined)
+    /// use, degrees: a person who means to name the goal next only shoves the
+    /// blimp the right way, not at the goal.
+    pub coarse_push_sd_deg: f64,
     /// Mean speed a push gives the blimp, m/s.
     pub push_speed_mps: f64,
     /// Half-width of the uniform spread of the push speed, m/s.
@@ -86,6 +90,7 @@ impl Default for ParticipantParams {
             reaction_jitter_s: 0.3,
             watch_s: 3.0,
             push_direction_sd_deg: 30.0,
+            coarse_push_sd_deg: 30.0,
             push_speed_mps: 0.4,
             push_speed_spread_mps: 0.15,
             catch_fraction: 1.0,

@@ -4,6 +4,7 @@ fn quiet() -> ParticipantParams {
     ParticipantParams {
         reaction_jitter_s: 0.0,
         push_direction_sd_deg: 0.0,
+        coarse_push_sd_deg: 0.0,
         push_speed_spread_mps: 0.0,
         bearing_judgement_sd_deg: 0.0,
         perception: IntentPerception::Exact,

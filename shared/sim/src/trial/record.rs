@@ -13,6 +13,13 @@ use serde::{Deserialize, Serialize};
 pub enum CueKind {
     Push { delta_v: [f64; 2] },
     Say { said: Word, decoded: Word },
+    /// The answer to the robot's question "`asked[0]` or `asked[1]`?": the
+    /// goal named and the goal the recognizer heard.
+    Answer {
+        asked: [usize; 2],
+        said: usize,
+        heard: usize,
+    },
 }
 
 /// A committed LDS shape in the units people read: degrees.
@@ -101,6 +108,9 @@ pub struct TrialRecord {
     pub duration_s: f64,
     pub final_goal: usize,
     pub final_shape: ShapeRecord,
+    /// Questions the robot asked (the answers are among the cues).
+    #[serde(default)]
+    pub questions: u32,
     /// [t, x, y] of the true position, if recorded.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub trajectory: Vec<[f64; 3]>,
@@ -117,6 +127,7 @@ impl TrialRecord {
         t: f64,
         filter: &IntentFilter,
         trajectory: Vec<[f64; 3]>,
+        questions: u32,
     ) -> Self {
         let first_hit = cues
             .iter()
@@ -137,6 +148,7 @@ impl TrialRecord {
             duration_s: t,
             final_goal: filter.committed().goal,
             final_shape: filter.committed().shape.into(),
+            questions,
             trajectory,
         }
     }

@@ -34,6 +34,7 @@ fn setup(strategy: Strategy, target: usize, seed: u64) -> TrialSetup {
         time_limit_s: 90.0,
         fly_to_arrival: false,
         trajectory_every: 12,
+        questions: None,
     }
 }
 
