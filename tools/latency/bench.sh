@@ -2,31 +2,40 @@
 # hint-latency's figures for BENCHMARKS.md: starts the simulated lab under
 # supervisord (as tools/run-lab.sh does, in a domain of its own), times the
 # lab's hops with hint-latency while the participant flies to four targets,
-# then, once the participant is done, measures what watching costs: the
-# service set's CPU for a while without hint-latency, then with it, and
-# hint-latency's own. Prints Markdown.
+# then, once the participant is done: what watching costs (the service set's
+# CPU for a while without hint-latency, then with it, and hint-latency's
+# own); the hint hops with typed hints hint-latency says itself
+# (--inject-hints, through the router and the filter like a person's); and
+# the bus's floor beside the running lab (hint-bus-bench ping-pong, back to
+# back and at the pose period). Prints Markdown.
 #
-#   bash tools/latency/bench.sh [--seconds 50] [--idle 15] [--profile release|debug]
+#   bash tools/latency/bench.sh [--seconds 50] [--idle 15] [--hints 100]
+#                               [--profile release|debug]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 repo=$(pwd)
 seconds=50
 idle=15
+hints=100
+hint_period_ms=200
 profile=release
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds=$2; shift 2 ;;
     --idle) idle=$2; shift 2 ;;
+    --hints) hints=$2; shift 2 ;;
     --profile) profile=$2; shift 2 ;;
     *) echo "latency bench: unknown option $1" >&2; exit 2 ;;
   esac
 done
+# $hint_python: the project's venv, which has supervisor (tools/venv.sh).
+source tools/venv.sh
 flag=--release; dir=release
 [ "$profile" = debug ] && { flag=; dir=debug; }
 cargo build $flag -p hint-sim-world -p hint-push -p hint-filter -p hint-radio \
-  -p hint-attention -p hint-participant -p hint-bus -p hint-latency --bins >&2
+  -p hint-attention -p hint-participant -p hint-bus -p hint-latency -p hint-bus-bench --bins >&2
 target_dir=$(cargo metadata --format-version 1 --no-deps |
-  python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
+  "$hint_python" -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
 bin=$target_dir/$dir
 
 run_dir=$(mktemp -d "${TMPDIR:-/tmp}/hint-latency-bench.XXXXXX")
@@ -36,7 +45,6 @@ domain=${domain%-}
 export HINT_RUN_DIR=$run_dir HINT_DOMAIN=$domain HINT_BIN_DIR=$bin
 export HINT_TARGETS=window,desk,door,shelf HINT_SEED=1 HINT_PARTICIPANT_AUTOSTART=true
 conf=$repo/deploy/supervisord/sim-lab.conf
-source "$repo/tools/venv.sh"  # $hint_python: HINT's venv, which has supervisor
 ctl() { "$hint_python" -m supervisor.supervisorctl -c "$conf" "$@"; }
 "$hint_python" -m supervisor.supervisord -n -c "$conf" >"$run_dir/log/supervisord.out" 2>&1 &
 sd=$!
@@ -65,7 +73,7 @@ sleep "$idle"
 b=$(lab_cpu_ns "${pids[@]}"); t1=$(date +%s.%N)
 "$bin/hint-latency" --duration "$idle" --format json --quiet >"$run_dir/idle.json"
 c=$(lab_cpu_ns "${pids[@]}"); t2=$(date +%s.%N)
-python3 - "$a" "$b" "$c" "$t0" "$t1" "$t2" "$run_dir/idle.json" <<'EOF'
+"$hint_python" - "$a" "$b" "$c" "$t0" "$t1" "$t2" "$run_dir/idle.json" <<'EOF'
 import json, sys
 a, b, c = (int(v) for v in sys.argv[1:4])
 t0, t1, t2 = (float(v) for v in sys.argv[4:7])
@@ -80,3 +88,18 @@ print(f"| lab services (sim, filter, push, radio), without hint-latency | {t1 - 
 print(f"| lab services, with hint-latency watching | {t2 - t1:.1f} | {(c - b) / 1e6:.1f} | {pct(c - b, t2 - t1):.2f} % |")
 print(f"| hint-latency itself ({o['messages']} messages, {o['wakeups']} ticks) | {o['wall_s']:.1f} | {o['cpu_ms']:.1f} | {o['cpu_percent']:.2f} % |")
 EOF
+echo
+# The hint hops: nobody speaks now, so hint-latency says typed hints itself.
+inject_s=$(( (hints * hint_period_ms) / 1000 + 3 ))
+echo "Typed hints said by hint-latency (--inject-hints $hints, one per $hint_period_ms ms, to blimp one with its pose), $inject_s s:"
+echo
+"$bin/hint-latency" --duration "$inject_s" --inject-hints "$hints" --hint-period-ms "$hint_period_ms" \
+  --format table --quiet
+echo
+# The floor beside the running lab, in a domain of the bench's own.
+echo "The bus's floor, same run, the lab still running (hint-bus-bench ping-pong, 2 processes, blocking waits):"
+echo
+echo '```'
+"$bin/hint-bus-bench" ping-pong --iterations 5000 --warmup 500
+"$bin/hint-bus-bench" ping-pong --iterations 1000 --warmup 20 --period-ms 8.3
+echo '```'

@@ -9,6 +9,7 @@ mod stats;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
+use std::time::Duration;
 
 #[derive(Parser)]
 #[command(about = "Measure hint-bus: ping-pong latency and idle CPU")]
@@ -19,7 +20,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Round trip Pose → Setpoint between this process and a child, blocking waits on both sides.
+    /// Round trip Pose → Setpoint between this process and a child, blocking
+    /// waits on both sides; with --period-ms, at the lab's pace.
     PingPong {
         #[arg(long, default_value_t = 20_000)]
         iterations: usize,
@@ -27,8 +29,13 @@ enum Command {
         warmup: usize,
         /// Busy-poll `receive` on both sides instead of blocking: the raw
         /// shared-memory transfer without the wake-up (burns two cores).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "period_ms")]
         spin: bool,
+        /// Sleep this long before each ping (8.3: the pose period), so each
+        /// wake-up starts from an idle core, as a hop of the lab does; 0:
+        /// the next ping at once (both processes stay hot).
+        #[arg(long, default_value_t = 0.0)]
+        period_ms: f64,
     },
     /// CPU use of a child that subscribes to every topic and waits, idle.
     Idle {
@@ -64,7 +71,17 @@ fn main() -> Result<()> {
             iterations,
             warmup,
             spin,
-        } => pingpong::ping(iterations, warmup, spin),
+            period_ms,
+        } => {
+            hint_runtime::check_ranges(&[(
+                "--period-ms",
+                period_ms,
+                (0.0..=1000.0).contains(&period_ms),
+                "in [0, 1000] ms",
+            )])?;
+            let period = Duration::from_secs_f64(period_ms / 1e3);
+            pingpong::ping(iterations, warmup, spin, period)
+        }
         Command::Pong { spin } => pingpong::pong(spin),
         Command::Raw { iterations } => raw::run(iterations),
         Command::Idle { seconds, tick_ms } => idle::measure(seconds, tick_ms),

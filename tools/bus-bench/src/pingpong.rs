@@ -1,6 +1,11 @@
 //! Ping (this process) publishes a Pose; pong (a child) answers with a
 //! Setpoint stamped from it. Both sides block in `TopicSubscriber::wait`, as
 //! the services do, so the figure includes the wake-up, not a busy poll.
+//!
+//! With a period the next ping waits for it: at 120 Hz a service sleeps
+//! 8 ms between samples, so each wake-up starts from an idle core (and cold
+//! caches), which is what a hop in the lab pays; back to back, both
+//! processes stay hot on their cores and the figure is the transfer's floor.
 
 use crate::stats::summarize;
 use anyhow::{bail, Context, Result};
@@ -8,7 +13,7 @@ use hint_bus::{Bus, BusConfig};
 use hint_msgs::{monotonic_ns, topics, Pose, Setpoint, SetpointMode};
 use std::time::{Duration, Instant};
 
-pub fn ping(iterations: usize, warmup: usize, spin: bool) -> Result<()> {
+pub fn ping(iterations: usize, warmup: usize, spin: bool, period: Duration) -> Result<()> {
     let domain = crate::bench_domain()?;
     let bus = Bus::open(&BusConfig::with_fixed_domain("bench-ping", &domain))?;
     let poses = bus.publisher(&topics::POSE)?;
@@ -25,6 +30,9 @@ pub fn ping(iterations: usize, warmup: usize, spin: bool) -> Result<()> {
     let mut round_trip = Vec::with_capacity(iterations);
     let mut one_way = Vec::with_capacity(iterations);
     for i in 0..warmup + iterations {
+        if !period.is_zero() {
+            std::thread::sleep(period);
+        }
         let sent = poses.publish(Pose::tracked([i as f64 * 1e-6, 0.0, 1.0], [0.0; 3], 0.0))?;
         let reply = loop {
             if !spin {
@@ -45,7 +53,14 @@ pub fn ping(iterations: usize, warmup: usize, spin: bool) -> Result<()> {
     }
     drop(poses); // pong exits when its publisher leaves
     let status = child.wait().context("waiting for pong")?;
-    let how = if spin { "busy-poll" } else { "blocking wait" };
+    let how = match (spin, period.is_zero()) {
+        (true, _) => "busy-poll".to_string(),
+        (false, true) => "blocking wait".to_string(),
+        (false, false) => format!(
+            "blocking wait, a ping every {:.1} ms",
+            period.as_secs_f64() * 1e3
+        ),
+    };
     println!(
         "{how}: round trip (ping → pong → ping): {}",
         summarize(round_trip)

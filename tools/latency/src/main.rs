@@ -27,14 +27,19 @@ const EXIT_BUDGET_BROKEN: u8 = 3;
 Watches every HINT topic of a domain and times each hop from the message
 headers (CLOCK_MONOTONIC stamps): mocap frame → pose, pose → push increment,
 push increment → estimate, estimate → setpoint, mocap sample → setpoint, the
-push chain end to end, hint → estimate and hint → setpoint; each topic's rate,
-jitter and drops (sequence gaps) per publisher. A live table goes to stderr
-once a second; on exit (--duration, Ctrl-C, SIGTERM) the summary goes to
-stdout. A broken budget names its hop and exits with code 3.
+push chain end to end, cue said → routed, hint → estimate and hint → setpoint;
+each topic's rate, jitter and drops (sequence gaps) per publisher. A live
+table goes to stderr once a second; on exit (--duration, Ctrl-C, SIGTERM)
+the summary goes to stdout. A broken budget names its hop and exits with
+code 3.
 
 Hops: mocap_to_pose, pose_to_increment, increment_to_estimate,
-estimate_to_setpoint, mocap_to_setpoint, push_to_setpoint, hint_to_estimate,
-hint_to_setpoint. Quantiles: p50, p90, p99, p99.9, max."
+estimate_to_setpoint, mocap_to_setpoint, push_to_setpoint, cue_to_routed,
+hint_to_estimate, hint_to_setpoint. Quantiles: p50, p90, p99, p99.9, max.
+
+--inject-hints N says N typed hints of its own (to --blimp, with its pose,
+on hint/cue/direction like a person's), so cue_to_routed, hint_to_estimate
+and hint_to_setpoint get samples where nobody speaks; they steer that blimp."
 )]
 struct Cli {
     /// iceoryx2 domain to watch (else $HINT_DOMAIN, else the config's, else "lab").
@@ -60,6 +65,19 @@ struct Cli {
     /// No live table.
     #[arg(long)]
     quiet: bool,
+    /// Also say this many typed hints (left, right, forward in turn) to
+    /// --blimp, one per --hint-period-ms, so the hint hops get samples on a
+    /// lab where nobody speaks. They steer that blimp: for a benchmark, not
+    /// a lab in use.
+    #[arg(long, default_value_t = 0)]
+    inject_hints: u32,
+    /// One injected hint every this many ms.
+    #[arg(long, default_value_t = 200)]
+    hint_period_ms: u64,
+    /// The blimp injected hints are addressed to, with its pose (else
+    /// $HINT_BLIMP, else "one").
+    #[arg(long)]
+    blimp: Option<String>,
 }
 
 fn main() -> ExitCode {
@@ -100,6 +118,29 @@ fn run(cli: &Cli) -> Result<ExitCode> {
     tracing::info!(domain = %bus.domain(), topics = tap.topics().len(), budgets = budgets.len(),
         duration_s = ?cli.duration, "watching");
 
+    let stop_injecting = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let injector = if cli.inject_hints > 0 {
+        hint_runtime::check_ranges(&[(
+            "--hint-period-ms",
+            cli.hint_period_ms as f64,
+            (10..=60_000).contains(&cli.hint_period_ms),
+            "in [10, 60000] ms",
+        )])?;
+        let plan = hint_latency::inject::Plan {
+            count: cli.inject_hints,
+            period: Duration::from_millis(cli.hint_period_ms),
+            blimp: BusConfig::new("hint-latency", None)
+                .for_blimp(cli.blimp.as_deref())
+                .resolve_blimp()?,
+        };
+        let (domain, stop) = (bus.domain().clone(), stop_injecting.clone());
+        Some(std::thread::spawn(move || {
+            let said = hint_latency::inject::inject(&domain, &plan, &stop);
+            (plan, said)
+        }))
+    } else {
+        None
+    };
     let live = !cli.quiet && (cli.live || std::io::stderr().is_terminal());
     let clear = std::io::stderr().is_terminal();
     let mut meter = OverheadMeter::start();
@@ -129,6 +170,19 @@ fn run(cli: &Cli) -> Result<ExitCode> {
         },
     )
     .context("watching")?;
+    stop_injecting.store(true, std::sync::atomic::Ordering::Relaxed);
+    if let Some(injector) = injector {
+        let (plan, said) = injector
+            .join()
+            .map_err(|_| anyhow::anyhow!("the hint injector panicked"))?;
+        let said = said.context("injecting hints")?;
+        eprintln!(
+            "hint-latency: said {said} of {} typed hints to {} (one per {} ms)",
+            plan.count,
+            plan.blimp,
+            plan.period.as_millis()
+        );
+    }
     let watch = watch.into_inner();
     meter.messages = messages;
     meter.wakeups = wakeups;
