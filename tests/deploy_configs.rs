@@ -143,14 +143,13 @@ fn the_real_lab_config_runs_every_service_restarting_with_its_own_log() {
 
 #[test]
 fn the_systemd_units_pass_systemd_analyze_verify() {
-    if Command::new("systemd-analyze")
-        .arg("--version")
-        .output()
-        .is_err()
-    {
-        eprintln!("systemd-analyze is not installed here: skipped");
-        return;
-    }
+    // Not a skip: a machine without it cannot say the units are right
+    // (tools/setup.sh installs Debian's `systemd` package, which has it).
+    let version = Command::new("systemd-analyze").arg("--version").output();
+    assert!(
+        version.as_ref().is_ok_and(|o| o.status.success()),
+        "systemd-analyze is needed to check deploy/systemd (Debian: apt-get install systemd): {version:?}"
+    );
     // verify wants the executables to exist: stub the ones of /opt/hint/bin.
     let dir = std::env::temp_dir().join(format!("hint-units-{}", std::process::id()));
     let bin = dir.join("bin");
