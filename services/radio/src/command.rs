@@ -1,100 +1,18 @@
-//! What the radio commands on each tick, and why: the LDS velocity law with
-//! its speed limit, yielding to pushes, and the safety watchdog. Pure: inputs
-//! and the current time in, a decision out.
+//! What the radio commands, and why: the LDS velocity law with its speed
+//! limit, yielding to pushes, and the safety watchdog. Pure: inputs and the
+//! current time in, a decision out.
 
+pub use crate::control::{ControlConfig, YieldMode};
 use hint_intent::frames::wrap_pi;
-use serde::{Deserialize, Serialize};
-
-/// How the radio yields while a person pushes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum YieldMode {
-    /// No velocity command: the blimp coasts on drag (the paper's behaviour).
-    Coast,
-    /// Zero velocity: the onboard controller brakes the blimp.
-    Brake,
-}
-
-/// The radio's control parameters (TOML `[control]`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ControlConfig {
-    /// Setpoint rate (Hz). The Crazyflie firmware needs at least 20 Hz.
-    pub rate_hz: f64,
-    /// Speed limit of the commanded velocity (m/s).
-    pub max_speed_m_s: f64,
-    /// A pose older than this is stale (ms).
-    pub pose_timeout_ms: f64,
-    /// An estimate older than this is stale (ms); the filter republishes its
-    /// estimate at a steady rate, so silence means it is down.
-    pub estimate_timeout_ms: f64,
-    pub yield_mode: YieldMode,
-    /// Yaw-rate command = gain · heading error towards the velocity (1/s).
-    pub yaw_gain: f64,
-    /// Yaw-rate limit (deg/s).
-    pub max_yaw_rate_deg_s: f64,
-}
-
-impl Default for ControlConfig {
-    fn default() -> Self {
-        Self {
-            rate_hz: 50.0,
-            max_speed_m_s: 0.5,
-            pose_timeout_ms: 100.0,
-            estimate_timeout_ms: 500.0,
-            yield_mode: YieldMode::Coast,
-            yaw_gain: 1.0,
-            max_yaw_rate_deg_s: 45.0,
-        }
-    }
-}
-
-/// A control parameter out of range (names the field).
-pub type ControlConfigError = hint_runtime::OutOfRange;
-
-impl ControlConfig {
-    pub fn validate(&self) -> Result<(), ControlConfigError> {
-        hint_runtime::check_ranges(&[
-            (
-                "rate_hz",
-                self.rate_hz,
-                (20.0..=1000.0).contains(&self.rate_hz),
-                "in [20, 1000] (the firmware levels out below 20 Hz)",
-            ),
-            (
-                "max_speed_m_s",
-                self.max_speed_m_s,
-                self.max_speed_m_s > 0.0 && self.max_speed_m_s <= 5.0,
-                "in (0, 5]",
-            ),
-            (
-                "pose_timeout_ms",
-                self.pose_timeout_ms,
-                self.pose_timeout_ms > 0.0,
-                "> 0",
-            ),
-            (
-                "estimate_timeout_ms",
-                self.estimate_timeout_ms,
-                self.estimate_timeout_ms > 0.0,
-                "> 0",
-            ),
-            ("yaw_gain", self.yaw_gain, self.yaw_gain >= 0.0, ">= 0"),
-            (
-                "max_yaw_rate_deg_s",
-                self.max_yaw_rate_deg_s,
-                self.max_yaw_rate_deg_s >= 0.0,
-                ">= 0",
-            ),
-        ])?;
-        Ok(())
-    }
-}
 
 /// The latest pose the radio has, with its stamp (monotonic ns).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoseInput {
     pub stamp_ns: u64,
+    /// When the radio took it off the bus (monotonic ns; 0 if unknown):
+    /// carried into the setpoint, so a latency tool can tell the hop's IPC
+    /// from the radio's compute.
+    pub received_ns: u64,
     pub position: [f64; 2],
     pub heading: f64,
     pub tracked: bool,
@@ -104,12 +22,28 @@ pub struct PoseInput {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IntentInput {
     pub stamp_ns: u64,
-    /// False until the filter has committed on real evidence: the radio holds still.
-    pub committed_on_evidence: bool,
+    /// The filter's commitments so far; 0 until it has committed on real
+    /// evidence (the radio holds still until then).
+    pub commitments: u64,
     pub goal: [f64; 2],
     /// A, row-major.
     pub a: [f64; 4],
     pub seq: u64,
+}
+
+/// The newest push state hint-push published, as the radio holds it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PushInput {
+    /// It says a push is open.
+    pub in_push: bool,
+    /// Its publish stamp (monotonic ns).
+    pub stamp_ns: u64,
+    /// False once its publisher was found dead.
+    pub publisher_alive: bool,
+    /// The filter's commitment count when the state arrived: a later
+    /// commitment means the filter has closed the push (it abandons one whose
+    /// increments stop), so a silent detector no longer holds the blimp.
+    pub commitments_then: u64,
 }
 
 /// Why the radio sends what it sends.
@@ -122,6 +56,8 @@ pub enum Reason {
     Yielding(YieldMode),
     StalePose,
     StaleEstimate,
+    /// A push is open by a state too old, or from a publisher found dead.
+    StalePushState,
     NoPose,
     NoEstimate,
     EStop,
@@ -132,7 +68,11 @@ impl Reason {
     pub fn is_watchdog(self) -> bool {
         matches!(
             self,
-            Self::StalePose | Self::StaleEstimate | Self::NoPose | Self::NoEstimate
+            Self::StalePose
+                | Self::StaleEstimate
+                | Self::StalePushState
+                | Self::NoPose
+                | Self::NoEstimate
         )
     }
 }
@@ -147,14 +87,17 @@ pub struct Command {
     pub estimate_seq: u64,
     /// The pose stamp the command came from (0 if none).
     pub pose_stamp_ns: u64,
+    /// When the radio received that pose (0 if none).
+    pub pose_received_ns: u64,
 }
 
-/// One tick's inputs.
+/// The inputs a decision is made on.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Inputs {
     pub pose: Option<PoseInput>,
     pub intent: Option<IntentInput>,
-    pub pushing: bool,
+    /// None before hint-push's first state.
+    pub push: Option<PushInput>,
     pub estop: bool,
 }
 
@@ -170,45 +113,59 @@ pub fn lds_velocity(a: [f64; 4], goal: [f64; 2], x: [f64; 2], max_speed: f64) ->
     }
 }
 
-/// Decide this tick's command.
+/// Decide the command for `inp` at `now_ns`. The watchdog's checks come
+/// first (e-stop, pose, estimate, then the push state's own age), so no
+/// yield ever outlives a dead input.
 pub fn decide(cfg: &ControlConfig, now_ns: u64, inp: &Inputs) -> Command {
-    let zero = |reason, estimate_seq, pose_stamp_ns| Command {
+    let (pose_stamp_ns, pose_received_ns) = inp
+        .pose
+        .map_or((0, 0), |p| (p.stamp_ns, p.received_ns));
+    let zero = |reason, estimate_seq| Command {
         reason,
         velocity: Some([0.0, 0.0]),
         yaw_rate: 0.0,
         estimate_seq,
         pose_stamp_ns,
+        pose_received_ns,
     };
     if inp.estop {
-        return zero(Reason::EStop, 0, 0);
+        return Command {
+            pose_stamp_ns: 0,
+            pose_received_ns: 0,
+            ..zero(Reason::EStop, 0)
+        };
     }
     let age_ms = |stamp: u64| now_ns.saturating_sub(stamp) as f64 * 1e-6;
     let Some(pose) = inp.pose else {
-        return zero(Reason::NoPose, 0, 0);
+        return zero(Reason::NoPose, 0);
     };
     if !pose.tracked || age_ms(pose.stamp_ns) > cfg.pose_timeout_ms {
-        return zero(Reason::StalePose, 0, pose.stamp_ns);
-    }
-    if inp.pushing {
-        return match cfg.yield_mode {
-            YieldMode::Coast => Command {
-                reason: Reason::Yielding(YieldMode::Coast),
-                velocity: None,
-                yaw_rate: 0.0,
-                estimate_seq: 0,
-                pose_stamp_ns: pose.stamp_ns,
-            },
-            YieldMode::Brake => zero(Reason::Yielding(YieldMode::Brake), 0, pose.stamp_ns),
-        };
+        return zero(Reason::StalePose, 0);
     }
     let Some(intent) = inp.intent else {
-        return zero(Reason::NoEstimate, 0, pose.stamp_ns);
+        return zero(Reason::NoEstimate, 0);
     };
     if age_ms(intent.stamp_ns) > cfg.estimate_timeout_ms {
-        return zero(Reason::StaleEstimate, intent.seq, pose.stamp_ns);
+        return zero(Reason::StaleEstimate, intent.seq);
     }
-    if !intent.committed_on_evidence {
-        return zero(Reason::Holding, intent.seq, pose.stamp_ns);
+    if let Some(push) = inp.push.filter(|p| p.in_push) {
+        let live = push.publisher_alive && age_ms(push.stamp_ns) <= cfg.push_state_timeout_ms;
+        if live {
+            return match cfg.yield_mode {
+                YieldMode::Coast => Command {
+                    velocity: None,
+                    ..zero(Reason::Yielding(YieldMode::Coast), 0)
+                },
+                YieldMode::Brake => zero(Reason::Yielding(YieldMode::Brake), 0),
+            };
+        }
+        if intent.commitments <= push.commitments_then {
+            return zero(Reason::StalePushState, intent.seq);
+        }
+        // A commitment after the push's last word: the filter closed it.
+    }
+    if intent.commitments == 0 {
+        return zero(Reason::Holding, intent.seq);
     }
     let v = lds_velocity(intent.a, intent.goal, pose.position, cfg.max_speed_m_s);
     // Turn to face the direction of travel; not at all when nearly stopped.
@@ -225,7 +182,8 @@ pub fn decide(cfg: &ControlConfig, now_ns: u64, inp: &Inputs) -> Command {
         velocity: Some(v),
         yaw_rate,
         estimate_seq: intent.seq,
-        pose_stamp_ns: pose.stamp_ns,
+        pose_stamp_ns,
+        pose_received_ns,
     }
 }
 
@@ -256,20 +214,31 @@ mod tests {
         Inputs {
             pose: Some(PoseInput {
                 stamp_ns: now - 5 * MS,
+                received_ns: now - 4 * MS,
                 position: [0.0, 0.0],
                 heading: 0.0,
                 tracked: true,
             }),
             intent: Some(IntentInput {
                 stamp_ns: now - 50 * MS,
-                committed_on_evidence: true,
+                commitments: 1,
                 goal: [1.0, 0.0],
                 a: [-1.0, 0.0, 0.0, -1.0],
                 seq: 7,
             }),
-            pushing: false,
+            push: None,
             estop: false,
         }
+    }
+
+    /// A push state published `age_ms` ago, with the filter at one commitment.
+    fn push(now: u64, in_push: bool, age_ms: u64) -> Option<PushInput> {
+        Some(PushInput {
+            in_push,
+            stamp_ns: now - age_ms * MS,
+            publisher_alive: true,
+            commitments_then: 1,
+        })
     }
 
     #[test]
@@ -346,7 +315,7 @@ mod tests {
             &ControlConfig::default(),
             now,
             &Inputs {
-                pushing: true,
+                push: push(now, true, 50),
                 ..inputs(now)
             },
         );
@@ -362,13 +331,13 @@ mod tests {
             &brake_cfg,
             now,
             &Inputs {
-                pushing: true,
+                push: push(now, true, 50),
                 ..inputs(now)
             },
         );
         assert_eq!(brake.velocity, Some([0.0, 0.0]));
         let mut inp = inputs(now);
-        inp.intent.as_mut().unwrap().committed_on_evidence = false;
+        inp.intent.as_mut().unwrap().commitments = 0;
         assert_eq!(
             decide(&ControlConfig::default(), now, &inp).reason,
             Reason::Holding
@@ -396,11 +365,73 @@ mod tests {
     }
 
     #[test]
-    fn a_bad_config_names_its_field() {
-        let cfg = ControlConfig {
-            rate_hz: 5.0,
-            ..ControlConfig::default()
+    fn a_fresh_push_state_yields_and_a_stale_one_is_the_watchdog() {
+        let cfg = ControlConfig::default(); // push_state_timeout_ms = 300
+        let now = 10_000 * MS;
+        let with = |push| decide(&cfg, now, &Inputs { push, ..inputs(now) });
+        assert_eq!(
+            with(push(now, true, 250)).reason,
+            Reason::Yielding(YieldMode::Coast)
+        );
+        let stale = with(push(now, true, 350));
+        assert_eq!(
+            (stale.reason, stale.velocity),
+            (Reason::StalePushState, Some([0.0, 0.0]))
+        );
+        assert!(Reason::StalePushState.is_watchdog());
+        // An old state that says "no push" holds nothing back.
+        assert_eq!(with(push(now, false, 5000)).reason, Reason::Streaming);
+    }
+
+    #[test]
+    fn a_push_whose_publisher_died_is_the_watchdog_however_fresh() {
+        let now = 10_000 * MS;
+        let mut p = push(now, true, 10);
+        p.as_mut().unwrap().publisher_alive = false;
+        let inp = Inputs {
+            push: p,
+            ..inputs(now)
         };
-        assert_eq!(cfg.validate().unwrap_err().field, "rate_hz");
+        let c = decide(&ControlConfig::default(), now, &inp);
+        assert_eq!(
+            (c.reason, c.velocity),
+            (Reason::StalePushState, Some([0.0, 0.0]))
+        );
+    }
+
+    #[test]
+    fn a_commitment_after_the_stale_push_state_flies_again() {
+        let now = 10_000 * MS;
+        let mut inp = Inputs {
+            push: push(now, true, 2000),
+            ..inputs(now)
+        };
+        inp.intent.as_mut().unwrap().commitments = 2; // the filter closed the push
+        let c = decide(&ControlConfig::default(), now, &inp);
+        assert_eq!((c.reason, c.velocity), (Reason::Streaming, Some([0.5, 0.0])));
+    }
+
+    #[test]
+    fn a_stale_estimate_wins_over_a_push() {
+        let now = 10_000 * MS;
+        let mut inp = Inputs {
+            push: push(now, true, 10),
+            ..inputs(now)
+        };
+        inp.intent.as_mut().unwrap().stamp_ns = now - 800 * MS;
+        assert_eq!(
+            decide(&ControlConfig::default(), now, &inp).reason,
+            Reason::StaleEstimate
+        );
+    }
+
+    #[test]
+    fn the_command_carries_the_pose_it_was_made_from() {
+        let now = 10_000 * MS;
+        let c = decide(&ControlConfig::default(), now, &inputs(now));
+        assert_eq!(
+            (c.pose_stamp_ns, c.pose_received_ns),
+            (now - 5 * MS, now - 4 * MS)
+        );
     }
 }

@@ -1,7 +1,7 @@
 //! `hint-radio --config`: which link, the control law, the Crazyflie link.
 
-use crate::command::ControlConfig;
-use crate::crazyflie::{CrazyflieConfig, CrazyflieConfigError};
+use crate::control::ControlConfig;
+use crate::crazyflie_config::{CrazyflieConfig, CrazyflieConfigError};
 use serde::Deserialize;
 
 #[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
@@ -29,6 +29,8 @@ pub struct RadioConfig {
 pub enum RadioConfigError {
     #[error("`link = \"crazyflie\"` needs a `[crazyflie]` table with its `uri`")]
     NoCrazyflieTable,
+    #[error("`link = \"crazyflie\"` (uri {0:?}): this hint-radio was built without the Crazyflie link; rebuild it with the `crazyflie` feature (the default: `cargo build -p hint-radio`)")]
+    BuiltWithoutCrazyflie(String),
     #[error(transparent)]
     Control(#[from] hint_runtime::OutOfRange),
     #[error(transparent)]
@@ -39,10 +41,16 @@ impl RadioConfig {
     pub fn validate(&self) -> Result<(), RadioConfigError> {
         self.control.validate()?;
         match (self.link, &self.crazyflie) {
-            (LinkKind::Crazyflie, None) => Err(RadioConfigError::NoCrazyflieTable),
-            (_, Some(cf)) => Ok(cf.validate()?),
-            (LinkKind::Sim, None) => Ok(()),
+            (LinkKind::Crazyflie, None) => return Err(RadioConfigError::NoCrazyflieTable),
+            (_, Some(cf)) => cf.validate()?,
+            (LinkKind::Sim, None) => {}
         }
+        if self.link == LinkKind::Crazyflie && !cfg!(feature = "crazyflie") {
+            return Err(RadioConfigError::BuiltWithoutCrazyflie(
+                self.crazyflie().uri.clone(),
+            ));
+        }
+        Ok(())
     }
 
     /// The Crazyflie link's settings (defaults if the table is absent).
@@ -63,13 +71,25 @@ mod tests {
             .join("../../deploy/lab")
             .join(path);
         let text = std::fs::read_to_string(&file).unwrap();
-        let cfg: RadioConfig = hint_runtime::parse_toml(&text).unwrap();
-        cfg.validate().unwrap();
-        cfg
+        hint_runtime::parse_toml(&text).unwrap()
     }
 
+    #[cfg(not(feature = "crazyflie"))]
+    #[test]
+    fn a_radio_built_without_the_crazyflie_link_refuses_the_real_lab_by_name() {
+        let e = deployed("real/radio.toml").validate().unwrap_err().to_string();
+        assert!(
+            e.contains("radio://0/80/2M/E7E7E7E7E7") && e.contains("`crazyflie` feature"),
+            "{e}"
+        );
+        deployed("radio.toml").validate().unwrap();
+    }
+
+    #[cfg(feature = "crazyflie")]
     #[test]
     fn the_deployed_configs_parse_and_pick_their_links() {
+        deployed("radio.toml").validate().unwrap();
+        deployed("real/radio.toml").validate().unwrap();
         assert_eq!(deployed("radio.toml").link, LinkKind::Sim);
         let real = deployed("real/radio.toml");
         assert_eq!(real.link, LinkKind::Crazyflie);

@@ -101,6 +101,35 @@ impl EStopLatch {
     }
 }
 
+/// `hint-radio estop [--reset]`: latches (or releases) `latch`, then tells
+/// every radio on the bus, and stays 300 ms so late subscribers get it.
+pub fn send_estop(
+    bus: &hint_bus::Bus,
+    reset: bool,
+    reason: &str,
+    latch: Option<&EStopLatch>,
+) -> anyhow::Result<()> {
+    use hint_msgs::{topics, EStop};
+    if let Some(latch) = latch {
+        if reset {
+            latch.release()?;
+        } else {
+            latch.engage("hint-radio estop", reason)?;
+        }
+    }
+    let msg = if reset {
+        EStop::reset("hint-radio estop", reason)?
+    } else {
+        EStop::engage("hint-radio estop", reason)?
+    };
+    let publisher = bus.publisher(&topics::ESTOP)?;
+    publisher.publish(msg)?;
+    // Stay a moment so late subscribers get it from history, then leave.
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    tracing::info!(reset, reason, "e-stop message sent");
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

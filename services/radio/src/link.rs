@@ -5,14 +5,15 @@ use crate::command::Command;
 use hint_msgs::Pose;
 
 /// A connection to the blimp. Every call returns at once: a link that talks
-/// to hardware does so on its own thread, so the 50 Hz loop never blocks.
+/// to hardware does so on its own thread, so the loop never blocks.
 pub trait SetpointLink {
     /// A short name for logs.
     fn name(&self) -> &'static str;
-    /// Send this tick's command (a coasting command has no velocity).
+    /// The newest command (a coasting command has no velocity); called on
+    /// every decision, so a link keeps its own rate (the newest wins).
     fn send(&mut self, command: &Command) -> anyhow::Result<()>;
     /// A new tracked mocap pose, for a link whose robot estimates its own
-    /// state from it (called at the mocap rate, not the tick rate).
+    /// state from it (called at the mocap rate).
     fn forward_pose(&mut self, _pose: &Pose) -> anyhow::Result<()> {
         Ok(())
     }
@@ -23,7 +24,7 @@ pub trait SetpointLink {
 }
 
 /// The simulated lab: `hint-sim` consumes the setpoint topic the radio
-/// publishes on every tick anyway, so there is nothing else to send.
+/// publishes on every decision anyway, so there is nothing else to send.
 pub struct SimLink;
 
 impl SetpointLink for SimLink {
@@ -41,5 +42,24 @@ impl SetpointLink for SimLink {
 
     fn shutdown(&mut self) -> anyhow::Result<()> {
         Ok(())
+    }
+}
+
+/// The link `config` asks for (its checks passed: a `crazyflie` link in a
+/// build without the feature was refused by name there).
+pub fn open(config: &crate::config::RadioConfig) -> anyhow::Result<Box<dyn SetpointLink>> {
+    use crate::config::LinkKind;
+    match config.link {
+        LinkKind::Sim => Ok(Box::new(SimLink)),
+        #[cfg(feature = "crazyflie")]
+        LinkKind::Crazyflie => Ok(Box::new(crate::crazyflie::CrazyflieLink::start(
+            config.crazyflie(),
+            config.control.rate_hz,
+        )?)),
+        #[cfg(not(feature = "crazyflie"))]
+        LinkKind::Crazyflie => Err(crate::config::RadioConfigError::BuiltWithoutCrazyflie(
+            config.crazyflie().uri.clone(),
+        )
+        .into()),
     }
 }

@@ -1,14 +1,14 @@
 //! The Crazyflie link against the fake Crazyflie, on tokio's paused clock:
-//! a 50 Hz loop runs the real control law (`decide`) and hands its orders to
-//! the link session as `hint-radio` does; the fake decodes what arrives with
-//! the firmware's layouts and models its watchdog.
+//! a loop runs the real control law (`decide`) on every 120 Hz pose and
+//! hands its orders to the link session as `hint-radio` does; the session
+//! sends at the link's 50 Hz (the newest wins); the fake decodes what
+//! arrives with the firmware's layouts and models its watchdog.
 
 use hint_radio::command::{decide, ControlConfig, Inputs, IntentInput, PoseInput};
 use hint_radio::crazyflie::fake::{Event, FakeCrazyflie, FlightState, Record, Uplink};
-use hint_radio::crazyflie::{session, velocity_order, CrazyflieConfig, Order};
+use hint_radio::crazyflie::{channel, session, velocity_order, CrazyflieConfig, Order, OrderSender};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
-use tokio::sync::mpsc;
 use tokio::time::Instant;
 
 const MS: u64 = 1_000_000;
@@ -24,7 +24,7 @@ struct World {
 /// The session, a 50 Hz loop in front of it, and the fake behind it.
 struct Rig {
     fake: FakeCrazyflie,
-    orders: mpsc::UnboundedSender<Order>,
+    orders: OrderSender,
     world: Arc<Mutex<World>>,
     session: tokio::task::JoinHandle<()>,
     ticker: tokio::task::JoinHandle<()>,
@@ -32,11 +32,9 @@ struct Rig {
 }
 
 /// The link session with the default timing, connected to `fake` in memory.
-fn start_session(
-    fake: &FakeCrazyflie,
-) -> (mpsc::UnboundedSender<Order>, tokio::task::JoinHandle<()>) {
-    let (orders, rx) = mpsc::unbounded_channel();
-    let timing = CrazyflieConfig::default().timing();
+fn start_session(fake: &FakeCrazyflie) -> (OrderSender, tokio::task::JoinHandle<()>) {
+    let (orders, rx) = channel();
+    let timing = CrazyflieConfig::default().timing(50.0);
     (
         orders,
         tokio::spawn(session::run(fake.connector(), timing, rx)),
@@ -80,11 +78,12 @@ impl Drop for Rig {
     }
 }
 
-/// The radio's loop, as main.rs runs it: every 20 ms, decide and send.
-/// The robot sits at the origin facing +x; the committed goal is (1, 1).
-async fn tick_loop(orders: mpsc::UnboundedSender<Order>, world: Arc<Mutex<World>>, t0: Instant) {
+/// The radio's loop, as `hint_radio::service` runs it: on every pose (120
+/// Hz), decide and send. The robot sits at the origin facing +x; the
+/// committed goal is (1, 1).
+async fn tick_loop(orders: OrderSender, world: Arc<Mutex<World>>, t0: Instant) {
     let cfg = ControlConfig::default();
-    let mut every = tokio::time::interval(Duration::from_millis(20));
+    let mut every = tokio::time::interval(Duration::from_nanos(1_000_000_000 / 120));
     let mut estimate_stamp = 0;
     let mut estop = false;
     loop {
@@ -101,18 +100,19 @@ async fn tick_loop(orders: mpsc::UnboundedSender<Order>, world: Arc<Mutex<World>
         let inputs = Inputs {
             pose: Some(PoseInput {
                 stamp_ns: now_ns - 5 * MS,
+                received_ns: now_ns - 5 * MS,
                 position: [0.0, 0.0],
                 heading: 0.0,
                 tracked: true,
             }),
             intent: Some(IntentInput {
                 stamp_ns: estimate_stamp,
-                committed_on_evidence: true,
+                commitments: 1,
                 goal: [1.0, 1.0],
                 a: [-1.0, 0.0, 0.0, -1.0],
                 seq: 1,
             }),
-            pushing: false,
+            push: None,
             estop,
         };
         let cmd = decide(&cfg, now_ns, &inputs);
@@ -414,6 +414,73 @@ async fn losing_the_link_and_getting_it_back_resumes_streaming() {
     assert!(matches!(rig.fake.state(), FlightState::Flying { .. }));
 }
 
+/// On a link slower than what the loop asks of it (25 ms a packet: 40 a
+/// second, against 50 setpoints and 120 poses), each setpoint that goes out
+/// is the newest, and an e-stop goes ahead of everything still waiting.
+#[tokio::test(start_paused = true)]
+async fn on_a_slow_link_the_newest_setpoint_goes_and_the_estop_first() {
+    let fake = FakeCrazyflie::new();
+    let booted = Instant::now();
+    let (orders, session) = start_session(&fake);
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let each = Duration::from_millis(25);
+    fake.slow_link(each);
+    let tick = Duration::from_nanos(1_000_000_000 / 120);
+    let mut every = tokio::time::interval(tick);
+    let first_tick = Instant::now();
+    // 2 s of what the radio's loop does per pose: a setpoint (numbered by
+    // its tick, in vx) and the pose.
+    for k in 0..240u32 {
+        every.tick().await;
+        let v = [k as f32 * 1e-3, 0.0];
+        orders.send(Order::Velocity { v, yawrate_deg_s: 0.0 }).unwrap();
+        let pose = hint_msgs::Pose::tracked([0.0, 0.0, 1.0], [0.0; 3], 0.0);
+        orders.send(hint_radio::crazyflie::pose_order(&pose)).unwrap();
+    }
+    let asked = Instant::now() - booted;
+    orders.send(Order::EStop(true)).unwrap();
+    tokio::time::sleep(Duration::from_secs(1)).await;
+    let records = fake.records();
+    let estop = records
+        .iter()
+        .find(|r| matches!(r.event, Event::Received { uplink: Uplink::EmergencyStop, .. }))
+        .expect("the emergency stop")
+        .at;
+    // The loop's setpoints (the e-stop's own zero velocity excluded).
+    let v: Vec<_> = velocities(&records)
+        .into_iter()
+        .filter(|(at, ..)| *at > first_tick - booted && *at < asked)
+        .collect();
+    // The library holds at most one setpoint, one pose and one ping, so a
+    // setpoint leaves within three packets of being taken, as the newest.
+    let ages: Vec<Duration> = v
+        .iter()
+        .map(|(at, x, ..)| {
+            let k = (x[0] * 1e3).round() as u32;
+            *at - (first_tick - booted + tick * k)
+        })
+        .collect();
+    eprintln!(
+        "{} setpoints in 2 s on the slow link, oldest {:?} at arrival",
+        v.len(),
+        ages.iter().max()
+    );
+    assert!(v.len() >= 20, "{} setpoints in 2 s", v.len());
+    assert!(
+        ages.iter().all(|a| *a <= tick + 3 * each),
+        "setpoints arrived this old: {ages:?}"
+    );
+    // Ahead of it at most the three queued packets, then zero, notify-stop, itself.
+    eprintln!("emergency stop {:?} after it was asked for", estop - asked);
+    assert!(estop - asked <= 6 * each, "{:?}", estop - asked);
+    assert_eq!(
+        records.iter().filter(|r| r.event == Event::Connected).count(),
+        1,
+        "the slow link was never taken for lost"
+    );
+    session.abort();
+}
+
 /// Real time from here on: sockets and USB do not run on a paused clock.
 #[tokio::test]
 async fn the_udp_link_streams_to_the_fake_on_loopback() {
@@ -425,10 +492,10 @@ async fn the_udp_link_streams_to_the_fake_on_loopback() {
     let connector = Arc::new(hint_radio::crazyflie::connect::UriConnector::new(&format!(
         "udp://{addr}"
     )));
-    let (orders, rx) = mpsc::unbounded_channel();
+    let (orders, rx) = channel();
     let session = tokio::spawn(session::run(
         connector,
-        CrazyflieConfig::default().timing(),
+        CrazyflieConfig::default().timing(50.0),
         rx,
     ));
     let deadline = Instant::now() + Duration::from_secs(10);
@@ -444,7 +511,8 @@ async fn the_udp_link_streams_to_the_fake_on_loopback() {
                 yawrate_deg_s: 10.0,
             })
             .unwrap();
-        tokio::time::sleep(Duration::from_millis(20)).await;
+        // Slower than the link's 50 Hz, so none replaces another in its slot.
+        tokio::time::sleep(Duration::from_millis(40)).await;
     }
     orders.send(Order::Shutdown).unwrap();
     tokio::time::timeout(Duration::from_secs(3), session)

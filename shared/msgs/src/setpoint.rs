@@ -41,7 +41,7 @@ impl SetpointMode {
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[repr(C)]
-#[type_name("hint.Setpoint.v1")]
+#[type_name("hint.Setpoint.v2")]
 pub struct Setpoint {
     /// `source_stamp_ns`: the pose the command was computed from.
     pub header: Header,
@@ -51,11 +51,17 @@ pub struct Setpoint {
     pub yaw_rate: f64,
     /// `header.seq` of the estimate used (for tracing), 0 if none.
     pub estimate_seq: u64,
+    /// `monotonic_ns()` when the radio took the pose of `source_stamp_ns` off
+    /// the bus, 0 if none: pose publish → here is the hop's IPC, here →
+    /// `stamp_ns` the radio's own work. (Absent in older recordings: 0.)
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub pose_received_ns: u64,
     /// A [`SetpointMode`] code.
     pub mode: u8,
     #[cfg_attr(feature = "serde", serde(skip))]
     _reserved: [u8; 7],
 }
+const _: () = assert!(core::mem::size_of::<Setpoint>() == 32 + 24 + 8 + 8 + 8 + 8);
 
 impl Setpoint {
     pub fn new(mode: SetpointMode, velocity: [f64; 3], yaw_rate: f64, estimate_seq: u64) -> Self {
@@ -64,6 +70,7 @@ impl Setpoint {
             velocity,
             yaw_rate,
             estimate_seq,
+            pose_received_ns: 0,
             mode: mode as u8,
             _reserved: [0; 7],
         }

@@ -8,7 +8,9 @@
 //!   or hint it is the step of (`evidence_kind` says which), its
 //!   `source_stamp_ns` that evidence's own source stamp;
 //! - a setpoint's `source_stamp_ns` is the stamp of the pose it steered by,
-//!   its `estimate_seq` the `seq` of the estimate it flew;
+//!   its `pose_received_ns` when the radio took that pose off the bus (so
+//!   the hop splits into IPC and the radio's compute), its `estimate_seq`
+//!   the `seq` of the estimate it flew;
 //! - a cue routed to a blimp keeps the decoder and hint id of the cue as
 //!   said, so the router's hop is the routed publish minus the said one.
 
@@ -26,6 +28,8 @@ pub enum Hop {
     IncrementToEstimate,
     EstimateToSetpoint,
     MocapToSetpoint,
+    PoseToRadio,
+    RadioCompute,
     PushToSetpoint,
     CueToRouted,
     HintToEstimate,
@@ -33,12 +37,14 @@ pub enum Hop {
 }
 
 impl Hop {
-    pub const ALL: [Hop; 9] = [
+    pub const ALL: [Hop; 11] = [
         Hop::MocapToPose,
         Hop::PoseToIncrement,
         Hop::IncrementToEstimate,
         Hop::EstimateToSetpoint,
         Hop::MocapToSetpoint,
+        Hop::PoseToRadio,
+        Hop::RadioCompute,
         Hop::PushToSetpoint,
         Hop::CueToRouted,
         Hop::HintToEstimate,
@@ -53,6 +59,8 @@ impl Hop {
             Hop::IncrementToEstimate => "increment_to_estimate",
             Hop::EstimateToSetpoint => "estimate_to_setpoint",
             Hop::MocapToSetpoint => "mocap_to_setpoint",
+            Hop::PoseToRadio => "pose_to_radio",
+            Hop::RadioCompute => "radio_compute",
             Hop::PushToSetpoint => "push_to_setpoint",
             Hop::CueToRouted => "cue_to_routed",
             Hop::HintToEstimate => "hint_to_estimate",
@@ -68,6 +76,8 @@ impl Hop {
             Hop::IncrementToEstimate => "push increment → estimate",
             Hop::EstimateToSetpoint => "estimate → setpoint",
             Hop::MocapToSetpoint => "mocap sample → setpoint",
+            Hop::PoseToRadio => "pose → radio received (IPC)",
+            Hop::RadioCompute => "radio received → setpoint (compute)",
             Hop::PushToSetpoint => "mocap → increment → estimate → setpoint",
             Hop::CueToRouted => "cue said → routed to a blimp",
             Hop::HintToEstimate => "hint → estimate",
@@ -174,6 +184,13 @@ impl HopLatencies {
     pub fn setpoint(&mut self, s: &Setpoint) {
         let h = &s.header;
         self.record(Hop::MocapToSetpoint, elapsed(h.source_stamp_ns, h.stamp_ns));
+        // Split only a chain in order (a replayed session shifts the stamps, not this).
+        let ipc = elapsed(h.source_stamp_ns, s.pose_received_ns);
+        let compute = elapsed(s.pose_received_ns, h.stamp_ns);
+        if ipc.is_some() && compute.is_some() {
+            self.record(Hop::PoseToRadio, ipc);
+            self.record(Hop::RadioCompute, compute);
+        }
         if s.estimate_seq == 0 {
             return;
         }
@@ -296,6 +313,23 @@ mod tests {
         assert_eq!(us(Hop::PushToSetpoint), Some((1, 10_000)));
         assert_eq!(h.quantiles(Hop::MocapToSetpoint).unwrap().n, 2);
         assert_eq!(us(Hop::HintToEstimate), None);
+        assert_eq!(us(Hop::PoseToRadio), None, "no receive stamp: no split");
+    }
+
+    #[test]
+    fn a_setpoint_with_its_pose_receive_time_splits_ipc_from_compute() {
+        let mut h = HopLatencies::default();
+        let mut s = setpoint(0, 100 * MS, 99 * MS);
+        s.pose_received_ns = 99 * MS + 700_000; // 0.7 ms IPC, 0.3 ms compute
+        h.setpoint(&s);
+        let us = |hop| (h.quantiles(hop).unwrap().p50_us / 10.0).round() as u64 * 10;
+        assert_eq!(us(Hop::MocapToSetpoint), 1000);
+        assert_eq!(us(Hop::PoseToRadio), 700);
+        assert_eq!(us(Hop::RadioCompute), 300);
+        // Received before the pose was published: not a latency.
+        s.pose_received_ns = 98 * MS;
+        h.setpoint(&s);
+        assert_eq!(h.quantiles(Hop::PoseToRadio).unwrap().n, 1);
     }
 
     #[test]

@@ -3,6 +3,7 @@
 //! Both happen inside a task of their own, so a panic in the USB stack
 //! (crazyradio and rusb panic on machines without USB) becomes "no radio".
 
+use super::meter::{metered, Meter};
 use super::udp::UdpConnection;
 use async_trait::async_trait;
 use crazyflie_lib::{Crazyflie, NoTocCache};
@@ -116,15 +117,17 @@ fn panic_message(join: tokio::task::JoinError) -> String {
 }
 
 /// Opens the link and connects, in a task of its own, within `timeout`.
+/// The meter counts what the connection sends from then on.
 pub async fn connect(
     connector: Arc<dyn Connector>,
     timeout: Duration,
-) -> Result<Crazyflie, ConnectError> {
+) -> Result<(Crazyflie, Meter), ConnectError> {
     let attempt = tokio::spawn(async move {
-        let link = connector.open().await?;
-        Crazyflie::connect_from_link(link, NoTocCache)
+        let (link, meter) = metered(connector.open().await?);
+        let cf = Crazyflie::connect_from_link(link, NoTocCache)
             .await
-            .map_err(|e| ConnectError::Handshake(e.to_string()))
+            .map_err(|e| ConnectError::Handshake(e.to_string()))?;
+        Ok((cf, meter))
     });
     let abort = attempt.abort_handle();
     match tokio::time::timeout(timeout, attempt).await {

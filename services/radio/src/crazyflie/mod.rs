@@ -1,12 +1,14 @@
 //! The Crazyflie link (`link = "crazyflie"`): crazyflie-lib 0.8 over a
 //! Crazyradio (`radio://`), USB (`usb://`) or UDP (`udp://host:port`, a
 //! software-in-the-loop Crazyflie). tokio stays in here: the link runs a
-//! runtime on a thread of its own ([`session`]) and the sync 50 Hz loop
-//! hands it orders over a channel, never waiting for the radio.
+//! runtime on a thread of its own ([`session`]) and the sync loop hands it
+//! orders through newest-wins slots ([`orders`]), never waiting for the radio.
 
 pub mod backoff;
 pub mod connect;
 pub mod fake;
+pub mod meter;
+pub mod orders;
 pub mod session;
 pub mod udp;
 pub mod usb_panics;
@@ -16,111 +18,12 @@ use crate::link::SetpointLink;
 use anyhow::Context;
 use connect::{Connector, UriConnector};
 use hint_msgs::Pose;
-use serde::{Deserialize, Serialize};
-pub use session::{Order, Timing};
+pub use orders::{channel, Order, OrderSender};
+pub use crate::crazyflie_config::{CrazyflieConfig, CrazyflieConfigError, Timing};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use tokio::sync::mpsc;
 
-/// The `[crazyflie]` table of the radio config.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct CrazyflieConfig {
-    /// `radio://0/80/2M/E7E7E7E7E7`, `usb://0` or `udp://127.0.0.1:19850`.
-    pub uri: String,
-    /// Link open plus crazyflie-lib's handshake (ms).
-    pub connect_timeout_ms: u64,
-    /// A liveness ping (the link echo) this often (ms)…
-    pub ping_period_ms: u64,
-    /// …unanswered this long: the link is lost (ms).
-    pub link_timeout_ms: u64,
-    /// Reconnect backoff: the first delay, doubling up to the last (ms).
-    pub reconnect_min_ms: u64,
-    pub reconnect_max_ms: u64,
-}
-
-impl Default for CrazyflieConfig {
-    fn default() -> Self {
-        Self {
-            uri: "radio://0/80/2M/E7E7E7E7E7".into(),
-            connect_timeout_ms: 5000,
-            ping_period_ms: 200,
-            link_timeout_ms: 300,
-            reconnect_min_ms: 100,
-            reconnect_max_ms: 2000,
-        }
-    }
-}
-
-#[derive(Debug, thiserror::Error)]
-pub enum CrazyflieConfigError {
-    #[error("`crazyflie.uri` = {0:?}: expected radio://N/CHANNEL/RATE/ADDRESS, usb://N or udp://HOST:PORT")]
-    Uri(String),
-    #[error(transparent)]
-    Range(#[from] hint_runtime::OutOfRange),
-}
-
-impl CrazyflieConfig {
-    pub fn validate(&self) -> Result<(), CrazyflieConfigError> {
-        let scheme_ok = ["radio://", "usb://", "udp://"]
-            .iter()
-            .any(|s| self.uri.starts_with(s));
-        let udp_ok = self.uri.strip_prefix("udp://").is_none_or(|hp| {
-            hp.rsplit_once(':')
-                .is_some_and(|(_, p)| p.parse::<u16>().is_ok())
-        });
-        if !(scheme_ok && udp_ok) {
-            return Err(CrazyflieConfigError::Uri(self.uri.clone()));
-        }
-        let ms = |v: u64| v as f64;
-        hint_runtime::check_ranges(&[
-            (
-                "crazyflie.connect_timeout_ms",
-                ms(self.connect_timeout_ms),
-                self.connect_timeout_ms >= 100,
-                ">= 100",
-            ),
-            (
-                "crazyflie.ping_period_ms",
-                ms(self.ping_period_ms),
-                self.ping_period_ms > 0,
-                "> 0",
-            ),
-            (
-                "crazyflie.link_timeout_ms",
-                ms(self.link_timeout_ms),
-                self.link_timeout_ms > 0,
-                "> 0",
-            ),
-            (
-                "crazyflie.reconnect_min_ms",
-                ms(self.reconnect_min_ms),
-                self.reconnect_min_ms > 0,
-                "> 0",
-            ),
-            (
-                "crazyflie.reconnect_max_ms",
-                ms(self.reconnect_max_ms),
-                self.reconnect_max_ms >= self.reconnect_min_ms,
-                ">= reconnect_min_ms",
-            ),
-        ])?;
-        Ok(())
-    }
-
-    pub fn timing(&self) -> Timing {
-        let ms = Duration::from_millis;
-        Timing {
-            connect_timeout: ms(self.connect_timeout_ms),
-            ping_period: ms(self.ping_period_ms),
-            link_timeout: ms(self.link_timeout_ms),
-            reconnect_min: ms(self.reconnect_min_ms),
-            reconnect_max: ms(self.reconnect_max_ms),
-        }
-    }
-}
-
-/// What a tick's command becomes on the Crazyflie. Coasting (no velocity)
+/// What a command becomes on the Crazyflie. Coasting (no velocity)
 /// streams the blimp's own measured velocity: the onboard controller then
 /// neither brakes nor pushes, and the firmware's 500 ms / 2 s watchdog,
 /// which would level out and lock a silent Crazyflie, never fires.
@@ -145,21 +48,25 @@ pub fn pose_order(pose: &Pose) -> Order {
     }
 }
 
-/// The sync side of the link: queues orders for the link thread.
+/// The sync side of the link: fills the link thread's slots.
 pub struct CrazyflieLink {
-    orders: mpsc::UnboundedSender<Order>,
+    orders: OrderSender,
     thread: Option<std::thread::JoinHandle<()>>,
     measured: [f64; 2],
 }
 
 impl CrazyflieLink {
-    /// Starts the link thread for `config.uri`; it connects in the background.
-    pub fn start(config: &CrazyflieConfig) -> anyhow::Result<Self> {
-        Self::start_with(Arc::new(UriConnector::new(&config.uri)), config.timing())
+    /// Starts the link thread for `config.uri`, sending setpoints at
+    /// `rate_hz` at most; it connects in the background.
+    pub fn start(config: &CrazyflieConfig, rate_hz: f64) -> anyhow::Result<Self> {
+        Self::start_with(
+            Arc::new(UriConnector::new(&config.uri)),
+            config.timing(rate_hz),
+        )
     }
 
     pub fn start_with(connector: Arc<dyn Connector>, timing: Timing) -> anyhow::Result<Self> {
-        let (orders, rx) = mpsc::unbounded_channel();
+        let (orders, rx) = channel();
         let runtime = tokio::runtime::Builder::new_current_thread()
             .enable_all()
             .build()
@@ -176,9 +83,7 @@ impl CrazyflieLink {
     }
 
     fn order(&self, order: Order) -> anyhow::Result<()> {
-        self.orders
-            .send(order)
-            .map_err(|_| anyhow::anyhow!("the Crazyflie link thread has ended"))
+        Ok(self.orders.send(order)?)
     }
 }
 

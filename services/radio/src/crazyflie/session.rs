@@ -1,40 +1,21 @@
 //! The link's async side, on the link's own thread: connect, stream what
-//! the 50 Hz loop orders, watch the link, reconnect with backoff when it is
-//! lost. The loop only ever queues orders, so it never waits on the radio.
+//! the loop orders, watch the link, reconnect with backoff when it is lost.
+//! The loop only ever fills slots ([`super::orders`]), so it never waits on
+//! the radio. Setpoints go out at most once per `setpoint_period`, each the
+//! newest, and only once the previous one has left ([`super::meter`]); an
+//! e-stop is served before anything else.
 
 use super::backoff::Backoff;
 use super::connect::{connect, ConnectError, Connector};
+use super::meter::{Handed, Meter, LOCALIZATION_PORT, SETPOINT_PORT};
+use super::orders::{OrderReceiver, PoseFix, Urgent, Velocity};
+use super::Timing;
 use crazyflie_lib::Crazyflie;
 use std::sync::Arc;
 use std::time::Duration;
-use tokio::sync::{mpsc, oneshot};
+use tokio::sync::{oneshot, watch};
+use tokio::time::Instant;
 use tracing::{error, info, warn};
-
-/// What the loop asks of the link.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Order {
-    /// One tick's world-frame velocity (m/s) and yaw rate (deg/s, as the
-    /// firmware takes it); vz is always 0 (the blimp holds its altitude).
-    Velocity { v: [f32; 2], yawrate_deg_s: f32 },
-    /// A mocap pose for the Crazyflie's estimator (m; quaternion qx, qy, qz, qw).
-    Pose { position: [f32; 3], quat: [f32; 4] },
-    /// The e-stop engaged (true) or released.
-    EStop(bool),
-    /// Zero, notify-setpoint-stop, close.
-    Shutdown,
-}
-
-/// The link's timing (from the `[crazyflie]` config).
-#[derive(Debug, Clone, Copy)]
-pub struct Timing {
-    pub connect_timeout: Duration,
-    /// A liveness ping (the link echo) this often…
-    pub ping_period: Duration,
-    /// …unanswered this long: the link is lost.
-    pub link_timeout: Duration,
-    pub reconnect_min: Duration,
-    pub reconnect_max: Duration,
-}
 
 enum End {
     Shutdown,
@@ -50,7 +31,7 @@ struct Wanted {
 pub async fn run(
     connector: Arc<dyn Connector>,
     timing: Timing,
-    mut orders: mpsc::UnboundedReceiver<Order>,
+    mut orders: OrderReceiver,
 ) {
     let uri = connector.describe();
     let mut wanted = Wanted { estop: false };
@@ -63,12 +44,12 @@ pub async fn run(
             return;
         };
         match connected {
-            Ok(cf) => {
+            Ok((cf, meter)) => {
                 failures = 0;
                 backoff.reset();
                 info!(%uri, estop = wanted.estop, "crazyflie connected");
                 let cf = Arc::new(cf);
-                let end = stream(&cf, &timing, &mut orders, &mut wanted).await;
+                let end = stream(&cf, meter, &timing, &mut orders, &mut wanted).await;
                 let _ = tokio::time::timeout(Duration::from_secs(1), cf.disconnect()).await;
                 match end {
                     End::Shutdown => {
@@ -111,72 +92,127 @@ pub async fn run(
     }
 }
 
-/// Awaits `work` while keeping up with orders that arrive meanwhile (no link:
-/// setpoints and poses are dropped, the e-stop is remembered). None: shut down.
+/// Awaits `work` while keeping up with the urgent lane (no link: the
+/// e-stop is remembered; setpoints and poses wait in their slots, replaced
+/// by newer ones). None: shut down.
 async fn serve_offline<F: std::future::Future>(
     work: F,
-    orders: &mut mpsc::UnboundedReceiver<Order>,
+    orders: &mut OrderReceiver,
     wanted: &mut Wanted,
 ) -> Option<F::Output> {
     tokio::pin!(work);
     loop {
         tokio::select! {
             done = &mut work => return Some(done),
-            order = orders.recv() => match order {
-                None | Some(Order::Shutdown) => return None,
-                Some(Order::EStop(engaged)) => wanted.estop = engaged,
-                Some(_) => {}
+            order = orders.urgent.recv() => match order {
+                None | Some(Urgent::Shutdown) => return None,
+                Some(Urgent::EStop(engaged)) => wanted.estop = engaged,
             },
         }
     }
 }
 
+/// What woke the stream.
+enum Next {
+    Urgent(Option<Urgent>),
+    Lost(String),
+    Setpoint(Result<Option<Velocity>, String>),
+    Pose(Result<Option<PoseFix>, String>),
+}
+
+/// Waits until `port` has sent `handed` packets (what the library still
+/// holds has left), then takes the slot's newest value. A link that keeps a
+/// packet longer than `link_timeout` is lost. Cancel-safe: nothing is taken
+/// from the slot until the very end.
+async fn when_sent<T: Copy>(
+    slot: &mut watch::Receiver<Option<T>>,
+    meter: &mut Meter,
+    port: u8,
+    handed: u64,
+    link_timeout: Duration,
+) -> Result<Option<T>, String> {
+    match tokio::time::timeout(link_timeout, meter.sent_at_least(port, handed)).await {
+        Ok(true) => {}
+        Ok(false) => return Err("the link closed".into()),
+        Err(_) => return Err(format!("a packet took longer than {link_timeout:?} to go out")),
+    }
+    if slot.changed().await.is_err() {
+        return Ok(None);
+    }
+    let newest = *slot.borrow_and_update();
+    Ok(newest)
+}
+
 async fn stream(
     cf: &Arc<Crazyflie>,
+    meter: Meter,
     timing: &Timing,
-    orders: &mut mpsc::UnboundedReceiver<Order>,
+    orders: &mut OrderReceiver,
     wanted: &mut Wanted,
 ) -> End {
+    let mut handed = Handed::default();
     if wanted.estop {
         // Reconnected while the e-stop holds: make sure the Crazyflie knows.
-        if let Err(e) = engage_estop(cf).await {
+        if let Err(e) = engage_estop(cf, &mut handed).await {
             return End::Lost(format!("sending the emergency stop: {e}"));
         }
     }
     let (lost_tx, mut lost) = oneshot::channel();
     let liveness = tokio::spawn(watch_link(cf.clone(), *timing, lost_tx));
+    let (mut setpoint_meter, mut pose_meter) = (meter.clone(), meter);
+    let mut due = Instant::now();
+    let timeout = timing.link_timeout;
     let end = loop {
-        let order = tokio::select! {
-            order = orders.recv() => order,
-            reason = &mut lost => break End::Lost(reason.unwrap_or_else(|_| "liveness check ended".into())),
+        let setpoint = async {
+            tokio::time::sleep_until(due).await;
+            let n = handed.on(SETPOINT_PORT);
+            when_sent(&mut orders.velocity, &mut setpoint_meter, SETPOINT_PORT, n, timeout).await
         };
-        let sent = match order {
-            Some(Order::Velocity { v, yawrate_deg_s }) if !wanted.estop => {
-                cf.commander
-                    .setpoint_velocity_world(v[0], v[1], 0.0, yawrate_deg_s)
-                    .await
-            }
-            // The e-stop refuses setpoints until it is reset.
-            Some(Order::Velocity { .. }) => Ok(()),
-            Some(Order::Pose { position, quat }) => {
-                cf.localization
-                    .external_pose
-                    .send_external_pose(position, quat)
-                    .await
-            }
-            Some(Order::EStop(true)) => {
+        let n_poses = handed.on(LOCALIZATION_PORT);
+        let pose = when_sent(&mut orders.pose, &mut pose_meter, LOCALIZATION_PORT, n_poses, timeout);
+        // `biased`: the urgent lane first, then a lost link, then the slots.
+        let next = tokio::select! {
+            biased;
+            order = orders.urgent.recv() => Next::Urgent(order),
+            reason = &mut lost => Next::Lost(reason.unwrap_or_else(|_| "liveness check ended".into())),
+            v = setpoint => Next::Setpoint(v),
+            p = pose => Next::Pose(p),
+        };
+        let sent = match next {
+            Next::Urgent(Some(Urgent::EStop(true))) => {
                 wanted.estop = true;
-                engage_estop(cf).await
+                engage_estop(cf, &mut handed).await
             }
-            Some(Order::EStop(false)) => {
+            Next::Urgent(Some(Urgent::EStop(false))) => {
                 wanted.estop = false;
                 warn!("e-stop reset: setpoints flow again (a Crazyflie that got the emergency stop stays locked until it is rebooted)");
                 Ok(())
             }
-            None | Some(Order::Shutdown) => {
+            Next::Urgent(None | Some(Urgent::Shutdown)) => {
                 liveness.abort();
                 stop_stream(cf, timing).await;
                 break End::Shutdown;
+            }
+            Next::Lost(reason) | Next::Setpoint(Err(reason)) | Next::Pose(Err(reason)) => {
+                break End::Lost(reason)
+            }
+            // The loop's side is gone: the urgent lane says so next.
+            Next::Setpoint(Ok(None)) | Next::Pose(Ok(None)) => Ok(()),
+            // The e-stop refuses setpoints until it is reset.
+            Next::Setpoint(Ok(Some(_))) if wanted.estop => Ok(()),
+            Next::Setpoint(Ok(Some((v, yawrate_deg_s)))) => {
+                due = Instant::now() + timing.setpoint_period;
+                handed.add(SETPOINT_PORT, 1);
+                cf.commander
+                    .setpoint_velocity_world(v[0], v[1], 0.0, yawrate_deg_s)
+                    .await
+            }
+            Next::Pose(Ok(Some((position, quat)))) => {
+                handed.add(LOCALIZATION_PORT, 1);
+                cf.localization
+                    .external_pose
+                    .send_external_pose(position, quat)
+                    .await
             }
         };
         if let Err(e) = sent {
@@ -208,7 +244,8 @@ async fn stop_stream(cf: &Crazyflie, timing: &Timing) {
     }
 }
 
-async fn engage_estop(cf: &Crazyflie) -> crazyflie_lib::Result<()> {
+async fn engage_estop(cf: &Crazyflie, handed: &mut Handed) -> crazyflie_lib::Result<()> {
+    handed.add(SETPOINT_PORT, 2); // zero velocity, notify-setpoint-stop
     cf.commander
         .setpoint_velocity_world(0.0, 0.0, 0.0, 0.0)
         .await?;

@@ -2,7 +2,8 @@
 //! ([`firmware`]) behind `crazyflie_link::ConnectionTrait`, in memory
 //! ([`FakeCrazyflie::connector`]) or served on UDP like a
 //! software-in-the-loop Crazyflie ([`udp`]). The link between the two can
-//! be cut and restored, to test reconnecting.
+//! be cut and restored, to test reconnecting, and slowed down (each uplink
+//! packet takes a while to go out, in memory), to test what queues.
 
 pub mod decode;
 pub mod firmware;
@@ -12,6 +13,7 @@ use crate::crazyflie::connect::{ConnectError, Connector};
 use async_trait::async_trait;
 use crazyflie_link::{Connection, ConnectionStatus, ConnectionTrait, Packet, RadioLinkStatistics};
 pub use decode::Uplink;
+pub use udp::serve_and_log;
 use firmware::Firmware;
 pub use firmware::{Event, FlightState, RawPacket, Record};
 use std::sync::{Arc, Mutex};
@@ -24,6 +26,8 @@ pub struct FakeCrazyflie {
     /// The radio link's generation; odd while cut. A connection belongs to
     /// one generation and dies when it changes.
     link: watch::Sender<u64>,
+    /// How long each uplink packet takes to go out (in-memory connections).
+    packet_time: Arc<Mutex<std::time::Duration>>,
 }
 
 impl Default for FakeCrazyflie {
@@ -38,7 +42,18 @@ impl FakeCrazyflie {
         Self {
             firmware: Arc::new(Mutex::new(Firmware::boot())),
             link: watch::Sender::new(0),
+            packet_time: Arc::default(),
         }
+    }
+
+    /// A slow link: from now on every uplink packet of an in-memory
+    /// connection takes `each` to go out, one after the other.
+    pub fn slow_link(&self, each: std::time::Duration) {
+        *self.packet_time.lock().unwrap_or_else(|e| e.into_inner()) = each;
+    }
+
+    fn packet_time(&self) -> std::time::Duration {
+        *self.packet_time.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     fn firmware(&self) -> std::sync::MutexGuard<'_, Firmware> {
@@ -155,6 +170,10 @@ impl ConnectionTrait for MemoryConnection {
     }
 
     async fn send_packet(&self, packet: Packet) -> Result<(), crazyflie_link::Error> {
+        let each = self.fake.packet_time();
+        if !each.is_zero() {
+            tokio::time::sleep(each).await;
+        }
         if !self.alive() {
             return Err(crazyflie_link::Error::Timeout);
         }

@@ -47,3 +47,32 @@ impl FakeCrazyflie {
         Ok(addr)
     }
 }
+
+/// `hint-radio fake-crazyflie`: the fake of the tests as a process, on
+/// UDP, logging what it received once a second. Runs until killed.
+pub fn serve_and_log(listen: SocketAddr) -> anyhow::Result<()> {
+    use super::{Event, Uplink};
+    use anyhow::Context;
+    use std::time::Duration;
+    use tracing::info;
+    let fake = FakeCrazyflie::new();
+    let addr = fake
+        .serve_udp_in_background(listen)
+        .with_context(|| format!("listening on {listen}"))?;
+    info!(%addr, "fake Crazyflie listening (uri = \"udp://{addr}\")");
+    let mut seen = 0;
+    loop {
+        std::thread::sleep(Duration::from_secs(1));
+        let records = fake.records();
+        let new = &records[seen..];
+        seen = records.len();
+        let count = |f: fn(&Uplink) -> bool| {
+            new.iter()
+                .filter(|r| matches!(r.event, Event::Received { uplink, .. } if f(&uplink)))
+                .count()
+        };
+        let setpoints = count(|u| matches!(u, Uplink::VelocityWorld { .. }));
+        let poses = count(|u| matches!(u, Uplink::ExternalPose { .. }));
+        info!(setpoints, poses, state = ?fake.state(), "fake Crazyflie: last second");
+    }
+}
