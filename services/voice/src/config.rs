@@ -42,10 +42,6 @@ pub struct VoiceConfig {
     /// Transcripts below this confidence are logged and dropped.
     #[serde(default = "default_min_confidence")]
     pub min_confidence: f32,
-    /// Speech longer than this is no command (a sentence), whatever the
-    /// grammar made of it.
-    #[serde(default = "default_max_command_ms")]
-    pub max_command_ms: u64,
     #[serde(default)]
     pub endpoint: EndpointConfig,
     #[serde(default = "Vocabulary::english")]
@@ -63,10 +59,6 @@ fn default_raw_rate() -> u32 {
     16_000
 }
 
-fn default_max_command_ms() -> u64 {
-    1500
-}
-
 fn default_min_confidence() -> f32 {
     0.5
 }
@@ -79,7 +71,6 @@ impl VoiceConfig {
             raw_rate_hz: default_raw_rate(),
             decoder_id: None,
             min_confidence: default_min_confidence(),
-            max_command_ms: default_max_command_ms(),
             endpoint: EndpointConfig::default(),
             vocabulary: Vocabulary::english(),
             pocketsphinx: PocketsphinxConfig::default(),
@@ -99,6 +90,12 @@ impl VoiceConfig {
     }
 
     pub fn validate(&self) -> Result<(), String> {
+        if !(0.0..1.0).contains(&self.pocketsphinx.garbage_prior) {
+            return Err(format!(
+                "pocketsphinx.garbage_prior {} is not in [0, 1)",
+                self.pocketsphinx.garbage_prior
+            ));
+        }
         if !(0.0..=1.0).contains(&self.min_confidence) {
             return Err(format!(
                 "min_confidence {} is not in [0, 1]",
@@ -118,8 +115,9 @@ pub enum Rejection {
     /// Decode again with the free vocabulary (PocketSphinx's n-gram model,
     /// Vosk's full graph); the two must agree on the command.
     FreeVocabulary,
-    /// PocketSphinx: a garbage path beside the commands in the grammar (a
-    /// loop of common words); what it wins is not a command.
+    /// PocketSphinx: a garbage path beside the phrases in the grammar
+    /// (ordinary English words, `decoder/garbage.rs`); what it wins is not
+    /// a command.
     Garbage,
 }
 
@@ -129,27 +127,19 @@ pub struct PocketsphinxConfig {
     /// Acoustic model folder (pocketsphinx-en-us).
     pub hmm: PathBuf,
     pub dict: PathBuf,
-    /// The free-vocabulary n-gram model for [`Rejection::FreeVocabulary`].
+    /// The en-us n-gram model: the garbage path's words come from it, and
+    /// [`Rejection::FreeVocabulary`] decodes with it.
     pub lm: PathBuf,
     pub rejection: Rejection,
-    /// The words of the garbage path ([`Rejection::Garbage`]); each must be
-    /// in the dictionary and none a command word.
-    pub garbage: Vec<String>,
-    /// The garbage path's prior against the commands' (JSGF weight).
-    pub garbage_weight: f64,
-    /// More decoder options for the grammar pass, e.g. `{ "-wip" = "1e-4" }`.
+    /// [`Rejection::Garbage`]: how many of `lm`'s most frequent words the
+    /// garbage path holds (less those that sound like a command word).
+    pub garbage_words: usize,
+    /// [`Rejection::Garbage`]: the probability of the garbage path against
+    /// the phrases' (fitted on the corpus's development half).
+    pub garbage_prior: f64,
+    /// More decoder options, e.g. `{ "-wip" = "1e-4" }`.
     pub args: std::collections::BTreeMap<String, String>,
 }
-
-/// Frequent English words, not tuned to any test sentence; none sounds
-/// like a command word.
-pub const ENGLISH_GARBAGE: &[&str] = &[
-    "the", "a", "is", "it", "to", "and", "of", "you", "that", "in", "we", "have", "this", "what",
-    "where", "when", "how", "please", "could", "would", "should", "will", "can", "my", "me", "i",
-    "on", "do", "be", "hello", "yes", "no", "okay", "thank", "good", "morning", "day", "time",
-    "think", "know", "want", "need", "make", "take", "see", "look", "come", "here", "there", "now",
-    "then", "very", "much", "some", "one", "two", "people", "water", "home", "work",
-];
 
 impl Default for PocketsphinxConfig {
     fn default() -> Self {
@@ -159,9 +149,9 @@ impl Default for PocketsphinxConfig {
             dict: m.join("cmudict-en-us.dict"),
             lm: m.join("en-us.lm.bin"),
             rejection: Rejection::Garbage,
-            garbage_weight: 1e-4,
+            garbage_words: 300,
+            garbage_prior: 1e-3,
             args: Default::default(),
-            garbage: ENGLISH_GARBAGE.iter().map(|w| w.to_string()).collect(),
         }
     }
 }

@@ -6,6 +6,7 @@
 
 mod audio;
 mod config;
+mod corpus;
 mod decoder;
 mod endpoint;
 mod offline;
@@ -73,6 +74,14 @@ struct Args {
     /// Offline: decode these WAV files, print one JSON line per utterance, no bus.
     #[arg(long, num_args = 1..)]
     decode: Vec<PathBuf>,
+    /// Offline: score the decoder on a corpus made by tools/voice/corpus.sh
+    /// (its folder): the clips of the config's language in `--half`; a JSON
+    /// summary on stdout, the table and every miss on stderr.
+    #[arg(long)]
+    corpus: Option<PathBuf>,
+    /// The corpus half to score: dev (tuning may look at it) or eval.
+    #[arg(long, default_value = "eval")]
+    half: String,
 }
 
 enum Input {
@@ -175,20 +184,14 @@ fn on_segment(
     seg: endpoint::Segment,
     arrival_ns: u64,
     fed: u64,
-    max_command_ms: u64,
 ) -> Result<()> {
     let back_ns = fed.saturating_sub(seg.speech_end) * 1_000_000_000 / audio::DECODER_RATE as u64;
     let times = UtteranceTimes {
         speech_end_ns: arrival_ns.saturating_sub(back_ns),
     };
     let pose = out.pose_now()?;
-    let speech_ms = seg.speech_ms();
     let heard = decoder.decode(&Utterance::Audio(seg.samples))?;
-    out.heard(
-        decoder::reject_long(heard, speech_ms, max_command_ms),
-        times,
-        pose,
-    )?;
+    out.heard(heard, times, pose)?;
     Ok(())
 }
 
@@ -224,6 +227,9 @@ fn main() -> Result<()> {
         min_confidence = cfg.min_confidence, load_ms = started.elapsed().as_millis() as u64, "hint-voice: decoder ready");
     if !args.decode.is_empty() {
         return offline::decode_files(decoder.as_mut(), &cfg, &args.decode);
+    }
+    if let Some(dir) = &args.corpus {
+        return corpus::score(decoder.as_mut(), &cfg, dir, &args.half);
     }
 
     let bus = Bus::open(
@@ -273,7 +279,7 @@ fn main() -> Result<()> {
             Ok((Input::Chunk(c), at)) => {
                 fed += c.len() as u64;
                 for seg in endpointer.push(&c) {
-                    on_segment(decoder.as_mut(), &mut out, seg, at, fed, cfg.max_command_ms)?;
+                    on_segment(decoder.as_mut(), &mut out, seg, at, fed)?;
                 }
             }
             Ok((Input::Line(line), at)) => {
@@ -284,7 +290,7 @@ fn main() -> Result<()> {
             Ok((Input::End, _)) | Err(RecvTimeoutError::Disconnected) => {
                 if let Some(seg) = endpointer.finish() {
                     let at = monotonic_ns();
-                    on_segment(decoder.as_mut(), &mut out, seg, at, fed, cfg.max_command_ms)?;
+                    on_segment(decoder.as_mut(), &mut out, seg, at, fed)?;
                 }
                 info!("input ended");
                 break;

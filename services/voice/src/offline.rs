@@ -5,51 +5,77 @@
 use crate::config::VoiceConfig;
 use crate::decoder::{Decoder, Utterance};
 use crate::endpoint::Endpointer;
+use crate::vocab::Command;
 use anyhow::{Context, Result};
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// One utterance of a file, as the service would judge it.
+pub struct Decoded {
+    pub text: Option<String>,
+    pub confidence: Option<f32>,
+    pub command: Option<Command>,
+    pub why: Option<String>,
+    pub note: Option<String>,
+    pub decode_ms: f64,
+    pub speech_ms: u64,
+}
+
+/// Every utterance the end-pointer finds in a WAV file, decoded and classified.
+pub fn decode_file(decoder: &mut dyn Decoder, cfg: &VoiceConfig, file: &Path) -> Result<Vec<Decoded>> {
+    let samples =
+        crate::audio::read_wav(file).with_context(|| format!("reading {}", file.display()))?;
+    let mut ep = Endpointer::new(cfg.endpoint.clone());
+    let mut segments = ep.push(&samples);
+    segments.extend(ep.push(&vec![0; 16_000]));
+    segments.extend(ep.finish());
+    let mut out = Vec::new();
+    for seg in segments {
+        let t = Instant::now();
+        let speech_ms = seg.speech_ms();
+        let heard = decoder.decode(&Utterance::Audio(seg.samples))?;
+        let decode_ms = t.elapsed().as_secs_f64() * 1e3;
+        decoder.prepare()?;
+        let (command, why) = match &heard {
+            None => (None, Some("nothing heard".to_string())),
+            Some(h) if h.rejected.is_some() => (None, h.rejected.clone()),
+            Some(h) if h.confidence < cfg.min_confidence => {
+                (None, Some(format!("confidence {:.2}", h.confidence)))
+            }
+            Some(h) => match cfg.vocabulary.classify(&h.text) {
+                Ok(c) => (Some(c), None),
+                Err(e) => (None, Some(e.to_string())),
+            },
+        };
+        out.push(Decoded {
+            text: heard.as_ref().map(|h| h.text.clone()),
+            confidence: heard.as_ref().map(|h| h.confidence),
+            command,
+            why,
+            note: heard.and_then(|h| h.note),
+            decode_ms,
+            speech_ms,
+        });
+    }
+    Ok(out)
+}
 
 pub fn decode_files(decoder: &mut dyn Decoder, cfg: &VoiceConfig, files: &[PathBuf]) -> Result<()> {
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     for file in files {
-        let samples =
-            crate::audio::read_wav(file).with_context(|| format!("reading {}", file.display()))?;
-        let mut ep = Endpointer::new(cfg.endpoint.clone());
-        let mut segments = ep.push(&samples);
-        segments.extend(ep.push(&vec![0; 16_000]));
-        segments.extend(ep.finish());
-        if segments.is_empty() {
+        let decoded = decode_file(decoder, cfg, file)?;
+        if decoded.is_empty() {
             let line = serde_json::json!({"file": file, "segment": null, "command": null, "why": "no speech"});
             writeln!(out, "{line}")?;
         }
-        for (i, seg) in segments.into_iter().enumerate() {
-            let t = Instant::now();
-            let speech_ms = seg.speech_ms();
-            let heard = crate::decoder::reject_long(
-                decoder.decode(&Utterance::Audio(seg.samples))?,
-                speech_ms,
-                cfg.max_command_ms,
-            );
-            let decode_ms = t.elapsed().as_secs_f64() * 1e3;
-            decoder.prepare()?;
-            let (command, why) = match &heard {
-                None => (None, Some("nothing heard".to_string())),
-                Some(h) if h.rejected.is_some() => (None, h.rejected.clone()),
-                Some(h) if h.confidence < cfg.min_confidence => {
-                    (None, Some(format!("confidence {:.2}", h.confidence)))
-                }
-                Some(h) => match cfg.vocabulary.classify(&h.text) {
-                    Ok(c) => (Some(c.name()), None),
-                    Err(e) => (None, Some(e.to_string())),
-                },
-            };
+        for (i, d) in decoded.into_iter().enumerate() {
             let line = serde_json::json!({
                 "file": file, "segment": i,
-                "text": heard.as_ref().map(|h| h.text.clone()),
-                "confidence": heard.as_ref().map(|h| h.confidence),
-                "command": command, "why": why, "note": heard.as_ref().and_then(|h| h.note.clone()), "decode_ms": (decode_ms * 10.0).round() / 10.0, "speech_ms": speech_ms,
+                "text": d.text, "confidence": d.confidence,
+                "command": d.command.map(|c| c.name()), "why": d.why, "note": d.note,
+                "decode_ms": (d.decode_ms * 10.0).round() / 10.0, "speech_ms": d.speech_ms,
             });
             writeln!(out, "{line}")?;
         }

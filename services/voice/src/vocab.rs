@@ -1,8 +1,15 @@
-//! Transcript → command: the per-language keyword vocabulary.
+//! Transcript → command: the per-language phrase table.
 //!
-//! A transcript is a command only if every word in it is known (a command
-//! word or a filler such as "go") and exactly one command word is in it:
-//! "go right" is right, "go banana" and "left right" are nothing.
+//! A command is said in a phrase ("left", "go to the left", "to your
+//! left"), and a transcript is a command if it is made of the config's
+//! phrases for one command, in any number ("go right, go right"), with
+//! filler words around or between them ("left please", "okay stop"). A
+//! command word anywhere else is no command: "all right then" and "I left
+//! my keys" hold "right" and "left" but not in a phrase's place.
+//!
+//! "Stop" is a safety word: a stop phrase anywhere in the transcript, among
+//! any other words, is a stop ("stop right there" too): a false stop costs
+//! a pause, a missed one a collision.
 //!
 //! In a lab of several blimps the first word may name one: "two, go left"
 //! is left for blimp two (the `[vocabulary.blimps]` table, or the roster's
@@ -10,7 +17,7 @@
 //! says the person is attending to.
 
 use serde::Deserialize;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 /// What a person can say.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Deserialize)]
@@ -37,6 +44,19 @@ impl Command {
         }
     }
 
+    pub const ALL: [Command; 5] = [
+        Command::Straight,
+        Command::Right,
+        Command::Left,
+        Command::Back,
+        Command::Stop,
+    ];
+
+    /// The command [`Command::name`] names.
+    pub fn from_name(name: &str) -> Option<Command> {
+        Command::ALL.into_iter().find(|c| c.name() == name)
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Command::Straight => "straight",
@@ -48,16 +68,17 @@ impl Command {
     }
 }
 
-/// One language's words (the `[vocabulary]` table of a voice config).
+/// One language's phrases (the `[vocabulary]` table of a voice config).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Vocabulary {
     /// For logs and the decoder label ("en", "ko").
     pub language: String,
-    /// Words allowed around a command ("go", "please").
+    /// Words that may stand before, after or between phrases without
+    /// changing them ("please", "okay", "now"). None may be a phrase's word.
     #[serde(default)]
     pub fillers: Vec<String>,
-    /// Command → the words that mean it.
+    /// Command → the phrases that mean it ("left", "go left", "to your left").
     pub commands: BTreeMap<Command, Vec<String>>,
     /// Blimp id → the words that name it in this language ("two", "둘").
     /// A name may only come first.
@@ -76,8 +97,12 @@ pub struct Utterance {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum NotACommand {
     Empty,
+    /// A word of no phrase and no filler, and no command word in the transcript.
     UnknownWord(String),
+    /// Only fillers (or a blimp's name).
     NoCommandWord,
+    /// A command word, but not in a phrase's place ("all right then").
+    OutOfPlace(String),
     Ambiguous(Command, Command),
 }
 
@@ -87,25 +112,31 @@ impl std::fmt::Display for NotACommand {
             NotACommand::Empty => write!(f, "nothing heard"),
             NotACommand::UnknownWord(w) => write!(f, "unknown word {w:?}"),
             NotACommand::NoCommandWord => write!(f, "no command word"),
+            NotACommand::OutOfPlace(w) => write!(f, "{w:?} is not in a command phrase"),
             NotACommand::Ambiguous(a, b) => write!(f, "both {} and {}", a.name(), b.name()),
         }
     }
 }
 
+/// The built-in English phrases: carrier phrases and short forms people use.
+const ENGLISH: &[(Command, &[&str])] = &[
+    (Command::Left, &["left", "go left", "go to the left", "to the left", "to your left", "turn left", "move left", "a bit left", "a bit to the left"]),
+    (Command::Right, &["right", "go right", "go to the right", "to the right", "to your right", "turn right", "move right", "a bit right", "a bit to the right"]),
+    (Command::Straight, &["straight", "go straight", "straight ahead", "straight on", "keep going straight", "forward", "go forward", "move forward"]),
+    (Command::Back, &["back", "go back", "move back", "come back", "a bit back", "backward", "backwards", "go backwards"]),
+    (Command::Stop, &["stop", "stop it"]),
+];
+
 impl Vocabulary {
     /// The built-in English vocabulary.
     pub fn english() -> Self {
-        let words = |ws: &[&str]| ws.iter().map(|w| w.to_string()).collect::<Vec<_>>();
         Self {
             language: "en".into(),
-            fillers: words(&["go"]),
-            commands: BTreeMap::from([
-                (Command::Straight, words(&["straight", "forward"])),
-                (Command::Right, words(&["right"])),
-                (Command::Left, words(&["left"])),
-                (Command::Back, words(&["back"])),
-                (Command::Stop, words(&["stop"])),
-            ]),
+            fillers: ["please", "okay", "now"].iter().map(|w| w.to_string()).collect(),
+            commands: ENGLISH
+                .iter()
+                .map(|(c, ps)| (*c, ps.iter().map(|p| p.to_string()).collect()))
+                .collect(),
             blimps: BTreeMap::new(),
         }
     }
@@ -135,18 +166,64 @@ impl Vocabulary {
             .collect()
     }
 
-    /// Checks that no word means two things and none is empty.
+    /// Every phrase, normalised and split into words, with its command.
+    fn table(&self) -> Vec<(Vec<String>, Command)> {
+        self.commands
+            .iter()
+            .flat_map(|(c, ps)| {
+                ps.iter().map(move |p| {
+                    (
+                        normalise(p).split_whitespace().map(str::to_string).collect(),
+                        *c,
+                    )
+                })
+            })
+            .collect()
+    }
+
+    fn fillers_normalised(&self) -> BTreeSet<String> {
+        self.fillers.iter().map(|f| normalise(f)).collect()
+    }
+
+    /// Every word of every phrase.
+    pub fn phrase_words(&self) -> BTreeSet<String> {
+        self.table().into_iter().flat_map(|(ws, _)| ws).collect()
+    }
+
+    /// The words that carry a command: in some phrase of one command and in
+    /// no phrase of another ("left", "stop"; not "go", "to", "the").
+    pub fn command_words(&self) -> BTreeSet<String> {
+        let mut meaning: BTreeMap<String, BTreeSet<Command>> = BTreeMap::new();
+        for (ws, c) in self.table() {
+            for w in ws {
+                meaning.entry(w).or_default().insert(c);
+            }
+        }
+        let shared: BTreeSet<String> = meaning
+            .iter()
+            .filter(|(_, cs)| cs.len() > 1)
+            .map(|(w, _)| w.clone())
+            .collect();
+        self.table()
+            .into_iter()
+            .flat_map(|(ws, _)| ws)
+            .filter(|w| !shared.contains(w))
+            .collect()
+    }
+
+    /// Checks that no phrase means two things, none is empty, and each
+    /// command has a word of its own.
     pub fn validate(&self) -> Result<(), String> {
-        let mut seen: BTreeMap<String, Command> = BTreeMap::new();
-        for (cmd, words) in &self.commands {
-            for w in words {
-                let w = normalise(w);
-                if w.is_empty() || w.contains(' ') {
-                    return Err(format!("command {}: {w:?} is not one word", cmd.name()));
-                }
-                if let Some(other) = seen.insert(w.clone(), *cmd) {
+        let mut seen: BTreeMap<Vec<String>, Command> = BTreeMap::new();
+        for (ws, cmd) in self.table() {
+            if ws.is_empty() {
+                return Err(format!("command {}: an empty phrase", cmd.name()));
+            }
+            if let Some(other) = seen.insert(ws.clone(), cmd) {
+                if other != cmd {
                     return Err(format!(
-                        "{w:?} means both {} and {}",
+                        "{:?} means both {} and {}",
+                        ws.join(" "),
                         other.name(),
                         cmd.name()
                     ));
@@ -154,21 +231,41 @@ impl Vocabulary {
             }
         }
         if seen.is_empty() {
-            return Err("the vocabulary has no command words".into());
+            return Err("the vocabulary has no command phrases".into());
+        }
+        let own = self.command_words();
+        for (ws, cmd) in self.table() {
+            if !ws.iter().any(|w| own.contains(w)) {
+                return Err(format!(
+                    "command {}: {:?} has no word of its own (every word is in another command's phrase)",
+                    cmd.name(),
+                    ws.join(" ")
+                ));
+            }
+        }
+        let words = self.phrase_words();
+        let fillers = self.fillers_normalised();
+        for f in &fillers {
+            if f.is_empty() || f.contains(' ') {
+                return Err(format!("filler {f:?} is not one word"));
+            }
+            if words.contains(f) {
+                return Err(format!("filler {f:?} is also a phrase's word"));
+            }
         }
         let mut names: BTreeMap<String, &str> = BTreeMap::new();
-        for (id, words) in &self.blimps {
+        for (id, ws) in &self.blimps {
             if hint_msgs::BlimpId::new(id).is_err() {
                 return Err(format!("blimps: {id:?} is not a blimp id"));
             }
-            for w in words {
+            for w in ws {
                 let w = normalise(w);
                 if w.is_empty() || w.contains(' ') {
                     return Err(format!("blimp {id}: {w:?} is not one word"));
                 }
-                if seen.contains_key(&w) || self.fillers.iter().any(|f| normalise(f) == w) {
+                if words.contains(&w) || fillers.contains(&w) {
                     return Err(format!(
-                        "blimp {id}: {w:?} is also a command word or filler"
+                        "blimp {id}: {w:?} is also a phrase's word or a filler"
                     ));
                 }
                 if let Some(other) = names.insert(w.clone(), id) {
@@ -176,19 +273,7 @@ impl Vocabulary {
                 }
             }
         }
-        for f in &self.fillers {
-            if seen.contains_key(&normalise(f)) {
-                return Err(format!("filler {f:?} is also a command word"));
-            }
-        }
         Ok(())
-    }
-
-    fn command_of(&self, word: &str) -> Option<Command> {
-        self.commands
-            .iter()
-            .find(|(_, ws)| ws.iter().any(|w| normalise(w) == word))
-            .map(|(c, _)| *c)
     }
 
     /// The command alone (a leading blimp name is allowed and ignored).
@@ -199,69 +284,98 @@ impl Vocabulary {
     /// The command and the blimp it names.
     pub fn parse(&self, transcript: &str) -> Result<Utterance, NotACommand> {
         let text = normalise(transcript);
-        let mut words = text.split_whitespace().peekable();
+        let mut words: Vec<&str> = text.split_whitespace().collect();
         let addressee = words
-            .peek()
+            .first()
             .and_then(|w| self.blimp_named(w))
             .map(str::to_string);
         if addressee.is_some() {
-            words.next();
+            words.remove(0);
         }
-        let mut found: Option<Command> = None;
-        let mut any = false;
-        for word in words {
-            any = true;
-            if let Some(c) = self.command_of(word) {
-                match found {
-                    Some(f) if f != c => return Err(NotACommand::Ambiguous(f, c)),
-                    _ => found = Some(c),
-                }
-            } else if !self.fillers.iter().any(|f| normalise(f) == word) {
-                return Err(NotACommand::UnknownWord(word.to_string()));
+        if words.is_empty() {
+            return Err(if addressee.is_some() {
+                NotACommand::NoCommandWord
+            } else {
+                NotACommand::Empty
+            });
+        }
+        let table = self.table();
+        let at = |i: usize, ws: &[String]| {
+            words.len() >= i + ws.len() && ws.iter().zip(&words[i..]).all(|(a, b)| a == b)
+        };
+        // The safety word first: a stop phrase anywhere is a stop.
+        for i in 0..words.len() {
+            if table
+                .iter()
+                .any(|(ws, c)| *c == Command::Stop && at(i, ws))
+            {
+                return Ok(Utterance {
+                    addressee,
+                    command: Command::Stop,
+                });
             }
         }
-        match (any, found) {
-            (false, None) if addressee.is_some() => Err(NotACommand::NoCommandWord),
-            (false, _) => Err(NotACommand::Empty),
-            (true, None) => Err(NotACommand::NoCommandWord),
-            (true, Some(command)) => Ok(Utterance { addressee, command }),
+        // reach[i]: the commands of the ways to read words[..i] as phrases
+        // and fillers (None: no way).
+        let fillers = self.fillers_normalised();
+        let mut reach: Vec<Option<BTreeSet<Command>>> = vec![None; words.len() + 1];
+        reach[0] = Some(BTreeSet::new());
+        for i in 0..words.len() {
+            let Some(before) = reach[i].clone() else {
+                continue;
+            };
+            if fillers.contains(words[i]) {
+                reach[i + 1].get_or_insert_with(BTreeSet::new).extend(&before);
+            }
+            for (ws, c) in &table {
+                if at(i, ws) {
+                    let r = reach[i + ws.len()].get_or_insert_with(BTreeSet::new);
+                    r.extend(&before);
+                    r.insert(*c);
+                }
+            }
+        }
+        match reach[words.len()].as_ref().map(|cs| cs.iter().copied().collect::<Vec<_>>()) {
+            Some(cs) if cs.len() == 1 => Ok(Utterance {
+                addressee,
+                command: cs[0],
+            }),
+            Some(cs) if cs.len() > 1 => Err(NotACommand::Ambiguous(cs[0], cs[1])),
+            Some(_) => Err(NotACommand::NoCommandWord),
+            None => {
+                let own = self.command_words();
+                Err(match words.iter().find(|w| own.contains(**w)) {
+                    Some(w) => NotACommand::OutOfPlace(w.to_string()),
+                    None => {
+                        let known = self.phrase_words();
+                        match words
+                            .iter()
+                            .find(|w| !known.contains(**w) && !fillers.contains(**w))
+                        {
+                            Some(w) => NotACommand::UnknownWord(w.to_string()),
+                            None => NotACommand::NoCommandWord,
+                        }
+                    }
+                })
+            }
         }
     }
 
-    /// Every phrase the grammar allows: each command word alone and after
-    /// each filler ("right", "go right"), each also after each blimp name
-    /// ("two go right").
+    /// Every phrase alone, each also after each blimp name ("two go right").
     pub fn phrases(&self) -> Vec<String> {
-        let mut out = Vec::new();
-        for words in self.commands.values() {
-            for w in words {
-                out.push(normalise(w));
-                for f in &self.fillers {
-                    out.push(format!("{} {}", normalise(f), normalise(w)));
-                }
-            }
-        }
-        let bare = out.clone();
+        let bare: Vec<String> = self.table().into_iter().map(|(ws, _)| ws.join(" ")).collect();
+        let mut out = bare.clone();
         for name in self.name_words() {
             out.extend(bare.iter().map(|p| format!("{name} {p}")));
         }
         out
     }
 
-    /// The same phrases as a JSGF grammar (for PocketSphinx).
+    /// A JSGF grammar of the phrases, any number of them with fillers
+    /// between (for PocketSphinx without a garbage path).
     pub fn jsgf(&self) -> String {
-        let words: Vec<String> = self
-            .commands
-            .values()
-            .flatten()
-            .map(|w| normalise(w))
-            .collect();
-        let fillers: Vec<String> = self.fillers.iter().map(|f| normalise(f)).collect();
-        let filler = if fillers.is_empty() {
-            String::new()
-        } else {
-            format!("[{}] ", fillers.join(" | "))
-        };
+        let mut alts: Vec<String> = self.table().into_iter().map(|(ws, _)| ws.join(" ")).collect();
+        alts.extend(self.fillers_normalised());
         let names = self.name_words();
         let name = if names.is_empty() {
             String::new()
@@ -269,29 +383,8 @@ impl Vocabulary {
             format!("[{}] ", names.join(" | "))
         };
         format!(
-            "#JSGF V1.0;\ngrammar hint;\npublic <command> = {name}{filler}( {} );\n",
-            words.join(" | ")
-        )
-    }
-}
-
-impl Vocabulary {
-    /// The command grammar with a garbage path beside it: one or more of
-    /// `garbage`'s words, in any order. What that path wins is not a command.
-    pub fn jsgf_with_garbage(&self, garbage: &[String], weight: f64) -> String {
-        let commands = self.jsgf().replace("public <command>", "<command>");
-        let words: Vec<String> = garbage
-            .iter()
-            .map(|w| normalise(w))
-            .filter(|w| self.command_of(w).is_none())
-            .collect();
-        if words.is_empty() {
-            return self.jsgf();
-        }
-        format!(
-            "{commands}<garbage> = ( {} )+;\npublic <utterance> = /{}/ <command> | /1/ <garbage>;\n",
-            words.join(" | "),
-            1.0 / weight
+            "#JSGF V1.0;\ngrammar hint;\npublic <command> = {name}( {} )+;\n",
+            alts.join(" | ")
         )
     }
 }
@@ -313,158 +406,4 @@ pub fn normalise(text: &str) -> String {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn korean() -> Vocabulary {
-        hint_runtime::parse_toml(
-            r#"
-            language = "ko"
-            [commands]
-            left = ["왼쪽"]
-            right = ["오른쪽"]
-            straight = ["앞으로"]
-            back = ["뒤로"]
-            stop = ["정지"]
-            "#,
-        )
-        .unwrap()
-    }
-
-    #[test]
-    fn right_gives_the_command_frame_right() {
-        let v = Vocabulary::english();
-        assert_eq!(v.classify("go right"), Ok(Command::Right));
-        assert_eq!(Command::Right.direction(), Some([0.0, 1.0]));
-        assert_eq!(v.classify("Left!").unwrap().direction(), Some([0.0, -1.0]));
-        assert_eq!(
-            v.classify("go forward").unwrap().direction(),
-            Some([1.0, 0.0])
-        );
-        assert_eq!(v.classify("back").unwrap().direction(), Some([-1.0, 0.0]));
-    }
-
-    #[test]
-    fn unknown_words_are_dropped() {
-        let v = Vocabulary::english();
-        assert_eq!(
-            v.classify("go banana"),
-            Err(NotACommand::UnknownWord("banana".into()))
-        );
-        assert_eq!(
-            v.classify("turn right please"),
-            Err(NotACommand::UnknownWord("turn".into()))
-        );
-        assert_eq!(v.classify("go"), Err(NotACommand::NoCommandWord));
-        assert_eq!(v.classify("  "), Err(NotACommand::Empty));
-        assert_eq!(
-            v.classify("left right"),
-            Err(NotACommand::Ambiguous(Command::Left, Command::Right))
-        );
-        assert_eq!(
-            v.classify("[unk]"),
-            Err(NotACommand::UnknownWord("[unk]".into()))
-        );
-    }
-
-    #[test]
-    fn stop_is_a_command_without_a_direction() {
-        let v = Vocabulary::english();
-        assert_eq!(v.classify("stop"), Ok(Command::Stop));
-        assert_eq!(Command::Stop.direction(), None);
-    }
-
-    #[test]
-    fn korean_vocabulary_from_toml() {
-        let v = korean();
-        v.validate().unwrap();
-        assert_eq!(v.classify("오른쪽"), Ok(Command::Right));
-        assert_eq!(v.classify("정지"), Ok(Command::Stop));
-        assert!(v.classify("안녕하세요").is_err());
-    }
-
-    #[test]
-    fn an_unknown_vocabulary_key_is_refused() {
-        let e = hint_runtime::parse_toml::<Vocabulary>(
-            "language = \"en\"\nfilers = []\n[commands]\nleft = [\"left\"]",
-        )
-        .unwrap_err();
-        assert!(e.contains("filers"), "{e}");
-        let e = hint_runtime::parse_toml::<Vocabulary>(
-            "language = \"en\"\n[commands]\nupward = [\"up\"]",
-        )
-        .unwrap_err();
-        assert!(e.contains("upward"), "{e}");
-    }
-
-    #[test]
-    fn a_word_with_two_meanings_is_refused() {
-        let mut v = Vocabulary::english();
-        v.commands.insert(Command::Back, vec!["right".into()]);
-        assert!(v.validate().unwrap_err().contains("right"));
-    }
-
-    fn three_blimps() -> Vocabulary {
-        let mut v = Vocabulary::english();
-        let names = [
-            ("one", vec!["one".to_string()]),
-            ("two", vec!["two".into(), "blue".into()]),
-            ("three", vec!["three".into()]),
-        ];
-        v.name_blimps(names.iter().map(|(id, w)| (*id, w.as_slice())));
-        v.validate().unwrap();
-        v
-    }
-
-    #[test]
-    fn a_leading_name_addresses_a_blimp() {
-        let v = three_blimps();
-        let u = v.parse("Two, go left").unwrap();
-        assert_eq!(
-            (u.addressee.as_deref(), u.command),
-            (Some("two"), Command::Left)
-        );
-        assert_eq!(
-            v.parse("blue right").unwrap().addressee.as_deref(),
-            Some("two")
-        );
-        assert_eq!(v.parse("go left").unwrap().addressee, None);
-        assert_eq!(v.classify("three stop"), Ok(Command::Stop));
-        // A name elsewhere, or a name alone, is not a command.
-        assert_eq!(
-            v.parse("go left two"),
-            Err(NotACommand::UnknownWord("two".into()))
-        );
-        assert_eq!(v.parse("two"), Err(NotACommand::NoCommandWord));
-        assert!(v.phrases().contains(&"two go right".to_string()));
-        assert!(
-            v.jsgf().contains("[one | three | two | blue] [go] ("),
-            "{}",
-            v.jsgf()
-        );
-    }
-
-    #[test]
-    fn a_blimp_name_that_is_a_command_word_or_names_two_blimps_is_refused() {
-        let mut v = Vocabulary::english();
-        v.blimps.insert("one".into(), vec!["left".into()]);
-        assert!(v.validate().unwrap_err().contains("left"));
-        let mut v = Vocabulary::english();
-        v.blimps.insert("one".into(), vec!["uno".into()]);
-        v.blimps.insert("two".into(), vec!["uno".into()]);
-        assert!(v.validate().unwrap_err().contains("both"));
-        let mut v = Vocabulary::english();
-        v.blimps.insert("Not An Id".into(), vec!["x".into()]);
-        assert!(v.validate().is_err());
-    }
-
-    #[test]
-    fn the_grammar_holds_every_phrase() {
-        let v = Vocabulary::english();
-        assert!(v.phrases().contains(&"go straight".to_string()));
-        assert!(v.phrases().contains(&"stop".to_string()));
-        let g = v.jsgf();
-        assert!(g.contains("public <command> = [go] ("), "{g}");
-        assert!(g.contains("forward"));
-    }
-}
+mod tests;

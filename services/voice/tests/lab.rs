@@ -398,7 +398,8 @@ fn a_hot_swap_loses_and_duplicates_no_hint_and_restarts_nothing() {
 
 /// Latency per decoder: each clip spoken in real time to one voice process;
 /// end of speech (the transcript's stamp) → hint received (probe). Printed
-/// for BENCHMARKS.md, and bounded so a regression shows.
+/// for BENCHMARKS.md, and bounded so a regression shows (the target, a
+/// median of 400 ms, is not yet shown to hold: services/voice/README.md).
 #[test]
 fn latency_from_the_end_of_speech_to_the_hint_per_decoder() {
     let mut runs: Vec<(&str, &str, Vec<PathBuf>)> = vec![(
@@ -461,6 +462,11 @@ fn latency_from_the_end_of_speech_to_the_hint_per_decoder() {
             clips.len()
         );
         assert!(ms.len() >= clips.len() - 1, "{}", lab.log(name));
-        assert!(ms[ms.len() / 2] < 1500.0, "median {ms:?}");
+        assert!(ms[ms.len() / 2] <= MEDIAN_LATENCY_MS, "median {ms:?}");
     }
 }
+
+/// End of speech → hint, the median's bound: 300 ms of end-pointer
+/// hangover, the decode (p50 90 ms idle, 240 ms on a loaded machine) and
+/// the bus, with room for CI's load. The target is 400 ms.
+const MEDIAN_LATENCY_MS: f64 = 800.0;

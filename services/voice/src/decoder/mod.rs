@@ -4,6 +4,8 @@
 //! operator at a keyboard and for tests.
 
 #[cfg(feature = "pocketsphinx")]
+pub mod garbage;
+#[cfg(feature = "pocketsphinx")]
 pub mod pocketsphinx;
 pub mod typed;
 #[cfg(feature = "vosk")]
@@ -107,18 +109,4 @@ pub(crate) fn free_vocabulary_disagrees(
         return Some(format!("free vocabulary heard a sentence: {free_text:?}"));
     }
     None
-}
-
-/// The length check every engine gets: a command is a word or two, so
-/// speech longer than `max_ms` is a sentence, whatever the grammar forced
-/// it onto (measured: espeak's commands ≤ 1.3 s, its sentences ≥ 1.6 s).
-pub fn reject_long(heard: Option<Heard>, speech_ms: u64, max_ms: u64) -> Option<Heard> {
-    heard.map(|mut h| {
-        if h.rejected.is_none() && speech_ms > max_ms {
-            h.rejected = Some(format!(
-                "{speech_ms} ms of speech is longer than a command ({max_ms} ms)"
-            ));
-        }
-        h
-    })
 }

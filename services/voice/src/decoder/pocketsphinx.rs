@@ -2,15 +2,16 @@
 //! FFI, checked against /usr/include/pocketsphinx/pocketsphinx.h,
 //! ps_search.h and sphinxbase's cmd_ln.h and logmath.h.
 //!
-//! Each utterance goes to a fresh grammar decoder (the live cepstral mean
-//! carries over between utterances otherwise); the next one is made right
-//! after an utterance, so the load is off the latency path.
+//! Each utterance goes to a fresh decoder (its noise estimate carries over
+//! between utterances otherwise: measured, a reused one decodes worse); the
+//! next one is made right after an utterance, so the load is off the
+//! latency path.
 //!
-//! Out-of-grammar rejection (measured in services/voice/README_SECTION.md):
-//! `garbage` puts a loop of common English words beside the commands in
-//! the grammar, so a sentence decodes as garbage words, which the
-//! classifier drops; `free-vocabulary` decodes again with the en-us n-gram
-//! model and wants the same command word (it rejects espeak's commands too).
+//! Searches (`rejection`): `garbage` (the default) is the finite-state
+//! grammar of [`super::garbage`]: command phrases, or ordinary English
+//! words that the phrase table then drops; `none` is the phrase grammar
+//! alone (any speech becomes a command); `free-vocabulary` decodes again
+//! with the en-us n-gram model and wants the same command word.
 
 use super::{DecodeError, Decoder, Heard, Utterance};
 use crate::config::{PocketsphinxConfig, Rejection};
@@ -178,10 +179,17 @@ impl Drop for Ps {
 // The decoder is only ever used from one thread at a time.
 unsafe impl Send for Ps {}
 
+/// The search each fresh decoder gets.
+enum Search {
+    Jsgf(String),
+    /// An FSG file (written once, removed with the decoder).
+    Fsg(std::path::PathBuf),
+}
+
 pub struct PocketsphinxDecoder {
     hmm: String,
     dict: String,
-    jsgf: String,
+    search: Search,
     vocabulary: Vocabulary,
     next: Option<Ps>,
     free: Option<Ps>,
@@ -212,15 +220,34 @@ impl PocketsphinxDecoder {
             ])?),
             Rejection::Garbage | Rejection::None => None,
         };
+        let search = match cfg.rejection {
+            Rejection::Garbage => {
+                let prons = super::garbage::Pronunciations::read(&cfg.dict).map_err(engine_err)?;
+                let words = super::garbage::ordinary_words(
+                    &cfg.lm,
+                    &prons,
+                    vocabulary,
+                    cfg.garbage_words,
+                )
+                .map_err(engine_err)?;
+                let path = std::env::temp_dir().join(format!(
+                    "hint-voice-{}-{}.fsg",
+                    std::process::id(),
+                    FSG_FILES.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+                ));
+                std::fs::write(
+                    &path,
+                    super::garbage::fsg(vocabulary, &words, cfg.garbage_prior),
+                )
+                .map_err(|e| engine_err(format!("writing {}: {e}", path.display())))?;
+                Search::Fsg(path)
+            }
+            _ => Search::Jsgf(vocabulary.jsgf()),
+        };
         let mut d = Self {
             hmm,
             dict,
-            jsgf: match cfg.rejection {
-                Rejection::Garbage => {
-                    vocabulary.jsgf_with_garbage(&cfg.garbage, cfg.garbage_weight)
-                }
-                _ => vocabulary.jsgf(),
-            },
+            search,
             vocabulary: vocabulary.clone(),
             next: None,
             free,
@@ -236,18 +263,73 @@ impl PocketsphinxDecoder {
     }
 
     fn fresh(&self) -> Result<Ps, DecodeError> {
+        let fsg = match &self.search {
+            Search::Fsg(p) => p.to_string_lossy().into_owned(),
+            Search::Jsgf(_) => String::new(),
+        };
         let mut args = vec![
             ("-hmm", self.hmm.as_str()),
             ("-dict", self.dict.as_str()),
             ("-bestpath", "yes"),
             ("-logfn", "/dev/null"),
         ];
+        if !fsg.is_empty() {
+            args.push(("-fsg", fsg.as_str()));
+        }
         for pair in self.extra_args.chunks(2) {
             args.push((pair[0].as_str(), pair[1].as_str()));
         }
         let mut ps = Ps::new(&args)?;
-        ps.set_grammar(&self.jsgf)?;
+        if let Search::Jsgf(g) = &self.search {
+            ps.set_grammar(g)?;
+        }
         Ok(ps)
+    }
+}
+
+/// Numbers the FSG files of the decoders of one process.
+static FSG_FILES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+impl Drop for PocketsphinxDecoder {
+    fn drop(&mut self) {
+        if let Search::Fsg(p) = &self.search {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
+/// A WAV's exact digital silence (a synthesizer's padding) makes the
+/// search fail ("final result does not match the grammar"), which no
+/// microphone gives: a seeded dither of ±2 LSB, as a microphone's floor.
+fn dithered(samples: &[i16]) -> Vec<i16> {
+    let mut x: u32 = 0x9e37_79b9;
+    samples
+        .iter()
+        .map(|&s| {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            s.saturating_add((x % 5) as i16 - 2)
+        })
+        .collect()
+}
+
+impl PocketsphinxDecoder {
+    /// The garbage grammar found no path through the speech (its search
+    /// failed): the phrase grammar alone decodes it again, and only a stop
+    /// is taken from it, since a false stop is better than a missed one.
+    fn stop_or_nothing(&self, mut ps: Ps, samples: &[i16]) -> Result<Option<Heard>, DecodeError> {
+        ps.set_grammar(&self.vocabulary.jsgf())?;
+        let forced = ps.decode(samples)?;
+        if self.vocabulary.classify(&forced.text) == Ok(crate::vocab::Command::Stop) {
+            return Ok(Some(Heard {
+                text: forced.text,
+                confidence: 1.0,
+                rejected: None,
+                note: Some("the garbage grammar failed; the phrase grammar heard a stop".into()),
+            }));
+        }
+        Ok(None)
     }
 }
 
@@ -275,7 +357,11 @@ impl Decoder for PocketsphinxDecoder {
             Some(ps) => ps,
             None => self.fresh()?,
         };
+        let samples = &dithered(samples);
         let g = ps.decode(samples)?;
+        if g.text.trim().is_empty() && matches!(self.search, Search::Fsg(_)) {
+            return self.stop_or_nothing(ps, samples);
+        }
         drop(ps);
         let result = if g.text.trim().is_empty() {
             None

@@ -1,9 +1,10 @@
 //! Vosk (Kaldi) through the `vosk` crate, libvosk.so from the PyPI wheel
 //! (tools/voice/fetch.sh; build.rs links it with an rpath).
 //!
-//! The grammar recognizer knows only the command phrases and `[unk]`, the
-//! model's garbage word: out-of-grammar speech comes out as `[unk]`, which
-//! the classifier drops. The confidence is the lowest word confidence.
+//! The grammar recognizer knows only the command phrases, the fillers and
+//! `[unk]`, the model's garbage word: out-of-grammar speech comes out as
+//! `[unk]`, and a phrase beside `[unk]` is out of place, so the phrase
+//! table drops both. The confidence is the lowest word confidence.
 //! `free-vocabulary` rejection also decodes with the model's full graph and
 //! wants the same command word.
 
@@ -75,6 +76,7 @@ impl VoskDecoder {
         let model = Model::new(path.to_string_lossy())
             .ok_or_else(|| engine_err(format!("loading {}", path.display())))?;
         let mut phrases = vocabulary.phrases();
+        phrases.extend(vocabulary.fillers.iter().map(|f| crate::vocab::normalise(f)));
         phrases.push("[unk]".into());
         let mut grammar = Recognizer::new_with_grammar(&model, DECODER_RATE as f32, &phrases)
             .ok_or_else(|| engine_err("making the grammar recognizer"))?;

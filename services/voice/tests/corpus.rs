@@ -1,0 +1,97 @@
+//! The real decoders on the evaluation half of the voice corpus
+//! (tools/voice/corpus.sh makes it at test time: flite and espeak-ng voices
+//! no tuning looked at, noise, people's phrasings, near-misses and recorded
+//! speech). The bounds are the README's figures, a little lower.
+
+mod support;
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use support::*;
+
+/// The evaluation half, made once per target dir.
+fn eval_corpus() -> PathBuf {
+    let out = voice_bin().parent().unwrap().join("voice-corpus-eval");
+    let status = Command::new("bash")
+        .arg(repo_root().join("tools/voice/corpus.sh"))
+        .args(["--half", "eval"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .status()
+        .expect("running tools/voice/corpus.sh");
+    assert!(status.success(), "tools/voice/corpus.sh failed");
+    out
+}
+
+#[derive(Debug, serde::Deserialize)]
+struct Score {
+    clips: usize,
+    rows: std::collections::BTreeMap<String, (usize, usize)>,
+    rejected: (usize, usize),
+    stops_as_directions: usize,
+    false_stops: usize,
+}
+
+impl Score {
+    fn share(&self, row: &str) -> f64 {
+        let (ok, n) = self.rows[row];
+        ok as f64 / n as f64
+    }
+    fn rejected_share(&self) -> f64 {
+        self.rejected.0 as f64 / self.rejected.1 as f64
+    }
+}
+
+fn score(config: &str) -> Score {
+    let out = Command::new(voice_bin())
+        .arg("--config")
+        .arg(repo_root().join(config))
+        .arg("--corpus")
+        .arg(eval_corpus())
+        .args(["--half", "eval"])
+        .stderr(Stdio::inherit())
+        .output()
+        .expect("hint-voice --corpus");
+    assert!(out.status.success(), "hint-voice --corpus failed");
+    let s: Score = serde_json::from_slice(&out.stdout).unwrap();
+    eprintln!("{config}: {s:?}");
+    s
+}
+
+#[cfg(feature = "pocketsphinx")]
+#[test]
+fn pocketsphinx_english_on_the_evaluation_half() {
+    let s = score("deploy/lab/voice-pocketsphinx-en.toml");
+    assert!(s.clips > 300, "{s:?}");
+    // The safety word: most stops stop, few are heard as a direction (the
+    // target, none, is not met yet: services/voice/README.md).
+    assert!(s.stops_as_directions <= STOPS_AS_DIRECTIONS_PS, "{s:?}");
+    assert!(s.share("stop") >= STOP_PS, "{s:?}");
+    assert!(s.share("direction") >= DIRECTIONS_PS, "{s:?}");
+    assert!(s.rejected_share() >= REJECTED_PS, "{s:?}");
+    assert!(s.false_stops <= FALSE_STOPS_PS, "{s:?}");
+}
+
+#[cfg(feature = "vosk")]
+#[test]
+fn vosk_korean_on_the_evaluation_half() {
+    let s = score("deploy/lab/voice-vosk-ko.toml");
+    assert!(s.clips > 50, "{s:?}");
+    assert_eq!(s.stops_as_directions, 0, "{s:?}");
+    assert!(s.share("stop") >= STOP_KO, "{s:?}");
+    assert!(s.share("direction") >= DIRECTIONS_KO, "{s:?}");
+    assert!(s.rejected_share() >= REJECTED_KO, "{s:?}");
+}
+
+// The bounds: the measured figures of services/voice/README.md (evaluation
+// half), a little lower. They are below the targets (directions 95 %,
+// stops 100 % and none a direction, out of grammar 90 %): they hold what
+// the decoders do now, so a regression fails.
+const STOP_PS: f64 = 0.50; // measured 32/56
+const DIRECTIONS_PS: f64 = 0.60; // 132/210
+const REJECTED_PS: f64 = 0.84; // 127/146
+const FALSE_STOPS_PS: usize = 15; // 12
+const STOPS_AS_DIRECTIONS_PS: usize = 3; // 3
+const STOP_KO: f64 = 0.90; // 12/12
+const DIRECTIONS_KO: f64 = 0.42; // 17/36
+const REJECTED_KO: f64 = 0.60; // 12/18
