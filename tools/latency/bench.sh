@@ -10,7 +10,9 @@
 # back and at the pose period). Prints Markdown.
 #
 #   bash tools/latency/bench.sh [--seconds 50] [--idle 15] [--hints 100]
-#                               [--profile release|debug]
+#                               [--profile release|debug] [--no-build]
+# (--no-build: the binaries of target/<profile> as they are, without waiting
+# on a shared target's build lock.)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 repo=$(pwd)
@@ -19,12 +21,14 @@ idle=15
 hints=100
 hint_period_ms=200
 profile=release
+build=1
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds=$2; shift 2 ;;
     --idle) idle=$2; shift 2 ;;
     --hints) hints=$2; shift 2 ;;
     --profile) profile=$2; shift 2 ;;
+    --no-build) build=; shift ;;
     *) echo "latency bench: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -32,7 +36,7 @@ done
 source tools/venv.sh
 flag=--release; dir=release
 [ "$profile" = debug ] && { flag=; dir=debug; }
-cargo build $flag -p hint-sim-world -p hint-push -p hint-filter -p hint-radio \
+[ -z "$build" ] || cargo build $flag -p hint-sim-world -p hint-push -p hint-filter -p hint-radio \
   -p hint-attention -p hint-participant -p hint-bus -p hint-latency -p hint-bus-bench --bins >&2
 target_dir=$(cargo metadata --format-version 1 --no-deps |
   "$hint_python" -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
@@ -80,7 +84,7 @@ t0, t1, t2 = (float(v) for v in sys.argv[4:7])
 s = json.load(open(sys.argv[7]))
 o = s["overhead"]
 pct = lambda ns, wall: 100.0 * ns / 1e9 / wall
-print("What watching costs, the lab idle after the trials (hint-sim still at 120 Hz, the radio at 50 Hz):")
+print("What watching costs, the lab idle after the trials (hint-sim still at 120 Hz, the radio deciding on each pose):")
 print()
 print("| | wall s | CPU ms | % of one core |")
 print("|---|---|---|---|")

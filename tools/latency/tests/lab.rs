@@ -54,16 +54,20 @@ fn the_running_lab_shows_its_rates_and_hops() {
         );
     }
     let rate = |name: &str| topic(&summary, name)["rate_hz"].as_f64().unwrap();
-    // hint-sim at 120 Hz, the radio at 50 Hz, the filter's 10 Hz heartbeat.
+    // hint-sim at 120 Hz; the radio decides on every input (each pose, each
+    // estimate and push state), its tick only a heartbeat; the filter's
+    // 10 Hz heartbeat.
     assert!(
         (100.0..=135.0).contains(&rate(topics::POSE.name)),
         "{}",
         rate(topics::POSE.name)
     );
     assert!(
-        (40.0..=56.0).contains(&rate(topics::SETPOINT.name)),
-        "{}",
-        rate(topics::SETPOINT.name)
+        rate(topics::SETPOINT.name) >= 0.9 * rate(topics::POSE.name)
+            && rate(topics::SETPOINT.name) <= 200.0,
+        "setpoints {} Hz, poses {} Hz",
+        rate(topics::SETPOINT.name),
+        rate(topics::POSE.name)
     );
     assert!(
         rate(topics::ESTIMATE.name) >= 5.0,
