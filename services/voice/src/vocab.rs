@@ -343,8 +343,13 @@ impl Vocabulary {
             Some(cs) if cs.len() > 1 => Err(NotACommand::Ambiguous(cs[0], cs[1])),
             Some(_) => Err(NotACommand::NoCommandWord),
             None => {
-                let own = self.command_words();
-                Err(match words.iter().find(|w| own.contains(**w)) {
+                // A word that is a command on its own ("left"), here out of place.
+                let alone: BTreeSet<String> = table
+                    .iter()
+                    .filter(|(ws, _)| ws.len() == 1)
+                    .map(|(ws, _)| ws[0].clone())
+                    .collect();
+                Err(match words.iter().find(|w| alone.contains(**w)) {
                     Some(w) => NotACommand::OutOfPlace(w.to_string()),
                     None => {
                         let known = self.phrase_words();

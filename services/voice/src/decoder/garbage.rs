@@ -199,7 +199,13 @@ mod tests {
         // A one-word phrase goes straight to the after-a-word state.
         assert!(g.contains("TRANSITION 0 2 ") && g.contains(" left\n"), "{g}");
         assert!(g.contains("TRANSITION 0 2 5e-4 hello"), "{g}");
-        assert!(g.contains("TRANSITION 2 2 3.5e-4 water"), "{g}");
+        let water: f64 = g
+            .lines()
+            .find_map(|l| l.strip_prefix("TRANSITION 2 2 ")?.strip_suffix(" water"))
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!((water - 1e-3 * 0.7 / 2.0).abs() < 1e-12, "{g}");
         assert!(g.contains("TRANSITION 2 1 0.3"), "{g}");
         let states: usize = g.lines().nth(1).unwrap()[11..].parse().unwrap();
         let highest = g
