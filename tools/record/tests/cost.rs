@@ -1,8 +1,12 @@
 //! The recorder's and the live server's cost on the simulated lab: CPU
 //! (utime + stime from /proc) and bytes per second. A benchmark, not a test:
 //! `cargo nextest run -p hint-record --run-ignored only --no-capture cost`
-//! (BENCHMARKS.md has the figures).
+//! (BENCHMARKS.md has the figures). Figures of a failed run are no
+//! figures: it fails when either tool or the client fails, or when a tool's
+//! own drop counts (the recording's `hint.drops`, the live server's
+//! `/foxglove/drops`) say it lost or refused a message.
 
+use hint_record::file;
 use hint_system_tests::lab::{Lab, LabOptions};
 use hint_system_tests::{bin, repo_root};
 use std::io::{BufRead, BufReader};
@@ -87,11 +91,46 @@ fn cost_of_recording_and_serving_live() {
         libc::kill(rec.id() as i32, libc::SIGINT);
         libc::kill(live.id() as i32, libc::SIGINT);
     }
-    let _ = rec.wait();
-    let _ = live.wait();
+    let rec_status = rec.wait().unwrap();
+    let live_status = live.wait().unwrap();
     let size1 = std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0);
-    let summary: serde_json::Value = serde_json::from_slice(&client_out.stdout).unwrap_or_default();
     lab.finish();
+    let summary: serde_json::Value =
+        serde_json::from_slice(&client_out.stdout).unwrap_or_else(|e| {
+            panic!(
+                "the client printed no summary ({e}): {}",
+                String::from_utf8_lossy(&client_out.stdout)
+            )
+        });
+    assert!(
+        client_out.status.success() && summary["why"] == "done",
+        "the client failed ({}): {summary}",
+        client_out.status
+    );
+    assert!(rec_status.success(), "hint-record exited with {rec_status}");
+    assert!(
+        live_status.success(),
+        "hint-foxglove exited with {live_status}"
+    );
+    let client_bytes = summary["bytes"].as_f64().unwrap_or(0.0);
+    assert!(
+        size1 > size0 && client_bytes > 0.0,
+        "nothing measured: file {size0} → {size1} bytes, {client_bytes} bytes to the client"
+    );
+
+    // The recorder's counts, as it closed the file: every topic "received N lost 0 invalid 0".
+    let recording = file::read(&out).unwrap();
+    let _ = std::fs::remove_file(&out);
+    assert!(recording.truncated.is_none(), "{:?}", recording.truncated);
+    let recorded_drops = &recording.metadata["hint.drops"];
+    let recorder_lost: Vec<_> = recorded_drops
+        .iter()
+        .filter(|(_, counts)| !counts.ends_with("lost 0 invalid 0"))
+        .collect();
+    // The live server's newest report to the client.
+    let live_drops = &summary["decoded"]["/foxglove/drops"];
+    let (live_lost, live_invalid) = (live_drops["lost"].as_u64(), live_drops["invalid"].as_u64());
+
     println!("| tool | CPU (% of one core) | bytes/s |");
     println!("|---|---|---|");
     println!(
@@ -102,11 +141,21 @@ fn cost_of_recording_and_serving_live() {
     println!(
         "| hint-foxglove, one client on every channel | {:.1} % | {:.0} (payload to the client) |",
         100.0 * (live1 - live0) / wall,
-        summary["bytes"].as_f64().unwrap_or(0.0) / wall
+        client_bytes / wall
     );
     println!(
         "messages to the client per channel over {wall:.0} s: {}",
         summary["got"]
     );
-    let _ = std::fs::remove_file(&out);
+    println!("hint-record's drops: {recorded_drops:?}");
+    println!("hint-foxglove's drops (/foxglove/drops): {live_drops}");
+    assert!(
+        recorder_lost.is_empty(),
+        "hint-record lost messages: {recorder_lost:?}"
+    );
+    assert_eq!(
+        (live_lost, live_invalid),
+        (Some(0), Some(0)),
+        "hint-foxglove lost messages (or sent no drop report): {live_drops}"
+    );
 }

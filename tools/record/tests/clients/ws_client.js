@@ -2,7 +2,8 @@
 // advertised channels, subscribe to the estimate, pose and scene, decode
 // JSON messages, print one JSON summary. Usage: node ws_client.js ws://HOST:PORT
 // With a third argument S (the cost benchmark): subscribe to every channel,
-// count messages and bytes for S seconds, print them.
+// count messages and bytes for S seconds, print them with the newest
+// /foxglove/drops message.
 const { FoxgloveClient } = require("@foxglove/ws-protocol");
 const WebSocket = require("ws");
 
@@ -42,6 +43,10 @@ client.on("message", ({ subscriptionId, data }) => {
   if (!c) return;
   got[c.topic] = (got[c.topic] || 0) + 1;
   bytes += data.byteLength;
+  // The cost benchmark checks the server's own drop counts: keep the newest.
+  if (everySeconds && c.topic === "/foxglove/drops") {
+    decoded[c.topic] = JSON.parse(new TextDecoder().decode(data));
+  }
   if (everySeconds) return;
   if (c.encoding === "json") {
     decoded[c.topic] = JSON.parse(new TextDecoder().decode(data));
