@@ -161,6 +161,9 @@ pub enum DetectorEvent {
     WeakShove { peak_m_s: f64, duration_s: f64 },
 }
 
+/// A weak shove is over once the deviation has stayed under the band this long.
+const WEAK_SHOVE_QUIET_NS: u64 = 300_000_000;
+
 /// A deviation above `weak_shove_m_s` while idle, not (yet) a push.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Deviation {
@@ -319,10 +322,17 @@ impl PushDetector {
         }
     }
 
-    /// Track a deviation above `weak_shove_m_s`; report it when it ends.
+    /// Track a deviation above `weak_shove_m_s`; report it when it ends
+    /// (after [`WEAK_SHOVE_QUIET_NS`] back under the band, so one shove
+    /// that wobbles across the band's edge is one report, not several).
     fn follow_deviation(&mut self, stamp_ns: u64, dv: f64, out: &mut Vec<DetectorEvent>) {
         if dv <= self.cfg.weak_shove_m_s {
-            self.end_deviation(out);
+            let quiet = self
+                .deviation
+                .is_some_and(|d| stamp_ns.saturating_sub(d.last_ns) >= WEAK_SHOVE_QUIET_NS);
+            if quiet {
+                self.end_deviation(out);
+            }
             return;
         }
         let d = self.deviation.get_or_insert(Deviation {
@@ -472,10 +482,8 @@ mod tests {
         d.observe(obs(100, [0.5, 0.0]), [0.0, 0.0], &mut out);
         d.observe(obs(101, [0.5, 0.0]), [0.0, 0.0], &mut out);
         d.observe(obs(102, [0.0, 0.0]), [0.0, 0.0], &mut out);
-        // No push: the 0.07 m/s deviation, ended by the return to rest, is
-        // reported as one weak shove (its blip included), and only that.
-        assert_eq!(weak_shoves(&out).len(), 1, "{out:?}");
-        assert_eq!(out.len(), 1, "{out:?}");
+        // No push (and the 0.07 m/s deviation is not over yet: no weak shove either).
+        assert!(out.is_empty(), "{out:?}");
         assert_eq!(d.phase(), Phase::Idle);
     }
 
@@ -546,10 +554,14 @@ mod tests {
     fn a_shove_below_the_threshold_is_reported_once_when_it_ends_and_is_no_push() {
         let mut d = PushDetector::new(DetectorConfig::default()).unwrap();
         run(&mut d, 0..50, [0.0, 0.0], [0.0, 0.0]);
-        // 0.09 m/s for 24 samples (0.2 s), then still again.
-        let during = run(&mut d, 50..74, [0.09, 0.0], [0.0, 0.0]);
-        assert!(during.is_empty(), "nothing until it ends: {during:?}");
-        let after = run(&mut d, 74..100, [0.0, 0.0], [0.0, 0.0]);
+        // 0.09 m/s for 24 samples (0.2 s), a wobble back under the band and
+        // up again (one shove), then still again for 0.4 s.
+        let mut during = run(&mut d, 50..70, [0.09, 0.0], [0.0, 0.0]);
+        during.extend(run(&mut d, 70..72, [0.03, 0.0], [0.0, 0.0]));
+        during.extend(run(&mut d, 72..74, [0.09, 0.0], [0.0, 0.0]));
+        during.extend(run(&mut d, 74..100, [0.0, 0.0], [0.0, 0.0]));
+        assert!(during.is_empty(), "nothing until 0.3 s after it ends: {during:?}");
+        let after = run(&mut d, 100..130, [0.0, 0.0], [0.0, 0.0]);
         let weak = weak_shoves(&after);
         assert_eq!(weak.len(), 1, "{after:?}");
         assert!((weak[0].0 - 0.09).abs() < 1e-12);

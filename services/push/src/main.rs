@@ -1,9 +1,11 @@
 //! `hint-push`: push detection. Poses and the radio's setpoints in; push
 //! increments (at the filter step rate) and the detector's state out.
 
+mod commanded;
 mod detector;
 
 use anyhow::{Context, Result};
+use commanded::CommandHistory;
 use clap::Parser;
 use detector::{DetectorConfig, DetectorEvent, Observation, Phase, PushDetector};
 use hint_bus::{Bus, BusConfig};
@@ -62,7 +64,7 @@ fn main() -> Result<()> {
     let setpoints = bus.subscriber(&topics::SETPOINT)?;
     let increments = bus.publisher(&topics::PUSH_INCREMENT)?;
     let states = bus.publisher(&topics::PUSH_STATE)?;
-    let mut commanded = [0.0; 2];
+    let mut commanded = CommandHistory::default();
     let mut events = Vec::new();
     let mut last_state: Option<(PushPhase, u64, u32)> = None;
     let mut last_state_at = Instant::now();
@@ -77,12 +79,13 @@ fn main() -> Result<()> {
             return Ok(());
         }
         poses.wait(STATE_PERIOD)?;
-        if let Some(sp) = setpoints.latest()? {
+        while let Some(sp) = setpoints.receive()? {
             // Only a streamed command is one the blimp tries to follow.
-            commanded = match sp.mode() {
+            let v = match sp.mode() {
                 Ok(SetpointMode::Streaming) => [sp.velocity[0], sp.velocity[1]],
                 _ => [0.0, 0.0],
             };
+            commanded.push(sp.header.stamp_ns, v);
         }
         while let Some(pose) = poses.receive()? {
             let obs = Observation {
@@ -91,7 +94,7 @@ fn main() -> Result<()> {
                 velocity: [pose.velocity[0], pose.velocity[1]],
                 tracked: pose.is_tracked(),
             };
-            det.observe(obs, commanded, &mut events);
+            det.observe(obs, commanded.at(obs.stamp_ns), &mut events);
             for e in events.drain(..) {
                 match e {
                     DetectorEvent::Started { push_id } => info!(push = push_id, "push started"),
