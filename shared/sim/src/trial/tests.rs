@@ -81,3 +81,36 @@ fn the_same_seed_gives_the_same_trial() {
     let c = run_trial(&setup(Strategy::Combined, 3, 12)).unwrap();
     assert_ne!(a.trajectory, c.trajectory);
 }
+
+#[test]
+fn a_robot_that_asks_gets_the_targets_name_as_evidence() {
+    // Ratio 0 asks after every cue (at most every 10 s): the participant
+    // answers with the target's name, and the filter commits to what it heard.
+    let mut asked = 0;
+    for seed in 0..4 {
+        let mut s = setup(Strategy::Combined, 1, seed);
+        s.questions = Some(QuestionPolicy {
+            ratio: 0.0,
+            min_interval_s: 10.0,
+        });
+        s.sim.speech.word_error_rate = 0.0;
+        let r = run_trial(&s).unwrap();
+        asked += r.questions;
+        for c in &r.cues {
+            if let CueKind::Answer { said, heard, .. } = c.cue {
+                assert_eq!((said, heard), (1, 1), "names the target, heard exactly");
+                assert_eq!(c.committed_goal, Some(1), "{:?}", c.posterior);
+                let lag = c.t_committed.unwrap() - c.t_given;
+                assert!((lag - s.sim.speech.decode_latency_s).abs() < 1.0 / 120.0 + 1e-9);
+            }
+        }
+        if r.questions > 0 && !r.success {
+            panic!("asked and answered, yet never committed to the target: {r:?}");
+        }
+    }
+    assert!(asked > 0, "a question after the first push");
+    // Without a policy the robot never asks.
+    let r = run_trial(&setup(Strategy::Combined, 1, 0)).unwrap();
+    assert_eq!(r.questions, 0);
+    assert!(!r.cues.iter().any(|c| matches!(c.cue, CueKind::Answer { .. })));
+}
