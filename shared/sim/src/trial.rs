@@ -121,6 +121,18 @@ struct PendingName {
     heard: usize,
 }
 
+/// What the participant sees at `t`.
+fn observe(t: f64, blimp: &Blimp, filter: &IntentFilter, commitments: u64) -> Observation {
+    Observation {
+        t,
+        position: blimp.position,
+        velocity: blimp.velocity,
+        heading: blimp.heading,
+        committed_goal: filter.committed().goal,
+        commitments,
+    }
+}
+
 pub fn run_trial(setup: &TrialSetup) -> Result<TrialRecord, TrialError> {
     let k = setup.scene.len();
     if setup.target >= k {
@@ -181,14 +193,7 @@ pub fn run_trial(setup: &TrialSetup) -> Result<TrialRecord, TrialError> {
 
     loop {
         let t = tick as f64 * dt;
-        let obs = Observation {
-            t,
-            position: blimp.position,
-            velocity: blimp.velocity,
-            heading: blimp.heading,
-            committed_goal: filter.committed().goal,
-            commitments,
-        };
+        let obs = observe(t, &blimp, &filter, commitments);
         match participant.step(&obs) {
             Some(Action::Push { delta_v }) => {
                 blimp.push(delta_v);
@@ -283,14 +288,7 @@ pub fn run_trial(setup: &TrialSetup) -> Result<TrialRecord, TrialError> {
         }
         if questions.pending.as_ref().is_some_and(|q| t >= q.answer_at) {
             let q = questions.pending.take().expect("checked").question;
-            let obs = Observation {
-                t,
-                position: blimp.position,
-                velocity: blimp.velocity,
-                heading: blimp.heading,
-                committed_goal: filter.committed().goal,
-                commitments,
-            };
+            let obs = observe(t, &blimp, &filter, commitments);
             if let Some(said) = participant.answer(&obs) {
                 let heard = recognizer.decode_name(said, k);
                 cues.push(CueRecord::given(
