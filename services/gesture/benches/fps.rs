@@ -11,6 +11,7 @@
 use hint_gesture::calibration::Calibration;
 use hint_gesture::classify::ClassifierConfig;
 use hint_gesture::hands::{DetectorConfig, HandDetector};
+use hint_gesture::hold::HoldConfig;
 use hint_gesture::net::Backend;
 use hint_gesture::sight;
 use opencv::imgcodecs;
@@ -53,15 +54,16 @@ fn main() -> anyhow::Result<()> {
         let mut d = HandDetector::open(backend, None, None, 1, DetectorConfig::default())?;
         let load_ms = t0.elapsed().as_secs_f64() * 1e3;
         let (cls, cal) = (ClassifierConfig::default(), Calibration::default());
+        let spread = HoldConfig::default().spread_deg;
         for _ in 0..10 {
-            sight::look(&mut d, &frame, &cls, &cal)?;
+            sight::look(&mut d, &frame, &cls, &cal, spread)?;
         }
         let mut per_frame = Vec::with_capacity(frames);
         let cpu0 = cpu_s();
         let t0 = Instant::now();
         for _ in 0..frames {
             let t = Instant::now();
-            let s = sight::look(&mut d, &frame, &cls, &cal)?;
+            let s = sight::look(&mut d, &frame, &cls, &cal, spread)?;
             assert_eq!(s.hands.len(), 1);
             per_frame.push(t.elapsed().as_secs_f64() * 1e3);
         }

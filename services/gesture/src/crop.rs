@@ -1,7 +1,7 @@
 //! Rotated square crops of a frame into a model's input (`warpAffine`), and
 //! back from the crop to the frame's pixels.
 
-use opencv::core::{Mat, Scalar, Size, BORDER_CONSTANT};
+use opencv::core::{Mat, Rect, Scalar, Size, BORDER_CONSTANT};
 use opencv::imgproc;
 use opencv::prelude::*;
 
@@ -48,8 +48,62 @@ impl RotatedRect {
     }
 }
 
-/// The crop as an `n`×`n` BGR image (outside the frame: black).
+/// The Gaussian blur (σ, frame pixels) a crop that shrinks the frame `k`
+/// times applies first: half the sampling step, so what the warp samples
+/// is the average of the pixels around it.
+pub fn antialias_sigma(k: f64) -> f64 {
+    if k > 1.0 {
+        k / 2.0
+    } else {
+        0.0
+    }
+}
+
+/// The crop as an `n`×`n` BGR image (outside the frame: black), sampled
+/// as it is: fine detail (a small, far hand) kept, and its noise.
+pub fn crop_sharp(frame: &Mat, rect: &RotatedRect, n: usize) -> opencv::Result<Mat> {
+    warp(frame, rect, n)
+}
+
+/// The crop as an `n`×`n` BGR image (outside the frame: black). A crop
+/// that shrinks the frame low-passes it first (`antialias_sigma`): the warp
+/// alone takes one 2×2 neighbourhood per output pixel, so a 640×480 frame
+/// warped into the palm detector's 192×192 keeps all the per-pixel sensor
+/// noise of a dim camera, which the detector was not trained on.
 pub fn crop(frame: &Mat, rect: &RotatedRect, n: usize) -> opencv::Result<Mat> {
+    let sigma = antialias_sigma(rect.size / n as f64);
+    if sigma < 0.3 {
+        return warp(frame, rect, n);
+    }
+    // Only the part of the frame the crop covers (its circumscribed
+    // circle, plus the blur's reach) is blurred.
+    let reach = rect.size * std::f64::consts::FRAC_1_SQRT_2 + 3.0 * sigma + 2.0;
+    let x0 = (rect.cx - reach).floor().max(0.0) as i32;
+    let y0 = (rect.cy - reach).floor().max(0.0) as i32;
+    let x1 = ((rect.cx + reach).ceil() as i32).min(frame.cols());
+    let y1 = ((rect.cy + reach).ceil() as i32).min(frame.rows());
+    if x1 - x0 < 2 || y1 - y0 < 2 {
+        return warp(frame, rect, n);
+    }
+    let region = Mat::roi(frame, Rect::new(x0, y0, x1 - x0, y1 - y0))?;
+    let mut blurred = Mat::default();
+    imgproc::gaussian_blur(
+        &region,
+        &mut blurred,
+        Size::default(),
+        sigma,
+        sigma,
+        opencv::core::BORDER_REPLICATE,
+    )?;
+    let r = RotatedRect {
+        cx: rect.cx - x0 as f64,
+        cy: rect.cy - y0 as f64,
+        ..*rect
+    };
+    warp(&blurred, &r, n)
+}
+
+fn warp(frame: &Mat, rect: &RotatedRect, n: usize) -> opencv::Result<Mat> {
     let m = rect.inverse_map(n);
     let map = Mat::from_slice_2d(&m)?;
     let mut out = Mat::default();

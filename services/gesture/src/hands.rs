@@ -132,16 +132,48 @@ impl HandDetector {
         })
     }
 
-    /// The hands in a BGR frame, best palm first.
-    pub fn detect(&mut self, frame: &Mat) -> anyhow::Result<Vec<Hand>> {
-        let letterbox = RotatedRect::letterbox(frame.cols(), frame.rows());
-        let square = crop::crop(frame, &letterbox, palm::INPUT_SIZE)?;
+    pub fn config(&self) -> DetectorConfig {
+        self.cfg
+    }
+
+    /// New thresholds for the frames to come (the models stay loaded: ONNX
+    /// Runtime allows one environment per process).
+    pub fn set_config(&mut self, cfg: DetectorConfig) {
+        self.cfg = cfg;
+    }
+
+    /// The palms in the letterboxed frame, best first; `smoothed`: the
+    /// frame low-passed before it is shrunk into the detector's square.
+    fn palms(
+        &mut self,
+        frame: &Mat,
+        letterbox: &RotatedRect,
+        smoothed: bool,
+    ) -> anyhow::Result<Vec<palm::Palm>> {
+        let square = if smoothed {
+            crop::crop(frame, letterbox, palm::INPUT_SIZE)?
+        } else {
+            crop::crop_sharp(frame, letterbox, palm::INPUT_SIZE)?
+        };
         crop::to_nchw_rgb(&square, &mut self.input)?;
         let out = self
             .palm_net
             .run(&self.input, palm::INPUT_SIZE, &["regressors", "scores"])?;
         let palms = palm::decode(&out[0], &out[1], &self.anchors, self.cfg.min_palm_score);
-        let palms = palm::weighted_nms(palms, self.cfg.nms_iou);
+        Ok(palm::weighted_nms(palms, self.cfg.nms_iou))
+    }
+
+    /// The hands in a BGR frame, best palm first. The palm detector looks
+    /// at the frame as it is (a small, far hand keeps its detail); if it
+    /// finds no palm there it looks again at the frame low-passed, as a dim
+    /// camera's sensor noise, sampled straight into 192×192, hides every
+    /// palm from it (a frame without a hand costs a second palm pass).
+    pub fn detect(&mut self, frame: &Mat) -> anyhow::Result<Vec<Hand>> {
+        let letterbox = RotatedRect::letterbox(frame.cols(), frame.rows());
+        let mut palms = self.palms(frame, &letterbox, false)?;
+        if palms.is_empty() {
+            palms = self.palms(frame, &letterbox, true)?;
+        }
         let mut hands = Vec::new();
         for p in palms.iter().take(self.cfg.max_hands) {
             let rect = p.hand_crop(&letterbox);

@@ -88,6 +88,7 @@ fn main() -> Result<()> {
     let mut source = OpencvSource::new(spec, cfg.camera);
     let mut hold = HoldTracker::new(cfg.hold);
     let mut counts = FrameCounts::default();
+    let mut disagreement = Disagreement::default();
     let started = Instant::now();
     let mut last_report = Instant::now();
     while !bus.stop_requested() {
@@ -118,6 +119,7 @@ fn main() -> Result<()> {
             &frame.image,
             &cfg.classifier,
             &cfg.calibration,
+            cfg.hold.spread_deg,
         ) {
             Ok(s) => s,
             Err(e) => {
@@ -126,6 +128,7 @@ fn main() -> Result<()> {
             }
         };
         counts.with_hand += u64::from(!seen.hands.is_empty());
+        disagreement.observe(&seen);
         trace_debug!(t_s = frame.t_s, hands = seen.hands.len(), caption = %seen.caption(), "frame");
         let held = hold.observe(frame.t_s, seen.directing());
         let every = cfg.debug.every_n_frames as u64;
@@ -155,6 +158,31 @@ fn main() -> Result<()> {
         bus.node().wait(Duration::from_millis(args.linger_ms)).ok();
     }
     Ok(())
+}
+
+/// Hands that point different ways give no hint: logged once when they
+/// start to disagree (with their directions), not on every frame.
+#[derive(Debug, Default)]
+struct Disagreement {
+    now: bool,
+}
+
+impl Disagreement {
+    fn observe(&mut self, seen: &sight::Sight) {
+        let now = !seen.disagreeing.is_empty();
+        if now && !self.now {
+            let image_deg: Vec<String> = seen
+                .disagreeing_deg()
+                .iter()
+                .map(|a| format!("{a:.0}"))
+                .collect();
+            info!(
+                image_deg = image_deg.join(", "),
+                "hands point different ways: no hint while they disagree"
+            );
+        }
+        self.now = now;
+    }
 }
 
 /// What the 10-second and the final log line report.
@@ -240,7 +268,13 @@ fn detect_offline(cfg: &GestureConfig, images: &[PathBuf]) -> Result<()> {
             continue;
         }
         let t0 = Instant::now();
-        let seen = sight::look(&mut detector, &image, &cfg.classifier, &cfg.calibration)?;
+        let seen = sight::look(
+            &mut detector,
+            &image,
+            &cfg.classifier,
+            &cfg.calibration,
+            cfg.hold.spread_deg,
+        )?;
         let ms = t0.elapsed().as_secs_f64() * 1e3;
         let mut line = serde_json::to_value(&seen)?;
         line["file"] = serde_json::json!(path);

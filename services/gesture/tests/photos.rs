@@ -4,62 +4,21 @@
 
 mod support;
 
-use support::fixture;
+use support::{angle_between, angle_deg, detector, fixture, look, open_hand_direction};
 
-use hint_gesture::calibration::Calibration;
-use hint_gesture::classify::{ClassifierConfig, Gesture};
-use hint_gesture::hands::{DetectorConfig, HandDetector};
-use hint_gesture::net::Backend;
-use hint_gesture::sight::{self, Sight};
-use opencv::core::{self, Mat};
+use hint_gesture::sight::Sight;
 
-fn detector() -> HandDetector {
-    HandDetector::open(Backend::Ort, None, None, 1, DetectorConfig::default())
-        .expect("the models and ONNX Runtime (run tools/setup.d/60-gesture.sh)")
-}
+/// The direction a person reads off each photo, degrees (0 = the image's
+/// right, counter-clockwise positive). Read by eye: the fingertip-to-knuckle
+/// line of each extended finger, averaged over the four fingers.
+/// handSrc: index about +11°, middle 0°, ring −1°, little finger −18°.
+/// handDst: the fingers fan downwards, index about −11°, middle −20°,
+/// ring −20°, little finger −26°.
+const LABELLED: [(&str, f64); 2] = [("handSrc.jpg", -3.0), ("handDst.jpg", -19.0)];
 
-fn look(d: &mut HandDetector, img: &Mat) -> Sight {
-    sight::look(
-        d,
-        img,
-        &ClassifierConfig::default(),
-        &Calibration::default(),
-    )
-    .unwrap()
-}
-
-/// Image direction as an angle, degrees counter-clockwise from the image's right (y up).
-fn angle_deg(d: [f64; 2]) -> f64 {
-    (-d[1]).atan2(d[0]).to_degrees()
-}
-
-fn angle_between(a: f64, b: f64) -> f64 {
-    ((a - b + 540.0).rem_euclid(360.0) - 180.0).abs()
-}
-
-fn rotate(img: &Mat, code: i32) -> Mat {
-    let mut out = Mat::default();
-    core::rotate(img, &mut out, code).unwrap();
-    out
-}
-
-fn mirror(img: &Mat) -> Mat {
-    let mut out = Mat::default();
-    core::flip(img, &mut out, 1).unwrap();
-    out
-}
-
-fn open_hand_direction(d: &mut HandDetector, img: &Mat, what: &str) -> f64 {
-    let s = look(d, img);
-    assert!(!s.hands.is_empty(), "{what}: no hand found");
-    assert_eq!(
-        s.gesture,
-        Some(Gesture::OpenHand),
-        "{what}: {:?}",
-        s.hands[0].classified
-    );
-    angle_deg(s.image_direction.unwrap())
-}
+/// How far the open hand's direction (wrist and knuckles → fingertips) may
+/// be from a person's reading of the photo.
+const LABEL_TOLERANCE_DEG: f64 = 10.0;
 
 /// Knuckle → tip of each finger (index, middle, ring, little), degrees as `angle_deg`.
 fn finger_angles(s: &Sight) -> Vec<f64> {
@@ -71,21 +30,16 @@ fn finger_angles(s: &Sight) -> Vec<f64> {
 }
 
 #[test]
-fn the_open_hands_are_found_and_point_to_the_images_right() {
+fn the_open_hands_point_where_a_person_reads_them_to() {
     let mut d = detector();
-    // handSrc: within the 15° (measured −2.6°). handDst's fingers
-    // fan out downwards, from −8° (index) to −30° (little finger), so the
-    // open hand's direction (wrist and knuckles → fingertips) is −21°
-    // there: right, but not within 15°; it is held to 25°.
-    for (name, tolerance) in [("handSrc.jpg", 15.0), ("handDst.jpg", 25.0)] {
+    for (name, label) in LABELLED {
         let img = fixture(name);
         let a = open_hand_direction(&mut d, &img, name);
         let fingers = finger_angles(&look(&mut d, &img));
-        eprintln!("{name}: open hand at {a:.1}° (0 = image right), fingers at {fingers:.1?}");
-        assert!(angle_between(a, 0.0) <= tolerance, "{name}: {a:.1}°");
+        eprintln!("{name}: open hand at {a:.1}°, labelled {label}°, fingers at {fingers:.1?}");
         assert!(
-            fingers.iter().all(|f| angle_between(*f, 0.0) <= 35.0),
-            "{name}: every finger points right: {fingers:.1?}"
+            angle_between(a, label) <= LABEL_TOLERANCE_DEG,
+            "{name}: {a:.1}° vs the labelled {label}°"
         );
     }
 }
@@ -107,37 +61,6 @@ fn the_one_small_hand_in_the_football_scene_is_found() {
         (cx - 360.0).abs() < 40.0 && (cy - 160.0).abs() < 40.0 && size < 120.0,
         "crop {cx:.0}, {cy:.0}, {size:.0}"
     );
-}
-
-#[test]
-fn rotated_and_mirrored_photos_give_the_rotated_and_mirrored_direction() {
-    let mut d = detector();
-    for name in ["handSrc.jpg", "handDst.jpg"] {
-        let img = fixture(name);
-        let base = open_hand_direction(&mut d, &img, name);
-        let cases = [
-            (
-                "rotated 90° clockwise",
-                rotate(&img, core::ROTATE_90_CLOCKWISE),
-                base - 90.0,
-            ),
-            ("rotated 180°", rotate(&img, core::ROTATE_180), base + 180.0),
-            (
-                "rotated 90° counter-clockwise",
-                rotate(&img, core::ROTATE_90_COUNTERCLOCKWISE),
-                base + 90.0,
-            ),
-            ("mirrored", mirror(&img), 180.0 - base),
-        ];
-        for (what, im, expect) in cases {
-            let a = open_hand_direction(&mut d, &im, &format!("{name} {what}"));
-            eprintln!("{name} {what}: {a:.1}°, expected {expect:.1}°");
-            assert!(
-                angle_between(a, expect) <= 5.0,
-                "{name} {what}: {a:.1}° vs {expect:.1}°"
-            );
-        }
-    }
 }
 
 #[test]

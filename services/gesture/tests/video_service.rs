@@ -4,10 +4,10 @@
 
 mod support;
 
-use support::fixture;
+use support::{fixture, padded_to, side_by_side, turned};
 
 use hint_bus::{Bus, BusConfig, Domain};
-use hint_msgs::{topics, HintSource, Pose};
+use hint_msgs::{topics, DirectionalHint, HintSource, Pose};
 use opencv::core::{Mat, Size};
 use opencv::prelude::*;
 use opencv::videoio;
@@ -15,6 +15,21 @@ use std::io::Read;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
+
+/// `frames` as an MJPG video at 15 fps (OpenCV's VideoWriter; every frame
+/// the size of the first).
+fn write_frames(path: &Path, frames: &[&Mat]) -> usize {
+    let size = Size::new(frames[0].cols(), frames[0].rows());
+    let fourcc = videoio::VideoWriter::fourcc('M', 'J', 'P', 'G').unwrap();
+    let mut w = videoio::VideoWriter::new(path, fourcc, 15.0, size, true).unwrap();
+    assert!(w.is_opened().unwrap(), "VideoWriter cannot write MJPG");
+    for f in frames {
+        assert_eq!((f.cols(), f.rows()), (size.width, size.height));
+        w.write(*f).unwrap();
+    }
+    w.release().unwrap();
+    frames.len()
+}
 
 /// 0.5 s without a hand, 1.6 s of the open hand (both photos), 0.5 s
 /// without: at 15 fps, one hold of 0.5 s and a 2 s refractory period after it.
@@ -31,26 +46,12 @@ fn write_video(path: &Path) -> usize {
         opencv::imgproc::INTER_AREA,
     )
     .unwrap();
-    let fourcc = videoio::VideoWriter::fourcc('M', 'J', 'P', 'G').unwrap();
-    let mut w = videoio::VideoWriter::new(
-        path,
-        fourcc,
-        15.0,
-        Size::new(hand_a.cols(), hand_a.rows()),
-        true,
-    )
-    .unwrap();
-    assert!(w.is_opened().unwrap(), "VideoWriter cannot write MJPG");
     let frames: Vec<&Mat> = std::iter::repeat_n(&empty, 8)
         .chain(std::iter::repeat_n(&hand_a, 12))
         .chain(std::iter::repeat_n(&hand_b, 12))
         .chain(std::iter::repeat_n(&empty, 8))
         .collect();
-    for f in &frames {
-        w.write(*f).unwrap();
-    }
-    w.release().unwrap();
-    frames.len()
+    write_frames(path, &frames)
 }
 
 struct TestDomain(Domain);
@@ -70,40 +71,31 @@ impl Drop for Proc {
     }
 }
 
-#[test]
-fn a_video_of_a_held_open_hand_gives_exactly_one_hint_to_the_calibrated_side() {
-    let dir = std::env::temp_dir().join(format!("hint-gesture-video-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let video = dir.join("open-hand.avi");
-    let n = write_video(&video);
-    // The video reads back frame for frame.
-    let mut cap = videoio::VideoCapture::from_file(&video, videoio::CAP_ANY).unwrap();
-    assert_eq!(cap.get(videoio::CAP_PROP_FRAME_COUNT).unwrap() as usize, n);
-    cap.release().unwrap();
+/// What hint-gesture made of a video: the hints it published, its log.
+struct VideoRun {
+    hints: Vec<DirectionalHint>,
+    log: String,
+}
 
-    let domain = TestDomain(Domain::new(&format!("gvideo{}", std::process::id())).unwrap());
+/// Runs hint-gesture on `video` with `config` (TOML) on a private domain,
+/// publishing `pose` as the robot's, until the video ends; `debug_dir`
+/// gets the annotated hint frames.
+fn run_video(tag: &str, video: &Path, config: &str, pose: Pose, debug_dir: &Path) -> VideoRun {
+    let domain = TestDomain(Domain::new(&format!("g{tag}{}", std::process::id())).unwrap());
     let bus = Bus::open(&BusConfig::with_fixed_domain("test", &domain.0)).unwrap();
     let hints = bus.subscriber(&topics::DIRECTIONAL_HINT).unwrap();
     let poses = bus.publisher(&topics::POSE).unwrap();
-    // The camera's image top is world +y (north); the robot faces north-east.
-    let config = dir.join("gesture.toml");
-    std::fs::write(
-        &config,
-        "decoder_id = \"test-gesture\"\n[calibration]\ncamera_yaw_deg = 90.0\n",
-    )
-    .unwrap();
-    let heading = 45f64.to_radians();
-    let pose = Pose::tracked([1.0, 2.0, 1.0], [0.0; 3], heading);
+    let config_path = video.with_extension("toml");
+    std::fs::write(&config_path, config).unwrap();
     poses.publish(pose).unwrap();
-    let debug_dir = dir.join("debug");
     let mut gesture = Proc(
         Command::new(env!("CARGO_BIN_EXE_hint-gesture"))
             .arg("--config")
-            .arg(&config)
+            .arg(&config_path)
             .arg("--source")
-            .arg(&video)
+            .arg(video)
             .arg("--debug-dir")
-            .arg(&debug_dir)
+            .arg(debug_dir)
             .arg("--realtime")
             .env("HINT_DOMAIN", domain.0.name())
             .stderr(Stdio::piped())
@@ -135,6 +127,26 @@ fn a_video_of_a_held_open_hand_gives_exactly_one_hint_to_the_calibrated_side() {
         .read_to_string(&mut log)
         .unwrap();
     assert!(status.success(), "{log}");
+    VideoRun { hints: got, log }
+}
+
+#[test]
+fn a_video_of_a_held_open_hand_gives_exactly_one_hint_to_the_calibrated_side() {
+    let dir = std::env::temp_dir().join(format!("hint-gesture-video-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let video = dir.join("open-hand.avi");
+    let n = write_video(&video);
+    // The video reads back frame for frame.
+    let mut cap = videoio::VideoCapture::from_file(&video, videoio::CAP_ANY).unwrap();
+    assert_eq!(cap.get(videoio::CAP_PROP_FRAME_COUNT).unwrap() as usize, n);
+    cap.release().unwrap();
+
+    // The camera's image top is world +y (north); the robot faces north-east.
+    let config = "decoder_id = \"test-gesture\"\n[calibration]\ncamera_yaw_deg = 90.0\n";
+    let heading = 45f64.to_radians();
+    let pose = Pose::tracked([1.0, 2.0, 1.0], [0.0; 3], heading);
+    let debug_dir = dir.join("debug");
+    let VideoRun { hints: got, log } = run_video("video", &video, config, pose, &debug_dir);
     assert!(
         log.contains(&format!("frames={n}")),
         "every frame captured: {log}"
@@ -156,6 +168,47 @@ fn a_video_of_a_held_open_hand_gives_exactly_one_hint_to_the_calibrated_side() {
     assert!(
         debug_dir.join("hint-0001.jpg").is_file(),
         "the hint's frame is written for a person to see"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn two_people_pointing_different_ways_give_no_hint_until_they_agree() {
+    let dir = std::env::temp_dir().join(format!("hint-gesture-two-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let hand = fixture("handSrc.jpg");
+    let up = turned(&hand, 90.0);
+    // 1.6 s of one person pointing right and one up, then 0.8 s of both
+    // pointing up. Were the first part taken for either hand, its hint
+    // would come at 0.5 s and the refractory 2 s would swallow the second.
+    let differ = side_by_side(&hand, &up);
+    let agree = side_by_side(&up, &up);
+    let (w, h) = (
+        differ.cols().max(agree.cols()),
+        differ.rows().max(agree.rows()),
+    );
+    let (differ, agree) = (padded_to(&differ, w, h), padded_to(&agree, w, h));
+    let frames: Vec<&Mat> = std::iter::repeat_n(&differ, 24)
+        .chain(std::iter::repeat_n(&agree, 12))
+        .collect();
+    let video = dir.join("two-hands.avi");
+    let n = write_frames(&video, &frames);
+    // Image top is world +x, the robot's heading: up in the image is forward.
+    let pose = Pose::tracked([0.0, 0.0, 1.0], [0.0; 3], 0.0);
+    let run = run_video("two", &video, "", pose, &dir.join("debug"));
+    let log = &run.log;
+    assert!(log.contains(&format!("frames={n}")), "{log}");
+    assert_eq!(
+        log.matches("hands point different ways").count(),
+        1,
+        "logged once, when they began to disagree: {log}"
+    );
+    assert_eq!(run.hints.len(), 1, "{:?}\n{log}", run.hints);
+    let d = run.hints[0].direction;
+    let bearing = d[1].atan2(d[0]).to_degrees();
+    assert!(
+        bearing.abs() <= 10.0,
+        "forward, where both pointed in the end: {bearing:.1}°\n{log}"
     );
     std::fs::remove_dir_all(&dir).ok();
 }
