@@ -261,6 +261,13 @@ impl Person {
         if distance <= self.rules.reach_m {
             return false;
         }
+        // Stopped away from the target is elsewhere, whatever way the
+        // velocity's noise points (a soak found a person satisfied for
+        // 80 s by a blimp at rest at the wrong goal, its noisy "course"
+        // pointing at the target one look in four).
+        if obs.velocity.norm() < crate::trial::RestWatch::SPEED_MPS {
+            return true;
+        }
         let closing = obs.velocity.dot(&to_target) / distance;
         closing < self.rules.closing_mps && self.inner.perceived_goal(obs) != self.inner.target()
     }

@@ -205,6 +205,28 @@ fn a_satisfied_person_who_sees_the_blimp_fly_away_cues_again() {
 }
 
 #[test]
+fn a_satisfied_person_who_sees_the_blimp_at_rest_at_another_goal_cues_again() {
+    // The blimp flies to the desk's neighbour, the window, and stops there;
+    // its measured velocity is noise that points now here, now there.
+    let mut p = person(Strategy::Combined, 5);
+    run(&mut p, 0.0, 12.0, flies_to_desk_then_door(f64::INFINITY));
+    assert_eq!(p.phase(), ParticipantPhase::Satisfied);
+    let at_window = |t: f64| {
+        let k = (t / TICK).round() as i32;
+        let noise = 0.04 * Vector2::new(((k * 7) % 5 - 2) as f64, ((k * 3) % 5 - 2) as f64) / 2.0;
+        World {
+            position: Vector2::new(0.0, 2.5),
+            velocity: noise,
+            committed_goal: 1,
+            commitments: 1,
+        }
+    };
+    let more = run(&mut p, 12.0, 16.0, at_window);
+    assert_eq!(more.len(), 1, "{more:?}");
+    assert!((12.5..=15.2).contains(&more[0].0), "{more:?}");
+}
+
+#[test]
 fn a_satisfied_person_watching_the_blimp_close_on_the_target_does_nothing() {
     let mut p = person(Strategy::Combined, 5);
     let cues = run(&mut p, 0.0, 14.0, flies_to_desk_then_door(f64::INFINITY));

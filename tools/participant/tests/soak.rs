@@ -1,0 +1,38 @@
+//! The short soak: `tools/soak.sh` for a few minutes with kills, as CI runs
+//! it. It fails on a trial lost to a stall, a service that outgrew the
+//! memory bound, or shared memory left behind (soak.sh's verdict), and here
+//! also on fewer than 20 trials or a kill that was not made.
+//!
+//! Needs the lab's binaries built (tools/test.sh builds every binary first)
+//! and HINT's venv (tools/setup.sh). Takes the labs' lock, so no other lab
+//! test runs beside it.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+#[test]
+fn a_short_soak_with_kills_loses_no_trial_grows_no_service_and_leaves_nothing() {
+    let out = std::env::temp_dir().join(format!("hint-soak-test-{}", std::process::id()));
+    let lock = std::env::temp_dir().join("hint-lab-tests.lock");
+    let status = Command::new("flock")
+        .arg(&lock)
+        .args(["bash", "tools/soak.sh", "--minutes", "6", "--kills", "3", "--no-build"])
+        .arg("--out")
+        .arg(&out)
+        .current_dir(repo())
+        .status()
+        .expect("running flock bash tools/soak.sh");
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap_or_default();
+    assert!(status.success(), "soak failed ({status}); kept in {}:\n{summary}", out.display());
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let trials = json["trials"]["trials"].as_u64().unwrap();
+    assert!(trials >= 20, "{trials} trials in 6 min:\n{summary}");
+    assert_eq!(json["kills"].as_array().unwrap().len(), 3, "{summary}");
+    assert_eq!(json["trials"]["stalled"], 0, "{summary}");
+    std::fs::remove_dir_all(&out).ok();
+}
