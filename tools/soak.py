@@ -317,7 +317,7 @@ def main():
     s.add_argument("--seed", type=int, default=1)
     r = sub.add_parser("report")
     r.add_argument("--run-dir", required=True)
-    r.add_argument("--max-rss-growth-mb", type=float, default=8.0)
+    r.add_argument("--max-rss-growth-mb", type=float, default=2.0)
     args = ap.parse_args()
     if args.cmd == "sample":
         sample(args)

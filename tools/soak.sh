@@ -17,7 +17,7 @@
 #   --out       where the run folder goes (default a new /tmp/hint-soak.XXXXXX);
 #               it is kept: trials.json, samples.csv, log/, summary, plots
 #   --max-rss-growth-mb  fail if a service that was not restarted grew more
-#               than this between the end of the warm-up and the end (default 8)
+#               than this between the end of the warm-up and the end (default 2)
 #   --bin-dir   the hint-* binaries (default: the dev profile's, built here)
 #
 # Exit code 0 when no trial was lost to a stall (timed out while the person
@@ -31,7 +31,7 @@ minutes=60
 kills=0
 seed=1
 out=
-max_growth_mb=8
+max_growth_mb=2
 bin_dir=
 build=1
 while [ $# -gt 0 ]; do
