@@ -22,4 +22,9 @@ phase build
 rc=0
 cargo nextest run --workspace --no-fail-fast || rc=$?
 phase tests
+# OpenCV's dnn fallback against ONNX Runtime on the fixture photos: the
+# gesture crate built once more with --features dnn (about 2 CPU-min), so
+# the agreement its manual states is checked, not remembered.
+cargo nextest run -p hint-gesture --features dnn --test dnn_matches_ort || rc=$?
+phase "dnn check"
 exit "$rc"
