@@ -80,6 +80,7 @@ mod tests {
     use crate::params::FilterConfig;
     use crate::scene::{Goal, GoalPrior, Scene};
     use nalgebra::Vector2;
+    use crate::filter::tests::shapes;
     use std::collections::HashSet;
 
     /// Four goals around a robot at the origin facing +x, a quarter of the
@@ -132,16 +133,6 @@ mod tests {
         }
         assert!(f.posterior()[0] > 0.95, "{:?}", f.posterior());
         f
-    }
-
-    fn shapes(f: &IntentFilter) -> Vec<(u64, u64, u64)> {
-        let p = f.particles();
-        (0..p.len())
-            .map(|i| {
-                let s = p.shape(i);
-                (s.theta1.to_bits(), s.theta2.to_bits(), s.r.to_bits())
-            })
-            .collect()
     }
 
     #[test]

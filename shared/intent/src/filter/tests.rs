@@ -48,7 +48,8 @@ fn push_towards(to: Vector2<f64>, n: usize) -> (Vec<Vector2<f64>>, Vec<Vector2<f
     (xs, vs)
 }
 
-fn shapes(f: &IntentFilter) -> Vec<(u64, u64, u64)> {
+/// Every particle's shape, bit for bit (also used by the new-task tests).
+pub(super) fn shapes(f: &IntentFilter) -> Vec<(u64, u64, u64)> {
     let p = f.particles();
     (0..p.len())
         .map(|i| {
