@@ -560,7 +560,10 @@ mod tests {
         during.extend(run(&mut d, 70..72, [0.03, 0.0], [0.0, 0.0]));
         during.extend(run(&mut d, 72..74, [0.09, 0.0], [0.0, 0.0]));
         during.extend(run(&mut d, 74..100, [0.0, 0.0], [0.0, 0.0]));
-        assert!(during.is_empty(), "nothing until 0.3 s after it ends: {during:?}");
+        assert!(
+            during.is_empty(),
+            "nothing until 0.3 s after it ends: {during:?}"
+        );
         let after = run(&mut d, 100..130, [0.0, 0.0], [0.0, 0.0]);
         let weak = weak_shoves(&after);
         assert_eq!(weak.len(), 1, "{after:?}");

@@ -5,8 +5,8 @@ mod commanded;
 mod detector;
 
 use anyhow::{Context, Result};
-use commanded::CommandHistory;
 use clap::Parser;
+use commanded::CommandHistory;
 use detector::{DetectorConfig, DetectorEvent, Observation, Phase, PushDetector};
 use hint_bus::{Bus, BusConfig};
 use hint_msgs::{topics, PushIncrement, PushPhase, PushState, SetpointMode};

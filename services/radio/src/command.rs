@@ -117,9 +117,8 @@ pub fn lds_velocity(a: [f64; 4], goal: [f64; 2], x: [f64; 2], max_speed: f64) ->
 /// first (e-stop, pose, estimate, then the push state's own age), so no
 /// yield ever outlives a dead input.
 pub fn decide(cfg: &ControlConfig, now_ns: u64, inp: &Inputs) -> Command {
-    let (pose_stamp_ns, pose_received_ns) = inp
-        .pose
-        .map_or((0, 0), |p| (p.stamp_ns, p.received_ns));
+    let (pose_stamp_ns, pose_received_ns) =
+        inp.pose.map_or((0, 0), |p| (p.stamp_ns, p.received_ns));
     let zero = |reason, estimate_seq| Command {
         reason,
         velocity: Some([0.0, 0.0]),
@@ -368,7 +367,16 @@ mod tests {
     fn a_fresh_push_state_yields_and_a_stale_one_is_the_watchdog() {
         let cfg = ControlConfig::default(); // push_state_timeout_ms = 300
         let now = 10_000 * MS;
-        let with = |push| decide(&cfg, now, &Inputs { push, ..inputs(now) });
+        let with = |push| {
+            decide(
+                &cfg,
+                now,
+                &Inputs {
+                    push,
+                    ..inputs(now)
+                },
+            )
+        };
         assert_eq!(
             with(push(now, true, 250)).reason,
             Reason::Yielding(YieldMode::Coast)
@@ -408,7 +416,10 @@ mod tests {
         };
         inp.intent.as_mut().unwrap().commitments = 2; // the filter closed the push
         let c = decide(&ControlConfig::default(), now, &inp);
-        assert_eq!((c.reason, c.velocity), (Reason::Streaming, Some([0.5, 0.0])));
+        assert_eq!(
+            (c.reason, c.velocity),
+            (Reason::Streaming, Some([0.5, 0.0]))
+        );
     }
 
     #[test]

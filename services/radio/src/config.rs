@@ -77,7 +77,10 @@ mod tests {
     #[cfg(not(feature = "crazyflie"))]
     #[test]
     fn a_radio_built_without_the_crazyflie_link_refuses_the_real_lab_by_name() {
-        let e = deployed("real/radio.toml").validate().unwrap_err().to_string();
+        let e = deployed("real/radio.toml")
+            .validate()
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("radio://0/80/2M/E7E7E7E7E7") && e.contains("`crazyflie` feature"),
             "{e}"

@@ -155,11 +155,23 @@ mod tests {
             ("pose_timeout_ms = 1000.5", "control.pose_timeout_ms"),
             ("pose_timeout_ms = nan", "control.pose_timeout_ms"),
             ("estimate_timeout_ms = inf", "control.estimate_timeout_ms"),
-            ("estimate_timeout_ms = 3600000.0", "control.estimate_timeout_ms"),
-            ("push_state_timeout_ms = inf", "control.push_state_timeout_ms"),
-            ("push_state_timeout_ms = 1500.0", "control.push_state_timeout_ms"),
+            (
+                "estimate_timeout_ms = 3600000.0",
+                "control.estimate_timeout_ms",
+            ),
+            (
+                "push_state_timeout_ms = inf",
+                "control.push_state_timeout_ms",
+            ),
+            (
+                "push_state_timeout_ms = 1500.0",
+                "control.push_state_timeout_ms",
+            ),
             // At or below hint-push's republish period a live push flickers.
-            ("push_state_timeout_ms = 100.0", "control.push_state_timeout_ms"),
+            (
+                "push_state_timeout_ms = 100.0",
+                "control.push_state_timeout_ms",
+            ),
         ] {
             assert_eq!(refused(text), field, "{text}");
         }
@@ -178,6 +190,9 @@ mod tests {
     fn the_error_says_the_allowed_range() {
         let cfg: ControlConfig = hint_runtime::parse_toml("pose_timeout_ms = inf").unwrap();
         let e = cfg.validate().unwrap_err().to_string();
-        assert!(e.contains("control.pose_timeout_ms") && e.contains("1000"), "{e}");
+        assert!(
+            e.contains("control.pose_timeout_ms") && e.contains("1000"),
+            "{e}"
+        );
     }
 }

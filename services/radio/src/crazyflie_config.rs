@@ -119,4 +119,3 @@ pub struct Timing {
     /// At most one setpoint per this (the link's rate; the newest wins).
     pub setpoint_period: Duration,
 }
-

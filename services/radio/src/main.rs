@@ -62,7 +62,9 @@ fn main() -> Result<()> {
         #[cfg(feature = "crazyflie")]
         return hint_radio::crazyflie::fake::serve_and_log(*listen);
         #[cfg(not(feature = "crazyflie"))]
-        anyhow::bail!("fake-crazyflie {listen}: this hint-radio was built without the `crazyflie` feature");
+        anyhow::bail!(
+            "fake-crazyflie {listen}: this hint-radio was built without the `crazyflie` feature"
+        );
     }
     let file: RadioConfig = hint_runtime::load_toml_or_default(args.config.as_deref())?;
     let bus = Bus::open(

@@ -131,7 +131,11 @@ pub fn run(
     let waitset = bus.waitset()?;
     let _guards = ports.attach(&waitset)?;
     let mut deaths = Deaths::default();
-    info!(domain = bus.domain().name(), link = radio.link.name(), "hint-radio: streaming");
+    info!(
+        domain = bus.domain().name(),
+        link = radio.link.name(),
+        "hint-radio: streaming"
+    );
     loop {
         let timeout = (radio.last_decided + heartbeat).saturating_duration_since(Instant::now());
         let go_on = hint_bus::serve_once(&waitset, timeout, || ports.take_events(&mut deaths))?;
@@ -153,6 +157,8 @@ pub fn run(
         bus.maintain();
     }
     info!("hint-radio: stopping; zero velocity, then stop");
-    let _ = radio.setpoints.publish(Setpoint::stop(SetpointMode::Watchdog));
+    let _ = radio
+        .setpoints
+        .publish(Setpoint::stop(SetpointMode::Watchdog));
     radio.link.shutdown()
 }

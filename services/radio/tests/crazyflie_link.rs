@@ -6,7 +6,9 @@
 
 use hint_radio::command::{decide, ControlConfig, Inputs, IntentInput, PoseInput};
 use hint_radio::crazyflie::fake::{Event, FakeCrazyflie, FlightState, Record, Uplink};
-use hint_radio::crazyflie::{channel, session, velocity_order, CrazyflieConfig, Order, OrderSender};
+use hint_radio::crazyflie::{
+    channel, session, velocity_order, CrazyflieConfig, Order, OrderSender,
+};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tokio::time::Instant;
@@ -433,9 +435,16 @@ async fn on_a_slow_link_the_newest_setpoint_goes_and_the_estop_first() {
     for k in 0..240u32 {
         every.tick().await;
         let v = [k as f32 * 1e-3, 0.0];
-        orders.send(Order::Velocity { v, yawrate_deg_s: 0.0 }).unwrap();
+        orders
+            .send(Order::Velocity {
+                v,
+                yawrate_deg_s: 0.0,
+            })
+            .unwrap();
         let pose = hint_msgs::Pose::tracked([0.0, 0.0, 1.0], [0.0; 3], 0.0);
-        orders.send(hint_radio::crazyflie::pose_order(&pose)).unwrap();
+        orders
+            .send(hint_radio::crazyflie::pose_order(&pose))
+            .unwrap();
     }
     let asked = Instant::now() - booted;
     orders.send(Order::EStop(true)).unwrap();
@@ -443,7 +452,15 @@ async fn on_a_slow_link_the_newest_setpoint_goes_and_the_estop_first() {
     let records = fake.records();
     let estop = records
         .iter()
-        .find(|r| matches!(r.event, Event::Received { uplink: Uplink::EmergencyStop, .. }))
+        .find(|r| {
+            matches!(
+                r.event,
+                Event::Received {
+                    uplink: Uplink::EmergencyStop,
+                    ..
+                }
+            )
+        })
         .expect("the emergency stop")
         .at;
     // The loop's setpoints (the e-stop's own zero velocity excluded).
@@ -474,7 +491,10 @@ async fn on_a_slow_link_the_newest_setpoint_goes_and_the_estop_first() {
     eprintln!("emergency stop {:?} after it was asked for", estop - asked);
     assert!(estop - asked <= 6 * each, "{:?}", estop - asked);
     assert_eq!(
-        records.iter().filter(|r| r.event == Event::Connected).count(),
+        records
+            .iter()
+            .filter(|r| r.event == Event::Connected)
+            .count(),
         1,
         "the slow link was never taken for lost"
     );

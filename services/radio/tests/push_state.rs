@@ -103,11 +103,20 @@ impl MiniLab {
     }
 
     fn pid(&self, name: &str) -> i32 {
-        self.children.iter().find(|(n, _)| *n == name).unwrap().1.id() as i32
+        self.children
+            .iter()
+            .find(|(n, _)| *n == name)
+            .unwrap()
+            .1
+            .id() as i32
     }
 
     fn signal(&self, name: &str, signal: i32) {
-        assert_eq!(unsafe { libc::kill(self.pid(name), signal) }, 0, "kill {name}");
+        assert_eq!(
+            unsafe { libc::kill(self.pid(name), signal) },
+            0,
+            "kill {name}"
+        );
     }
 
     /// The filter's stand-in: a committed A = −I to where the blimp starts, at 10 Hz.
@@ -204,7 +213,9 @@ impl MiniLab {
         let shoves = bus.publisher(&topics::SIM_IMPULSE).unwrap();
         shoves.publish(Impulse::new([0.5, 0.0])).unwrap();
         self.wait_until("the push state", Duration::from_secs(5), |s| {
-            s.states.last().is_some_and(|p| p.phase() == Ok(PushPhase::InPush))
+            s.states
+                .last()
+                .is_some_and(|p| p.phase() == Ok(PushPhase::InPush))
         });
         self.wait_until("the radio yielding", Duration::from_secs(2), |s| {
             s.setpoints
@@ -213,7 +224,10 @@ impl MiniLab {
         });
         std::thread::sleep(Duration::from_millis(100));
         let speed = self.speed();
-        assert!(speed > 0.15, "the shove moved the blimp at only {speed:.2} m/s");
+        assert!(
+            speed > 0.15,
+            "the shove moved the blimp at only {speed:.2} m/s"
+        );
     }
 
     /// After the push detector went silent: zero in mode Watchdog within
@@ -254,7 +268,9 @@ impl MiniLab {
             }
         });
         let speed = self.speed();
-        eprintln!("push {how}: {coasting_speed:.2} m/s at the watchdog, {speed:.3} m/s 1.5 s later");
+        eprintln!(
+            "push {how}: {coasting_speed:.2} m/s at the watchdog, {speed:.3} m/s 1.5 s later"
+        );
         // Coasting on drag (τ = 3 s) it would still do more than half its speed.
         assert!(speed < 0.06, "the blimp still moves at {speed:.3} m/s");
         let log = self.log("radio");
@@ -291,11 +307,15 @@ fn a_push_detector_killed_mid_push_stops_the_blimp_until_a_commitment() {
     // The filter's commitment (it abandons a silent push) flies again.
     let committed_at = monotonic_ns();
     lab.commitments.store(2, Ordering::Relaxed);
-    lab.wait_until("streaming after a commitment", Duration::from_secs(2), |s| {
-        s.setpoints.iter().any(|p| {
-            p.header.stamp_ns > committed_at && p.mode() == Ok(SetpointMode::Streaming)
-        })
-    });
+    lab.wait_until(
+        "streaming after a commitment",
+        Duration::from_secs(2),
+        |s| {
+            s.setpoints.iter().any(|p| {
+                p.header.stamp_ns > committed_at && p.mode() == Ok(SetpointMode::Streaming)
+            })
+        },
+    );
 }
 
 #[test]
@@ -308,9 +328,9 @@ fn a_push_detector_stopped_mid_push_stops_the_blimp_until_it_speaks_again() {
     lab.signal("push", libc::SIGCONT);
     // A fresh state again: the radio leaves the watchdog (yields or streams).
     lab.wait_until("a fresh push state obeyed", Duration::from_secs(3), |s| {
-        s.setpoints.iter().any(|p| {
-            p.header.stamp_ns > resumed_at && p.mode() != Ok(SetpointMode::Watchdog)
-        })
+        s.setpoints
+            .iter()
+            .any(|p| p.header.stamp_ns > resumed_at && p.mode() != Ok(SetpointMode::Watchdog))
     });
     assert_ne!(lab.last_mode(), Some(SetpointMode::Watchdog));
 }

@@ -37,9 +37,10 @@ fn read_manifest(dir: &Path, half: &str, language: &str) -> Result<Vec<Clip>> {
         }
         let expect = match f[6] {
             "none" => None,
-            c => Some(Command::from_name(c).with_context(|| {
-                format!("{}:{}: no command {c:?}", path.display(), i + 1)
-            })?),
+            c => Some(
+                Command::from_name(c)
+                    .with_context(|| format!("{}:{}: no command {c:?}", path.display(), i + 1))?,
+            ),
         };
         clips.push(Clip {
             file: f[0].into(),
@@ -51,7 +52,10 @@ fn read_manifest(dir: &Path, half: &str, language: &str) -> Result<Vec<Clip>> {
         });
     }
     if clips.is_empty() {
-        bail!("{}: no clips of half {half:?} in language {language:?}", path.display());
+        bail!(
+            "{}: no clips of half {half:?} in language {language:?}",
+            path.display()
+        );
     }
     Ok(clips)
 }
@@ -119,16 +123,28 @@ pub fn score(decoder: &mut dyn Decoder, cfg: &VoiceConfig, dir: &Path, half: &st
     }
     let cpu = cpu_seconds() - cpu0;
     decode_ms.sort_by(f64::total_cmp);
-    let pct = |p: f64| decode_ms.get(((decode_ms.len() as f64 - 1.0) * p) as usize).copied().unwrap_or(0.0);
+    let pct = |p: f64| {
+        decode_ms
+            .get(((decode_ms.len() as f64 - 1.0) * p) as usize)
+            .copied()
+            .unwrap_or(0.0)
+    };
     let rejected = rows
         .iter()
         .filter(|(k, _)| *k != "direction" && *k != "stop")
         .fold((0, 0), |a, (_, r)| (a.0 + r.0, a.1 + r.1));
     let label = cfg.decoder_id();
-    eprintln!("{label} on the {half} half of {} ({} clips):", dir.display(), clips.len());
+    eprintln!(
+        "{label} on the {half} half of {} ({} clips):",
+        dir.display(),
+        clips.len()
+    );
     eprintln!("| clips | right |\n|---|---|");
     for (k, (ok, n)) in &rows {
-        eprintln!("| {k} | {ok}/{n} ({:.1} %) |", 100.0 * *ok as f64 / *n as f64);
+        eprintln!(
+            "| {k} | {ok}/{n} ({:.1} %) |",
+            100.0 * *ok as f64 / *n as f64
+        );
     }
     eprintln!(
         "| out of grammar rejected (near-miss, oog, human, noise) | {}/{} ({:.1} %) |",

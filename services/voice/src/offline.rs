@@ -23,7 +23,11 @@ pub struct Decoded {
 }
 
 /// Every utterance the end-pointer finds in a WAV file, decoded and classified.
-pub fn decode_file(decoder: &mut dyn Decoder, cfg: &VoiceConfig, file: &Path) -> Result<Vec<Decoded>> {
+pub fn decode_file(
+    decoder: &mut dyn Decoder,
+    cfg: &VoiceConfig,
+    file: &Path,
+) -> Result<Vec<Decoded>> {
     let samples =
         crate::audio::read_wav(file).with_context(|| format!("reading {}", file.display()))?;
     let mut ep = Endpointer::new(cfg.endpoint.clone());

@@ -120,10 +120,60 @@ impl std::fmt::Display for NotACommand {
 
 /// The built-in English phrases: carrier phrases and short forms people use.
 const ENGLISH: &[(Command, &[&str])] = &[
-    (Command::Left, &["left", "go left", "go to the left", "to the left", "to your left", "turn left", "move left", "a bit left", "a bit to the left"]),
-    (Command::Right, &["right", "go right", "go to the right", "to the right", "to your right", "turn right", "move right", "a bit right", "a bit to the right"]),
-    (Command::Straight, &["straight", "go straight", "straight ahead", "straight on", "keep going straight", "forward", "go forward", "move forward"]),
-    (Command::Back, &["back", "go back", "move back", "come back", "a bit back", "backward", "backwards", "go backwards"]),
+    (
+        Command::Left,
+        &[
+            "left",
+            "go left",
+            "go to the left",
+            "to the left",
+            "to your left",
+            "turn left",
+            "move left",
+            "a bit left",
+            "a bit to the left",
+        ],
+    ),
+    (
+        Command::Right,
+        &[
+            "right",
+            "go right",
+            "go to the right",
+            "to the right",
+            "to your right",
+            "turn right",
+            "move right",
+            "a bit right",
+            "a bit to the right",
+        ],
+    ),
+    (
+        Command::Straight,
+        &[
+            "straight",
+            "go straight",
+            "straight ahead",
+            "straight on",
+            "keep going straight",
+            "forward",
+            "go forward",
+            "move forward",
+        ],
+    ),
+    (
+        Command::Back,
+        &[
+            "back",
+            "go back",
+            "move back",
+            "come back",
+            "a bit back",
+            "backward",
+            "backwards",
+            "go backwards",
+        ],
+    ),
     (Command::Stop, &["stop", "stop it"]),
 ];
 
@@ -132,7 +182,10 @@ impl Vocabulary {
     pub fn english() -> Self {
         Self {
             language: "en".into(),
-            fillers: ["please", "okay", "now"].iter().map(|w| w.to_string()).collect(),
+            fillers: ["please", "okay", "now"]
+                .iter()
+                .map(|w| w.to_string())
+                .collect(),
             commands: ENGLISH
                 .iter()
                 .map(|(c, ps)| (*c, ps.iter().map(|p| p.to_string()).collect()))
@@ -173,7 +226,10 @@ impl Vocabulary {
             .flat_map(|(c, ps)| {
                 ps.iter().map(move |p| {
                     (
-                        normalise(p).split_whitespace().map(str::to_string).collect(),
+                        normalise(p)
+                            .split_whitespace()
+                            .map(str::to_string)
+                            .collect(),
                         *c,
                     )
                 })
@@ -305,10 +361,7 @@ impl Vocabulary {
         };
         // The safety word first: a stop phrase anywhere is a stop.
         for i in 0..words.len() {
-            if table
-                .iter()
-                .any(|(ws, c)| *c == Command::Stop && at(i, ws))
-            {
+            if table.iter().any(|(ws, c)| *c == Command::Stop && at(i, ws)) {
                 return Ok(Utterance {
                     addressee,
                     command: Command::Stop,
@@ -325,7 +378,9 @@ impl Vocabulary {
                 continue;
             };
             if fillers.contains(words[i]) {
-                reach[i + 1].get_or_insert_with(BTreeSet::new).extend(&before);
+                reach[i + 1]
+                    .get_or_insert_with(BTreeSet::new)
+                    .extend(&before);
             }
             for (ws, c) in &table {
                 if at(i, ws) {
@@ -335,7 +390,10 @@ impl Vocabulary {
                 }
             }
         }
-        match reach[words.len()].as_ref().map(|cs| cs.iter().copied().collect::<Vec<_>>()) {
+        match reach[words.len()]
+            .as_ref()
+            .map(|cs| cs.iter().copied().collect::<Vec<_>>())
+        {
             Some(cs) if cs.len() == 1 => Ok(Utterance {
                 addressee,
                 command: cs[0],
@@ -368,7 +426,11 @@ impl Vocabulary {
 
     /// Every phrase alone, each also after each blimp name ("two go right").
     pub fn phrases(&self) -> Vec<String> {
-        let bare: Vec<String> = self.table().into_iter().map(|(ws, _)| ws.join(" ")).collect();
+        let bare: Vec<String> = self
+            .table()
+            .into_iter()
+            .map(|(ws, _)| ws.join(" "))
+            .collect();
         let mut out = bare.clone();
         for name in self.name_words() {
             out.extend(bare.iter().map(|p| format!("{name} {p}")));
@@ -379,7 +441,11 @@ impl Vocabulary {
     /// A JSGF grammar of the phrases, any number of them with fillers
     /// between (for PocketSphinx without a garbage path).
     pub fn jsgf(&self) -> String {
-        let mut alts: Vec<String> = self.table().into_iter().map(|(ws, _)| ws.join(" ")).collect();
+        let mut alts: Vec<String> = self
+            .table()
+            .into_iter()
+            .map(|(ws, _)| ws.join(" "))
+            .collect();
         alts.extend(self.fillers_normalised());
         let names = self.name_words();
         let name = if names.is_empty() {

@@ -1,9 +1,9 @@
 //! The intent filter: evidence steps, commitment and the confidence ς.
 
 use crate::evidence::{DirectionalHint, EvidenceError, NamedGoal, PushIncrement};
-use crate::likelihood::named_goal_log_likelihood;
 use crate::frames::{bearing_right, command_bearing, wrap_pi};
 use crate::kernels::{self, PushSample, MIN_SPEED};
+use crate::likelihood::named_goal_log_likelihood;
 use crate::params::FilterParams;
 use crate::particles::ParticleSet;
 use crate::scene::Scene;

@@ -106,7 +106,12 @@ mod tests {
             name: name.into(),
             position: Vector2::new(3.0 * deg.to_radians().cos(), 3.0 * deg.to_radians().sin()),
         };
-        Scene::uniform(vec![at("shelf", 10.0), at("lamp", -10.0), at("door", 180.0)]).unwrap()
+        Scene::uniform(vec![
+            at("shelf", 10.0),
+            at("lamp", -10.0),
+            at("door", 180.0),
+        ])
+        .unwrap()
     }
 
     fn filter() -> IntentFilter {
@@ -143,7 +148,10 @@ mod tests {
             f.posterior()
         );
         let text = q.text(&f);
-        assert!(text == "shelf or lamp?" || text == "lamp or shelf?", "{text}");
+        assert!(
+            text == "shelf or lamp?" || text == "lamp or shelf?",
+            "{text}"
+        );
         f.direction(&straight()).unwrap();
         assert_eq!(asker.after_cue(5.0, &f), None, "asked 4 s ago");
         assert!(asker.after_cue(11.0, &f).is_some());

@@ -189,13 +189,18 @@ mod tests {
     fn wilson_interval_holds_the_rate_and_stays_in_range() {
         let (lo, hi) = wilson_95(86, 100);
         assert!(lo < 0.86 && hi > 0.86, "{lo} {hi}");
-        assert!((lo - 0.779).abs() < 0.002 && (hi - 0.915).abs() < 0.002, "{lo} {hi}");
+        assert!(
+            (lo - 0.779).abs() < 0.002 && (hi - 0.915).abs() < 0.002,
+            "{lo} {hi}"
+        );
         let (lo, hi) = wilson_95(0, 40);
         assert_eq!(lo, 0.0);
         assert!(hi > 0.05 && hi < 0.1, "{hi}");
         let (m, lo, hi) = mean_95(&[1.0, 2.0, 3.0]).unwrap();
         assert_eq!(m, 2.0);
-        assert!((hi - m - 1.959_964 / 3f64.sqrt()).abs() < 1e-9 && (m - lo - (hi - m)).abs() < 1e-12);
+        assert!(
+            (hi - m - 1.959_964 / 3f64.sqrt()).abs() < 1e-9 && (m - lo - (hi - m)).abs() < 1e-12
+        );
     }
 
     #[test]

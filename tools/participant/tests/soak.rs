@@ -20,14 +20,26 @@ fn a_short_soak_with_kills_loses_no_trial_grows_no_service_and_leaves_nothing() 
     let lock = std::env::temp_dir().join("hint-lab-tests.lock");
     let status = Command::new("flock")
         .arg(&lock)
-        .args(["bash", "tools/soak.sh", "--minutes", "6", "--kills", "3", "--no-build"])
+        .args([
+            "bash",
+            "tools/soak.sh",
+            "--minutes",
+            "6",
+            "--kills",
+            "3",
+            "--no-build",
+        ])
         .arg("--out")
         .arg(&out)
         .current_dir(repo())
         .status()
         .expect("running flock bash tools/soak.sh");
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap_or_default();
-    assert!(status.success(), "soak failed ({status}); kept in {}:\n{summary}", out.display());
+    assert!(
+        status.success(),
+        "soak failed ({status}); kept in {}:\n{summary}",
+        out.display()
+    );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let trials = json["trials"]["trials"].as_u64().unwrap();

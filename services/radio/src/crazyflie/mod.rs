@@ -14,12 +14,12 @@ pub mod udp;
 pub mod usb_panics;
 
 use crate::command::Command;
+pub use crate::crazyflie_config::{CrazyflieConfig, CrazyflieConfigError, Timing};
 use crate::link::SetpointLink;
 use anyhow::Context;
 use connect::{Connector, UriConnector};
 use hint_msgs::Pose;
 pub use orders::{channel, Order, OrderSender};
-pub use crate::crazyflie_config::{CrazyflieConfig, CrazyflieConfigError, Timing};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 

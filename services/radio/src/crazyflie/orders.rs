@@ -54,7 +54,10 @@ impl OrderSender {
             Order::Pose { position, quat } => {
                 self.pose.send_replace(Some((position, quat)));
             }
-            Order::EStop(engaged) => self.urgent.send(Urgent::EStop(engaged)).map_err(|_| LinkEnded)?,
+            Order::EStop(engaged) => self
+                .urgent
+                .send(Urgent::EStop(engaged))
+                .map_err(|_| LinkEnded)?,
             Order::Shutdown => self.urgent.send(Urgent::Shutdown).map_err(|_| LinkEnded)?,
         }
         Ok(())

@@ -28,11 +28,7 @@ struct Wanted {
 }
 
 /// Runs until `Order::Shutdown` (or the sender is dropped).
-pub async fn run(
-    connector: Arc<dyn Connector>,
-    timing: Timing,
-    mut orders: OrderReceiver,
-) {
+pub async fn run(connector: Arc<dyn Connector>, timing: Timing, mut orders: OrderReceiver) {
     let uri = connector.describe();
     let mut wanted = Wanted { estop: false };
     let mut backoff = Backoff::new(timing.reconnect_min, timing.reconnect_max);
@@ -134,7 +130,11 @@ async fn when_sent<T: Copy>(
     match tokio::time::timeout(link_timeout, meter.sent_at_least(port, handed)).await {
         Ok(true) => {}
         Ok(false) => return Err("the link closed".into()),
-        Err(_) => return Err(format!("a packet took longer than {link_timeout:?} to go out")),
+        Err(_) => {
+            return Err(format!(
+                "a packet took longer than {link_timeout:?} to go out"
+            ))
+        }
     }
     if slot.changed().await.is_err() {
         return Ok(None);
@@ -166,10 +166,23 @@ async fn stream(
         let setpoint = async {
             tokio::time::sleep_until(due).await;
             let n = handed.on(SETPOINT_PORT);
-            when_sent(&mut orders.velocity, &mut setpoint_meter, SETPOINT_PORT, n, timeout).await
+            when_sent(
+                &mut orders.velocity,
+                &mut setpoint_meter,
+                SETPOINT_PORT,
+                n,
+                timeout,
+            )
+            .await
         };
         let n_poses = handed.on(LOCALIZATION_PORT);
-        let pose = when_sent(&mut orders.pose, &mut pose_meter, LOCALIZATION_PORT, n_poses, timeout);
+        let pose = when_sent(
+            &mut orders.pose,
+            &mut pose_meter,
+            LOCALIZATION_PORT,
+            n_poses,
+            timeout,
+        );
         // `biased`: the urgent lane first, then a lost link, then the slots.
         let next = tokio::select! {
             biased;

@@ -153,7 +153,11 @@ pub fn fsg(vocabulary: &Vocabulary, garbage: &[String], garbage_prior: f64) -> S
         .map(|p| p.split_whitespace().map(str::to_string).collect())
         .collect();
     alts.extend(vocabulary.fillers.iter().map(|f| vec![normalise(f)]));
-    let prior = if garbage.is_empty() { 0.0 } else { garbage_prior };
+    let prior = if garbage.is_empty() {
+        0.0
+    } else {
+        garbage_prior
+    };
     let mut states = 3usize;
     let mut lines = Vec::new();
     for (from, mass) in [(0usize, 1.0), (2, 1.0 - END)] {
@@ -197,7 +201,10 @@ mod tests {
         let g = fsg(&v, &["hello".into(), "water".into()], 1e-3);
         assert!(g.starts_with("FSG_BEGIN hint\nNUM_STATES "), "{g}");
         // A one-word phrase goes straight to the after-a-word state.
-        assert!(g.contains("TRANSITION 0 2 ") && g.contains(" left\n"), "{g}");
+        assert!(
+            g.contains("TRANSITION 0 2 ") && g.contains(" left\n"),
+            "{g}"
+        );
         assert!(g.contains("TRANSITION 0 2 5e-4 hello"), "{g}");
         let water: f64 = g
             .lines()

@@ -223,13 +223,9 @@ impl PocketsphinxDecoder {
         let search = match cfg.rejection {
             Rejection::Garbage => {
                 let prons = super::garbage::Pronunciations::read(&cfg.dict).map_err(engine_err)?;
-                let words = super::garbage::ordinary_words(
-                    &cfg.lm,
-                    &prons,
-                    vocabulary,
-                    cfg.garbage_words,
-                )
-                .map_err(engine_err)?;
+                let words =
+                    super::garbage::ordinary_words(&cfg.lm, &prons, vocabulary, cfg.garbage_words)
+                        .map_err(engine_err)?;
                 let path = std::env::temp_dir().join(format!(
                     "hint-voice-{}-{}.fsg",
                     std::process::id(),

@@ -76,7 +76,12 @@ impl VoskDecoder {
         let model = Model::new(path.to_string_lossy())
             .ok_or_else(|| engine_err(format!("loading {}", path.display())))?;
         let mut phrases = vocabulary.phrases();
-        phrases.extend(vocabulary.fillers.iter().map(|f| crate::vocab::normalise(f)));
+        phrases.extend(
+            vocabulary
+                .fillers
+                .iter()
+                .map(|f| crate::vocab::normalise(f)),
+        );
         phrases.push("[unk]".into());
         let mut grammar = Recognizer::new_with_grammar(&model, DECODER_RATE as f32, &phrases)
             .ok_or_else(|| engine_err("making the grammar recognizer"))?;

@@ -122,20 +122,25 @@ fn an_unknown_vocabulary_key_is_refused() {
     )
     .unwrap_err();
     assert!(e.contains("filers"), "{e}");
-    let e = hint_runtime::parse_toml::<Vocabulary>(
-        "language = \"en\"\n[commands]\nupward = [\"up\"]",
-    )
-    .unwrap_err();
+    let e =
+        hint_runtime::parse_toml::<Vocabulary>("language = \"en\"\n[commands]\nupward = [\"up\"]")
+            .unwrap_err();
     assert!(e.contains("upward"), "{e}");
 }
 
 #[test]
 fn a_phrase_with_two_meanings_or_no_word_of_its_own_is_refused() {
     let mut v = Vocabulary::english();
-    v.commands.get_mut(&Command::Back).unwrap().push("go right".into());
+    v.commands
+        .get_mut(&Command::Back)
+        .unwrap()
+        .push("go right".into());
     assert!(v.validate().unwrap_err().contains("go right"));
     let mut v = Vocabulary::english();
-    v.commands.get_mut(&Command::Back).unwrap().push("go to the".into());
+    v.commands
+        .get_mut(&Command::Back)
+        .unwrap()
+        .push("go to the".into());
     assert!(v.validate().unwrap_err().contains("no word of its own"));
     let mut v = Vocabulary::english();
     v.fillers.push("left".into());
@@ -175,7 +180,11 @@ fn a_leading_name_addresses_a_blimp() {
     );
     assert_eq!(v.parse("two"), Err(NotACommand::NoCommandWord));
     assert!(v.phrases().contains(&"two go right".to_string()));
-    assert!(v.jsgf().contains("[one | three | two | blue] ("), "{}", v.jsgf());
+    assert!(
+        v.jsgf().contains("[one | three | two | blue] ("),
+        "{}",
+        v.jsgf()
+    );
 }
 
 #[test]

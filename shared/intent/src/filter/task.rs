@@ -77,10 +77,10 @@ impl IntentFilter {
 mod tests {
     use super::*;
     use crate::evidence::{DirectionalHint, HintSource, PushIncrement};
+    use crate::filter::tests::shapes;
     use crate::params::FilterConfig;
     use crate::scene::{Goal, GoalPrior, Scene};
     use nalgebra::Vector2;
-    use crate::filter::tests::shapes;
     use std::collections::HashSet;
 
     /// Four goals around a robot at the origin facing +x, a quarter of the

@@ -230,7 +230,12 @@ fn shapes_are_frozen_before_the_first_push() {
 
 /// ς worked by hand: the mean cosine between each sample's velocity and the
 /// velocity `est` predicts there, over `xs`/`vs`, floored at 0.
-fn mean_cosine_at(f: &IntentFilter, est: &Estimate, xs: &[Vector2<f64>], vs: &[Vector2<f64>]) -> f64 {
+fn mean_cosine_at(
+    f: &IntentFilter,
+    est: &Estimate,
+    xs: &[Vector2<f64>],
+    vs: &[Vector2<f64>],
+) -> f64 {
     let g = f.scene().position(est.goal);
     let sum: f64 = xs
         .iter()
@@ -339,7 +344,9 @@ fn varsigma_is_floored_at_zero() {
     c.r_min = 1.0;
     let mut f = IntentFilter::new(three_goals(), c.validate().unwrap(), 4).unwrap();
     // Far out beyond "ahead" (3, 0) and drifting further: away from all three.
-    let xs: Vec<_> = (0..24).map(|t| Vector2::new(10.0 + 0.01 * t as f64, 0.0)).collect();
+    let xs: Vec<_> = (0..24)
+        .map(|t| Vector2::new(10.0 + 0.01 * t as f64, 0.0))
+        .collect();
     let vs = vec![Vector2::new(0.3, 0.0); 24];
     for (i, (x, v)) in xs.chunks(12).zip(vs.chunks(12)).enumerate() {
         f.push(&PushIncrement {

@@ -11,8 +11,13 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "lowercase")]
 pub enum CueKind {
-    Push { delta_v: [f64; 2] },
-    Say { said: Word, decoded: Word },
+    Push {
+        delta_v: [f64; 2],
+    },
+    Say {
+        said: Word,
+        decoded: Word,
+    },
     /// The answer to the robot's question "`asked[0]` or `asked[1]`?": the
     /// goal named and the goal the recognizer heard.
     Answer {

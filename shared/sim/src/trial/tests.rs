@@ -112,5 +112,8 @@ fn a_robot_that_asks_gets_the_targets_name_as_evidence() {
     // Without a policy the robot never asks.
     let r = run_trial(&setup(Strategy::Combined, 1, 0)).unwrap();
     assert_eq!(r.questions, 0);
-    assert!(!r.cues.iter().any(|c| matches!(c.cue, CueKind::Answer { .. })));
+    assert!(!r
+        .cues
+        .iter()
+        .any(|c| matches!(c.cue, CueKind::Answer { .. })));
 }

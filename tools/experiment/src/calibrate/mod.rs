@@ -38,7 +38,13 @@ fn dimensions() -> Vec<Dimension> {
         // How hard people push: the speed the shove gives the blimp.
         d("participant.push_speed_mps", 0.2, 0.8, 0.1, 0.025),
         // How far a person misjudges the target's bearing from the blimp's heading.
-        d("participant.bearing_judgement_sd_deg", 0.0, 60.0, 10.0, 1.25),
+        d(
+            "participant.bearing_judgement_sd_deg",
+            0.0,
+            60.0,
+            10.0,
+            1.25,
+        ),
         // How often a spoken word is misheard or misspoken.
         d("speech.word_error_rate", 0.0, 0.4, 0.05, 0.01),
         // How long a person watches before giving up on waiting and correcting.
@@ -173,7 +179,17 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
     let report = figures(&report_records);
     let by_target = success_by_target(&report_records[2], labs.exp1.scene.len());
 
-    print_report(&dims, &x0, &x, fit_seed, fit_loss, args.report_seed, &report, &labs, &by_target);
+    print_report(
+        &dims,
+        &x0,
+        &x,
+        fit_seed,
+        fit_loss,
+        args.report_seed,
+        &report,
+        &labs,
+        &by_target,
+    );
     std::fs::write(out.join("fitted.toml"), fitted_toml(&dims, &x))
         .with_context(|| format!("writing {}", out.join("fitted.toml").display()))?;
     let params: Vec<_> = dims
@@ -206,7 +222,11 @@ fn fitted_toml(dims: &[Dimension], x: &[f64]) -> String {
     for section in ["participant", "speech"] {
         let _ = write!(text, "\n[{section}]\n");
         for (d, v) in dims.iter().zip(x) {
-            if let Some(field) = d.key.strip_prefix(section).and_then(|k| k.strip_prefix('.')) {
+            if let Some(field) = d
+                .key
+                .strip_prefix(section)
+                .and_then(|k| k.strip_prefix('.'))
+            {
                 let _ = writeln!(text, "{field} = {}", round(*v));
             }
         }
@@ -237,7 +257,10 @@ fn print_report(
     }
     println!(
         "\n{:<64} {:>7} {:>7} {:>17}  holds",
-        "figure (fresh seeds: 100 trials per exp1 condition, 40 per prior)", "paper", "ours", "95% interval"
+        "figure (fresh seeds: 100 trials per exp1 condition, 40 per prior)",
+        "paper",
+        "ours",
+        "95% interval"
     );
     for t in &report.terms {
         println!(
@@ -261,7 +284,8 @@ fn print_report(
         );
     }
     let c = &report.combined;
-    let beats = c.success_rate > report.push.success_rate && c.success_rate > report.voice.success_rate;
+    let beats =
+        c.success_rate > report.push.success_rate && c.success_rate > report.voice.success_rate;
     println!(
         "paper: combined beats either modality alone — here: {}",
         if beats { "holds" } else { "does not hold" }

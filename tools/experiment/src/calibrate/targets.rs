@@ -91,13 +91,7 @@ fn mean_term(name: &'static str, records: &[TrialRecord], paper: f64) -> Term {
     }
 }
 
-fn rate_term(
-    name: &'static str,
-    n: usize,
-    d: usize,
-    paper: f64,
-    paper_trials: f64,
-) -> Term {
+fn rate_term(name: &'static str, n: usize, d: usize, paper: f64, paper_trials: f64) -> Term {
     let ours = if d == 0 { 0.0 } else { n as f64 / d as f64 };
     Term {
         name,

@@ -13,11 +13,11 @@ use crate::crazyflie::connect::{ConnectError, Connector};
 use async_trait::async_trait;
 use crazyflie_link::{Connection, ConnectionStatus, ConnectionTrait, Packet, RadioLinkStatistics};
 pub use decode::Uplink;
-pub use udp::serve_and_log;
 use firmware::Firmware;
 pub use firmware::{Event, FlightState, RawPacket, Record};
 use std::sync::{Arc, Mutex};
 use tokio::sync::watch;
+pub use udp::serve_and_log;
 
 /// One simulated Crazyflie, shared by its connections and the test.
 #[derive(Clone)]
