@@ -135,6 +135,10 @@ if [ "$root_only" -eq 1 ]; then
   exit 0
 fi
 
+# The root bound onto itself first, so that / inside is a mount point as on
+# a real machine: `ip netns` (the bridge's two-host test) runs
+# `mount --make-rslave /`, which a plain directory refuses.
+bind "$root" "$root"
 bind /proc "$root/proc"
 bind /sys "$root/sys"
 bind /dev "$root/dev"
