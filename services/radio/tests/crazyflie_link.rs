@@ -452,15 +452,7 @@ async fn on_a_slow_link_the_newest_setpoint_goes_and_the_estop_first() {
     let records = fake.records();
     let estop = records
         .iter()
-        .find(|r| {
-            matches!(
-                r.event,
-                Event::Received {
-                    uplink: Uplink::EmergencyStop,
-                    ..
-                }
-            )
-        })
+        .find(|r| r.is_received(Uplink::EmergencyStop))
         .expect("the emergency stop")
         .at;
     // The loop's setpoints (the e-stop's own zero velocity excluded).

@@ -129,28 +129,14 @@ fn the_radio_binary_flies_the_fake_crazyflie_over_udp() {
     // E-stop from the command line: zero, notify-stop, emergency stop; no setpoints.
     run_estop(&domain, false, &[]);
     wait_for("the emergency stop", Duration::from_secs(5), || {
-        fake.records().iter().any(|r| {
-            matches!(
-                r.event,
-                Event::Received {
-                    uplink: Uplink::EmergencyStop,
-                    ..
-                }
-            )
-        })
+        fake.records()
+            .iter()
+            .any(|r| r.is_received(Uplink::EmergencyStop))
     });
     let records = fake.records();
     let at = records
         .iter()
-        .find(|r| {
-            matches!(
-                r.event,
-                Event::Received {
-                    uplink: Uplink::EmergencyStop,
-                    ..
-                }
-            )
-        })
+        .find(|r| r.is_received(Uplink::EmergencyStop))
         .unwrap()
         .at;
     std::thread::sleep(Duration::from_millis(500));

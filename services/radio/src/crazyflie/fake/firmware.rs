@@ -98,6 +98,13 @@ pub struct Record {
     pub event: Event,
 }
 
+impl Record {
+    /// Whether this is the arrival of a packet of kind `uplink` (accepted or not).
+    pub fn is_received(&self, uplink: Uplink) -> bool {
+        matches!(self.event, Event::Received { uplink: u, .. } if u == uplink)
+    }
+}
+
 /// The firmware's state and everything it recorded.
 #[derive(Debug)]
 pub struct Firmware {
