@@ -30,7 +30,7 @@ impl Default for TaskConfig {
             // The LDS closes the last 0.3 m in about a second; a blimp that
             // stays that long has stopped there, not passed by.
             dwell_s: 1.0,
-            shapes: TaskShapes::Kept,
+            shapes: TaskShapes::Redrawn,
         }
     }
 }

@@ -15,6 +15,7 @@ pub mod mocap;
 pub mod obstacles;
 pub mod participant;
 pub mod seeds;
+pub mod session;
 pub mod speech;
 pub mod trial;
 
@@ -28,5 +29,6 @@ pub use participant::{
     Action, IntentPerception, Observation, Participant, ParticipantParams, ParticipantPhase,
     ParticipantTask, Strategy,
 };
+pub use session::{run_session, SessionSetup, SessionTask};
 pub use speech::{Recognizer, SpeechParams, Word};
 pub use trial::{run_trial, CueKind, CueRecord, TrialError, TrialRecord, TrialSetup};

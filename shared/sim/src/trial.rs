@@ -134,222 +134,281 @@ fn observe(t: f64, blimp: &Blimp, filter: &IntentFilter, commitments: u64) -> Ob
 }
 
 pub fn run_trial(setup: &TrialSetup) -> Result<TrialRecord, TrialError> {
-    let k = setup.scene.len();
-    if setup.target >= k {
-        return Err(TrialError::BadTarget {
-            target: setup.target,
-            goals: k,
-        });
-    }
-    let per_step = setup.mocap_rate_hz / setup.filter_rate_hz;
-    if !(per_step >= 1.0 && (per_step - per_step.round()).abs() < 1e-9) {
-        return Err(TrialError::BadRates {
-            mocap_hz: setup.mocap_rate_hz,
-            filter_hz: setup.filter_rate_hz,
-        });
-    }
-    let per_increment = per_step.round() as usize;
-    let window_len = setup.filter.window_samples.round().max(1.0) as usize;
-    let seed = |s| derive(setup.seed, 0, s);
-    let sim = &setup.sim;
-    let goals: Vec<Vector2<f64>> = setup.scene.goals.iter().map(|g| g.position).collect();
-    let target_pos = goals[setup.target];
+    let mut world = World::new(setup)?;
+    world.run_leg(setup, 0)
+}
 
-    let mut filter = IntentFilter::new(setup.scene.clone(), setup.filter, seed(stream::FILTER))?;
-    let mut participant = Participant::new(
-        sim.participant,
-        setup.strategy,
-        ParticipantTask {
-            goals: goals.clone(),
-            target: setup.target,
-            obstacles: setup.obstacles.clone(),
-            max_cues: setup.max_cues,
-        },
-        seed(stream::PARTICIPANT),
-        0.0,
-    );
-    let mut mocap = Mocap::new(sim.mocap, seed(stream::MOCAP));
-    let mut recognizer = Recognizer::new(sim.speech, seed(stream::SPEECH));
-    let mut blimp = Blimp::at_rest(setup.start_position, setup.start_heading);
-    let mut contacts = ContactTracker::new(setup.obstacles.len());
+/// What lasts from one task to the next in a session: the filter's belief,
+/// the blimp where it stopped, the mocap's and the recognizer's streams and
+/// the mocap clock. A single trial is a session of one task.
+pub(crate) struct World {
+    pub(crate) filter: IntentFilter,
+    pub(crate) blimp: Blimp,
+    mocap: Mocap,
+    recognizer: Recognizer,
+    tick: u64,
+    pose: MocapSample,
+    /// Commitments so far; a participant only counts those after its own cue.
+    commitments: u64,
+    /// Mocap samples per push increment, and per push window.
+    per_increment: usize,
+    window_len: usize,
+}
 
-    let dt = 1.0 / setup.mocap_rate_hz;
-    let mut tick: u64 = 0;
-    let mut pose: MocapSample = mocap.sample(0.0, &blimp);
-    let mut commitments: u64 = 0;
-    let mut window: Option<PushWindow> = None;
-    let mut hint: Option<PendingHint> = None;
-    let mut cues: Vec<CueRecord> = Vec::new();
-    let mut trajectory: Vec<[f64; 3]> = Vec::new();
-    let mut since_recorded = 0usize;
-    let mut reached_at: Option<f64> = None;
-    let mut questions = Questions {
-        asker: setup.questions.map(QuestionAsker::new),
-        pending: None,
-        asked: 0,
-        answer_delay_s: QUESTION_SPEECH_S + sim.participant.reaction_s,
-    };
-    let mut name: Option<PendingName> = None;
-
-    loop {
-        let t = tick as f64 * dt;
-        let obs = observe(t, &blimp, &filter, commitments);
-        match participant.step(&obs) {
-            Some(Action::Push { delta_v }) => {
-                blimp.push(delta_v);
-                cues.push(CueRecord::given(
-                    t,
-                    CueKind::Push {
-                        delta_v: [delta_v.x, delta_v.y],
-                    },
-                ));
-                window = Some(PushWindow {
-                    cue: cues.len() - 1,
-                    taken: 0,
-                    positions: Vec::with_capacity(per_increment),
-                    velocities: Vec::with_capacity(per_increment),
-                });
-            }
-            Some(Action::Say(said)) => {
-                let word = recognizer.decode(said);
-                cues.push(CueRecord::given(
-                    t,
-                    CueKind::Say {
-                        said,
-                        decoded: word,
-                    },
-                ));
-                hint = Some(PendingHint {
-                    cue: cues.len() - 1,
-                    decode_at: t + recognizer.latency(),
-                    word,
-                });
-            }
-            None => {}
+impl World {
+    pub(crate) fn new(setup: &TrialSetup) -> Result<Self, TrialError> {
+        let per_step = setup.mocap_rate_hz / setup.filter_rate_hz;
+        if !(per_step >= 1.0 && (per_step - per_step.round()).abs() < 1e-9) {
+            return Err(TrialError::BadRates {
+                mocap_hz: setup.mocap_rate_hz,
+                filter_hz: setup.filter_rate_hz,
+            });
         }
+        let seed = |s| derive(setup.seed, 0, s);
+        let filter = IntentFilter::new(setup.scene.clone(), setup.filter, seed(stream::FILTER))?;
+        let mut mocap = Mocap::new(setup.sim.mocap, seed(stream::MOCAP));
+        let recognizer = Recognizer::new(setup.sim.speech, seed(stream::SPEECH));
+        let blimp = Blimp::at_rest(setup.start_position, setup.start_heading);
+        let pose = mocap.sample(0.0, &blimp);
+        Ok(Self {
+            filter,
+            blimp,
+            mocap,
+            recognizer,
+            tick: 0,
+            pose,
+            commitments: 0,
+            per_increment: per_step.round() as usize,
+            window_len: setup.filter.window_samples.round().max(1.0) as usize,
+        })
+    }
 
-        let drive = if window.is_some() {
-            Drive::Yield(sim.radio_yield)
-        } else if commitments > 0 {
-            let est = filter.committed();
-            let v = autopilot::command(&sim.autopilot, est, goals[est.goal], pose.position);
-            Drive::Track(if sim.autopilot.speed_by_posterior {
-                autopilot::scaled_by_belief(
-                    v,
-                    sim.blimp.speed_limit_mps,
-                    filter.posterior()[est.goal],
-                )
+    /// The mocap clock at `mocap_rate_hz`, s.
+    pub(crate) fn t(&self, mocap_rate_hz: f64) -> f64 {
+        self.tick as f64 * (1.0 / mocap_rate_hz)
+    }
+
+    /// One task: `setup.target` with a participant of its own (seeded by
+    /// `leg`), from wherever the blimp and the belief are, until the
+    /// participant is done (and, with `fly_to_arrival`, the blimp there) or
+    /// `setup.time_limit_s` from the task's start. The record's durations
+    /// (`duration_s`, `reached_target_at`) are from the task's start; its
+    /// cue times are the mocap clock's.
+    pub(crate) fn run_leg(
+        &mut self,
+        setup: &TrialSetup,
+        leg: u64,
+    ) -> Result<TrialRecord, TrialError> {
+        let k = setup.scene.len();
+        if setup.target >= k {
+            return Err(TrialError::BadTarget {
+                target: setup.target,
+                goals: k,
+            });
+        }
+        let (per_increment, window_len) = (self.per_increment, self.window_len);
+        let sim = &setup.sim;
+        let goals: Vec<Vector2<f64>> = setup.scene.goals.iter().map(|g| g.position).collect();
+        let target_pos = goals[setup.target];
+        let dt = 1.0 / setup.mocap_rate_hz;
+        let t0 = self.tick as f64 * dt;
+
+        let mut participant = Participant::new(
+            sim.participant,
+            setup.strategy,
+            ParticipantTask {
+                goals: goals.clone(),
+                target: setup.target,
+                obstacles: setup.obstacles.clone(),
+                max_cues: setup.max_cues,
+            },
+            derive(setup.seed, leg, stream::PARTICIPANT),
+            t0,
+        );
+        let mut contacts = ContactTracker::new(setup.obstacles.len());
+        let Self {
+            filter,
+            blimp,
+            mocap,
+            recognizer,
+            tick,
+            pose,
+            commitments,
+            ..
+        } = self;
+        let mut window: Option<PushWindow> = None;
+        let mut hint: Option<PendingHint> = None;
+        let mut cues: Vec<CueRecord> = Vec::new();
+        let mut trajectory: Vec<[f64; 3]> = Vec::new();
+        let mut since_recorded = 0usize;
+        let mut reached_at: Option<f64> = None;
+        let mut questions = Questions {
+            asker: setup.questions.map(QuestionAsker::new),
+            pending: None,
+            asked: 0,
+            answer_delay_s: QUESTION_SPEECH_S + sim.participant.reaction_s,
+        };
+        let mut name: Option<PendingName> = None;
+        loop {
+            let t = *tick as f64 * dt;
+            let obs = observe(t, blimp, filter, *commitments);
+            match participant.step(&obs) {
+                Some(Action::Push { delta_v }) => {
+                    blimp.push(delta_v);
+                    cues.push(CueRecord::given(
+                        t,
+                        CueKind::Push {
+                            delta_v: [delta_v.x, delta_v.y],
+                        },
+                    ));
+                    window = Some(PushWindow {
+                        cue: cues.len() - 1,
+                        taken: 0,
+                        positions: Vec::with_capacity(per_increment),
+                        velocities: Vec::with_capacity(per_increment),
+                    });
+                }
+                Some(Action::Say(said)) => {
+                    let word = recognizer.decode(said);
+                    cues.push(CueRecord::given(
+                        t,
+                        CueKind::Say {
+                            said,
+                            decoded: word,
+                        },
+                    ));
+                    hint = Some(PendingHint {
+                        cue: cues.len() - 1,
+                        decode_at: t + recognizer.latency(),
+                        word,
+                    });
+                }
+                None => {}
+            }
+
+            let drive = if window.is_some() {
+                Drive::Yield(sim.radio_yield)
+            } else if *commitments > 0 {
+                let est = filter.committed();
+                let v = autopilot::command(&sim.autopilot, est, goals[est.goal], pose.position);
+                Drive::Track(if sim.autopilot.speed_by_posterior {
+                    autopilot::scaled_by_belief(
+                        v,
+                        sim.blimp.speed_limit_mps,
+                        filter.posterior()[est.goal],
+                    )
+                } else {
+                    v
+                })
             } else {
-                v
-            })
-        } else {
-            // Before the first cue the robot holds station.
-            Drive::Track(Vector2::zeros())
-        };
-        blimp.step(&sim.blimp, drive, dt);
-        tick += 1;
-        let t = tick as f64 * dt;
-        contacts.update(t, &setup.obstacles, blimp.position, sim.blimp.body_radius_m);
-        pose = mocap.sample(t, &blimp);
+                // Before the first cue the robot holds station.
+                Drive::Track(Vector2::zeros())
+            };
+            blimp.step(&sim.blimp, drive, dt);
+            *tick += 1;
+            let t = *tick as f64 * dt;
+            contacts.update(t, &setup.obstacles, blimp.position, sim.blimp.body_radius_m);
+            *pose = mocap.sample(t, blimp);
 
-        if let Some(w) = window.as_mut() {
-            w.positions.push(pose.position);
-            w.velocities.push(pose.velocity);
-            w.taken += 1;
-            let last = w.taken >= window_len;
-            if w.positions.len() == per_increment || last {
-                filter.push(&PushIncrement {
-                    positions: &w.positions,
-                    velocities: &w.velocities,
-                    last,
+            if let Some(w) = window.as_mut() {
+                w.positions.push(pose.position);
+                w.velocities.push(pose.velocity);
+                w.taken += 1;
+                let last = w.taken >= window_len;
+                if w.positions.len() == per_increment || last {
+                    filter.push(&PushIncrement {
+                        positions: &w.positions,
+                        velocities: &w.velocities,
+                        last,
+                    })?;
+                    w.positions.clear();
+                    w.velocities.clear();
+                }
+                if last {
+                    let cue = w.cue;
+                    window = None;
+                    *commitments += 1;
+                    cues[cue].commit(pose, filter);
+                    questions.consider(t, filter);
+                }
+            }
+            if hint.as_ref().is_some_and(|h| t >= h.decode_at) {
+                let h = hint.take().expect("checked");
+                filter.direction(&DirectionalHint {
+                    direction: h.word.command_direction(),
+                    position: pose.position,
+                    heading: pose.heading,
+                    source: HintSource::Voice,
                 })?;
-                w.positions.clear();
-                w.velocities.clear();
+                *commitments += 1;
+                cues[h.cue].commit(pose, filter);
+                questions.consider(t, filter);
             }
-            if last {
-                let cue = w.cue;
-                window = None;
-                commitments += 1;
-                cues[cue].commit(&pose, &filter);
-                questions.consider(t, &filter);
-            }
-        }
-        if hint.as_ref().is_some_and(|h| t >= h.decode_at) {
-            let h = hint.take().expect("checked");
-            filter.direction(&DirectionalHint {
-                direction: h.word.command_direction(),
-                position: pose.position,
-                heading: pose.heading,
-                source: HintSource::Voice,
-            })?;
-            commitments += 1;
-            cues[h.cue].commit(&pose, &filter);
-            questions.consider(t, &filter);
-        }
-        if questions.pending.as_ref().is_some_and(|q| t >= q.answer_at) {
-            let q = questions.pending.take().expect("checked").question;
-            let obs = observe(t, &blimp, &filter, commitments);
-            if let Some(said) = participant.answer(&obs) {
-                let heard = recognizer.decode_name(said, k);
-                cues.push(CueRecord::given(
-                    t,
-                    CueKind::Answer {
-                        asked: [q.first, q.second],
-                        said,
+            if questions.pending.as_ref().is_some_and(|q| t >= q.answer_at) {
+                let q = questions.pending.take().expect("checked").question;
+                let obs = observe(t, blimp, filter, *commitments);
+                if let Some(said) = participant.answer(&obs) {
+                    let heard = recognizer.decode_name(said, k);
+                    cues.push(CueRecord::given(
+                        t,
+                        CueKind::Answer {
+                            asked: [q.first, q.second],
+                            said,
+                            heard,
+                        },
+                    ));
+                    name = Some(PendingName {
+                        cue: cues.len() - 1,
+                        decode_at: t + recognizer.latency(),
                         heard,
-                    },
-                ));
-                name = Some(PendingName {
-                    cue: cues.len() - 1,
-                    decode_at: t + recognizer.latency(),
-                    heard,
-                });
+                    });
+                }
             }
-        }
-        if name.as_ref().is_some_and(|n| t >= n.decode_at) {
-            let n = name.take().expect("checked");
-            filter.named_goal(&NamedGoal {
-                goal: n.heard,
-                confusion: NAME_CONFUSION,
-                source: HintSource::Voice,
-            })?;
-            commitments += 1;
-            cues[n.cue].commit(&pose, &filter);
-            questions.consider(t, &filter);
-        }
+            if name.as_ref().is_some_and(|n| t >= n.decode_at) {
+                let n = name.take().expect("checked");
+                filter.named_goal(&NamedGoal {
+                    goal: n.heard,
+                    confusion: NAME_CONFUSION,
+                    source: HintSource::Voice,
+                })?;
+                *commitments += 1;
+                cues[n.cue].commit(pose, filter);
+                questions.consider(t, filter);
+            }
 
-        if setup.trajectory_every > 0 {
-            since_recorded += 1;
-            if since_recorded == setup.trajectory_every {
-                since_recorded = 0;
-                trajectory.push([t, blimp.position.x, blimp.position.y]);
+            if setup.trajectory_every > 0 {
+                since_recorded += 1;
+                if since_recorded == setup.trajectory_every {
+                    since_recorded = 0;
+                    trajectory.push([t, blimp.position.x, blimp.position.y]);
+                }
             }
-        }
-        if reached_at.is_none()
-            && (blimp.position - target_pos).norm() <= sim.autopilot.arrival_radius_m
-        {
-            reached_at = Some(t);
-        }
-        let finished = match participant.phase() {
-            ParticipantPhase::GaveUp => true,
-            ParticipantPhase::Satisfied => !setup.fly_to_arrival || reached_at.is_some(),
-            _ => false,
-        };
-        if finished || t >= setup.time_limit_s {
-            return Ok(TrialRecord::finish(
-                setup,
-                participant.phase(),
-                cues,
-                contacts.collisions,
-                reached_at,
-                t,
-                &filter,
-                trajectory,
-                questions.asked,
-            ));
+            if reached_at.is_none()
+                && (blimp.position - target_pos).norm() <= sim.autopilot.arrival_radius_m
+            {
+                reached_at = Some(t - t0);
+            }
+            let finished = match participant.phase() {
+                ParticipantPhase::GaveUp => true,
+                ParticipantPhase::Satisfied => !setup.fly_to_arrival || reached_at.is_some(),
+                _ => false,
+            };
+            if finished || t - t0 >= setup.time_limit_s {
+                return Ok(TrialRecord::finish(
+                    setup,
+                    participant.phase(),
+                    cues,
+                    contacts.collisions,
+                    reached_at,
+                    t - t0,
+                    filter,
+                    trajectory,
+                    questions.asked,
+                ));
+            }
         }
     }
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

@@ -35,6 +35,10 @@ pub enum Command {
     /// Experiment 1 and 3 figures (compass search on --seed, 101 by default),
     /// then report it on fresh seeds with 95% intervals.
     Calibrate(CalibrateArgs),
+    /// Long sessions (not in the paper): many targets in a row from one
+    /// belief, with and without a new task after each arrival (--trials is
+    /// the number of sessions, 20 by default).
+    Session(SessionArgs),
 }
 
 #[derive(Debug, Clone, Args)]
@@ -108,4 +112,39 @@ pub struct CalibrateArgs {
     /// Seed of the report on fresh trials (100 per Experiment 1 condition, 40 per prior).
     #[arg(long, default_value_t = 1001)]
     pub report_seed: u64,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct SessionArgs {
+    #[command(flatten)]
+    pub common: Common,
+    /// Targets in a row per session; each is drawn among the goals the blimp
+    /// is not at.
+    #[arg(long, default_value_t = 20)]
+    pub tasks: usize,
+    /// How the participant cues.
+    #[arg(long, value_enum, default_value = "combined")]
+    pub strategy: StrategyArg,
+    /// A task ends in arrival when the blimp stops this close to its
+    /// committed goal, m (hint-filter's `[task] radius_m`).
+    #[arg(long, default_value_t = 0.3)]
+    pub arrival_radius_m: f64,
+}
+
+/// The participant's strategy, as a flag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum StrategyArg {
+    Push,
+    Voice,
+    Combined,
+}
+
+impl From<StrategyArg> for hint_sim::Strategy {
+    fn from(s: StrategyArg) -> Self {
+        match s {
+            StrategyArg::Push => Self::Push,
+            StrategyArg::Voice => Self::Voice,
+            StrategyArg::Combined => Self::Combined,
+        }
+    }
 }

@@ -1,6 +1,7 @@
 //! `hint-experiment`: reruns the HINT paper's three experiments in the
 //! simulated lab, prints our figures beside the paper's, writes every trial as
-//! JSON and the figures as PNG and SVG; `sweep` maps the filter's parameters.
+//! JSON and the figures as PNG and SVG; `sweep` maps the filter's parameters,
+//! `session` runs long sessions (many targets from one belief; not in the paper).
 
 mod calibrate;
 mod cli;
@@ -15,6 +16,7 @@ mod paper;
 /// The figures live in `hint-plots` (shared with `hint-monitor --snapshot`).
 use hint_plots as plots;
 mod runner;
+mod session;
 mod sweep;
 
 use anyhow::Result;
@@ -29,5 +31,6 @@ fn main() -> Result<()> {
         cli::Command::Exp3(args) => exp3::run(&args),
         cli::Command::Sweep(args) => sweep::run(&args),
         cli::Command::Calibrate(args) => calibrate::run(&args),
+        cli::Command::Session(args) => session::run(&args),
     }
 }

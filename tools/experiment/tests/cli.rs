@@ -134,3 +134,38 @@ fn exp2_draws_its_scene_and_reports_success_and_collisions() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_session_run_reports_each_belief_condition_over_every_task() {
+    let out = std::env::temp_dir().join(format!("hint-exp-session-{}", std::process::id()));
+    let summary = out.join("summary.json");
+    let table = run(&[
+        "session",
+        "--trials",
+        "3",
+        "--tasks",
+        "5",
+        "--filter",
+        "particles=400",
+        "--out",
+        out.to_str().unwrap(),
+        "--summary-json",
+        summary.to_str().unwrap(),
+    ]);
+    for c in ["one belief", "new task, shapes kept", "new task, shapes redrawn"] {
+        assert!(table.contains(c), "{table}");
+    }
+    let figures = read_json(&summary)["session"].clone();
+    let figures = figures.as_array().expect("one entry per condition");
+    assert_eq!(figures.len(), 3, "{figures:?}");
+    for f in figures {
+        assert_eq!(f["tasks"], 15, "{f}");
+    }
+    // Only the conditions with a reset start tasks from the prior.
+    assert_eq!(figures[0]["new_tasks"], 0, "{figures:?}");
+    assert!(figures[2]["new_tasks"].as_u64().unwrap() > 0, "{figures:?}");
+    let sessions = read_json(&out.join("session/sessions.json"));
+    assert_eq!(sessions[0][1].as_array().unwrap().len(), 3, "3 sessions");
+    assert!(out.join("session/success_rate.svg").exists());
+    std::fs::remove_dir_all(&out).ok();
+}

@@ -18,9 +18,12 @@ pub enum TaskShapes {
     /// Each particle takes the shape of a particle of the last task, drawn
     /// at random: how this person likes the robot to move carries over,
     /// and only the goals are dealt again by the scene prior.
-    #[default]
     Kept,
-    /// Shapes drawn again from the shape prior too: the belief as new.
+    /// Shapes drawn again from the shape prior too: the belief as new. The
+    /// default: in `hint-experiment session` it beat `Kept` by 1 to 3
+    /// points of success for every strategy (the last task's shapes are a
+    /// few resampled survivors, too narrow for a push towards another goal).
+    #[default]
     Redrawn,
 }
 

@@ -1,7 +1,7 @@
 use super::*;
 use hint_intent::{FilterConfig, Goal};
 
-fn setup(strategy: Strategy, target: usize, seed: u64) -> TrialSetup {
+pub(crate) fn setup(strategy: Strategy, target: usize, seed: u64) -> TrialSetup {
     let goals = [(3.0, 0.0), (0.0, 3.0), (0.0, -3.0), (-3.0, 0.0)];
     let scene = Scene::uniform(
         goals
