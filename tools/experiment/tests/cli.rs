@@ -152,7 +152,11 @@ fn a_session_run_reports_each_belief_condition_over_every_task() {
         "--summary-json",
         summary.to_str().unwrap(),
     ]);
-    for c in ["one belief", "new task, shapes kept", "new task, shapes redrawn"] {
+    for c in [
+        "one belief",
+        "new task, shapes kept",
+        "new task, shapes redrawn",
+    ] {
         assert!(table.contains(c), "{table}");
     }
     let figures = read_json(&summary)["session"].clone();
