@@ -11,6 +11,8 @@
 //! Enumerations travel as `u8` codes, not Rust enums: a Rust enum with an
 //! invalid bit pattern in shared memory is undefined behaviour, a `u8` is just
 //! a value that `validate()` can refuse.
+//!
+//! [`graph`] says which process publishes and subscribes to which topic.
 
 mod attention;
 mod blimp;
@@ -18,6 +20,7 @@ mod clock;
 mod error;
 mod estimate;
 mod estop;
+pub mod graph;
 mod header;
 mod hint;
 mod impulse;
