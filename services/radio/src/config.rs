@@ -135,3 +135,9 @@ mod tests {
         }
     }
 }
+
+impl hint_service::ServiceConfig for RadioConfig {
+    fn validate(&self) -> anyhow::Result<()> {
+        Ok(RadioConfig::validate(self)?)
+    }
+}

@@ -4,7 +4,7 @@
 use crate::command::{Inputs, IntentInput, PoseInput, PushInput};
 use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
 use hint_bus::{Bus, BusError, Ipc, TopicSubscriber};
-use hint_msgs::{monotonic_ns, topics, EStop, Estimate, Pose, PushPhase, PushState};
+use hint_msgs::{topics, EStop, Estimate, Pose, PushPhase, PushState};
 use tracing::warn;
 
 /// The topics the radio reads.
@@ -67,19 +67,6 @@ impl InputPorts {
         })
     }
 
-    /// Wake `waitset` on every input topic (keep the guards while waiting).
-    pub fn attach<'w, 'a>(
-        &'a self,
-        waitset: &'w WaitSet<Ipc>,
-    ) -> Result<Vec<WaitSetGuard<'w, 'a, Ipc>>, BusError> {
-        Ok(vec![
-            self.poses.attach_to(waitset)?,
-            self.estimates.attach_to(waitset)?,
-            self.push_states.attach_to(waitset)?,
-            self.estops.attach_to(waitset)?,
-        ])
-    }
-
     /// Drains the wake-ups (before the samples, see `TopicSubscriber::take_events`).
     pub fn take_events(&self, deaths: &mut Deaths) -> Result<(), BusError> {
         deaths.pose |= self.poses.take_events()?.publisher_died;
@@ -96,6 +83,7 @@ impl InputPorts {
         &self,
         inputs: &mut Inputs,
         deaths: &mut Deaths,
+        now_ns: u64,
         mut on_pose: impl FnMut(&Pose),
     ) -> Result<(Changed, Option<EStopOrder>), BusError> {
         let mut changed = Changed::default();
@@ -118,7 +106,7 @@ impl InputPorts {
             }
         }
         while let Some(p) = self.poses.receive()? {
-            inputs.pose = Some(pose_input(&p, monotonic_ns()));
+            inputs.pose = Some(pose_input(&p, now_ns));
             on_pose(&p);
             changed.pose = true;
         }
@@ -154,5 +142,20 @@ impl InputPorts {
             }
         }
         Ok((changed, order))
+    }
+}
+
+impl hint_service::Ports for InputPorts {
+    /// Every input wakes the radio.
+    fn attach<'w, 'a>(
+        &'a self,
+        waitset: &'w WaitSet<Ipc>,
+    ) -> Result<Vec<WaitSetGuard<'w, 'a, Ipc>>, BusError> {
+        Ok(vec![
+            self.poses.attach_to(waitset)?,
+            self.estimates.attach_to(waitset)?,
+            self.push_states.attach_to(waitset)?,
+            self.estops.attach_to(waitset)?,
+        ])
     }
 }

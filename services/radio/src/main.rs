@@ -2,11 +2,11 @@
 //! yield to pushes, and zero the velocity when an input goes stale (the loop
 //! is `hint_radio::service`).
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
-use hint_bus::{Bus, BusConfig};
 use hint_radio::config::RadioConfig;
 use hint_radio::estop_latch::EStopLatch;
+use hint_service::ServiceArgs;
 use std::path::PathBuf;
 use tracing::info;
 
@@ -16,16 +16,9 @@ use tracing::info;
 struct Args {
     #[command(subcommand)]
     command: Option<Cmd>,
-    /// Config file (TOML: `link`, `[control]`, `[crazyflie]`); defaults apply without one.
-    #[arg(long, global = true)]
-    config: Option<PathBuf>,
-    /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
-    #[arg(long, global = true)]
-    domain: Option<String>,
-    /// The blimp this process serves: its per-blimp topics are
-    /// `hint/<blimp>/...` (else $HINT_BLIMP, else "one").
-    #[arg(long, global = true)]
-    blimp: Option<String>,
+    /// `--config` (TOML: `link`, `[control]`, `[crazyflie]`), `--domain`, `--blimp`.
+    #[command(flatten)]
+    service: ServiceArgs,
     /// Keep an engaged e-stop in this file (one per radio), so a radio
     /// restarted after a crash comes back stopped; `estop` given the same
     /// file engages or resets it even while the radio is down.
@@ -66,16 +59,15 @@ fn main() -> Result<()> {
             "fake-crazyflie {listen}: this hint-radio was built without the `crazyflie` feature"
         );
     }
-    let file: RadioConfig = hint_runtime::load_toml_or_default(args.config.as_deref())?;
-    let bus = Bus::open(
-        &BusConfig::new("hint-radio", args.domain.as_deref()).for_blimp(args.blimp.as_deref()),
-    )
-    .context("opening the bus")?;
     let latch = args.estop_latch.as_deref().map(EStopLatch::new);
     if let Some(Cmd::Estop { reset, reason }) = &args.command {
+        // The e-stop needs no config: a broken one must not keep it from stopping.
+        let bus = args.service.open_bus("hint-radio")?;
         return hint_radio::estop_latch::send_estop(&bus, *reset, reason, latch.as_ref());
     }
-    file.validate()?;
+    // Validated before anything opens: a bad value ends here, naming it.
+    let file: RadioConfig = args.service.config()?;
+    let bus = args.service.open_bus("hint-radio")?;
     info!(link = ?file.link, control = ?file.control, crazyflie = ?file.crazyflie, "hint-radio: configured");
     let link = hint_radio::link::open(&file)?;
     hint_radio::service::run(&bus, file.control, link, latch)

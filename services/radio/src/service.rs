@@ -1,17 +1,18 @@
-//! The radio's loop: wake on any input, decide at once, publish the
+//! The radio as a service: wake on any input, decide at once, publish the
 //! setpoint and hand it to the link. A new pose steers within the same
 //! wake-up (no tick to wait for); the link keeps its own rate (the newest
 //! command wins). The tick remains only as the watchdog's heartbeat: when
 //! no input arrives for one period, the radio decides on what it has, so a
-//! silent upstream still ends in zero velocity.
+//! silent upstream still ends in zero velocity. The loop itself is
+//! `hint_service::serve`; the tests run it on a mock clock.
 
 use crate::command::{decide, Command, ControlConfig, Inputs, Reason, ReasonLog};
 use crate::estop_latch::{EStopLatch, Latched};
 use crate::inputs::{Deaths, EStopOrder, InputPorts};
 use crate::link::SetpointLink;
-use hint_bus::{Bus, TopicPublisher};
-use hint_msgs::{monotonic_ns, topics, Setpoint, SetpointMode};
-use std::time::{Duration, Instant};
+use hint_bus::{Bus, BusError, TopicPublisher};
+use hint_msgs::{topics, Setpoint, SetpointMode};
+use hint_service::{Clock, Service, SystemClock};
 use tracing::{info, warn};
 
 fn mode_of(reason: Reason) -> SetpointMode {
@@ -38,17 +39,50 @@ pub fn setpoint_of(cmd: &Command) -> Setpoint {
 }
 
 /// Everything the loop holds besides its input ports.
-struct Radio {
+pub struct Radio {
     cfg: ControlConfig,
     link: Box<dyn SetpointLink>,
     latch: Option<EStopLatch>,
     setpoints: TopicPublisher<Setpoint>,
     inputs: Inputs,
     reasons: ReasonLog,
-    last_decided: Instant,
+    deaths: Deaths,
+    /// When it last decided, and the longest it waits to decide again.
+    last_decided_ns: u64,
+    heartbeat_ns: u64,
 }
 
 impl Radio {
+    /// The radio and its input ports on `bus`, started at `now_ns`; an
+    /// e-stop latched before this process engages at once.
+    pub fn open(
+        bus: &Bus,
+        cfg: ControlConfig,
+        link: Box<dyn SetpointLink>,
+        latch: Option<EStopLatch>,
+        now_ns: u64,
+    ) -> anyhow::Result<(Self, InputPorts)> {
+        let ports = InputPorts::open(bus)?;
+        let mut radio = Radio {
+            heartbeat_ns: (1e9 / cfg.rate_hz) as u64,
+            cfg,
+            link,
+            latch,
+            setpoints: bus.publisher(&topics::SETPOINT)?,
+            inputs: Inputs::default(),
+            reasons: ReasonLog::default(),
+            deaths: Deaths::default(),
+            last_decided_ns: now_ns,
+        };
+        radio.restore_latch();
+        info!(
+            domain = bus.domain().name(),
+            link = radio.link.name(),
+            "hint-radio: streaming"
+        );
+        Ok((radio, ports))
+    }
+
     fn link_failed(&self, what: &str, err: anyhow::Error) {
         warn!(link = self.link.name(), error = %format!("{err:#}"), "link {what} failed");
     }
@@ -90,10 +124,10 @@ impl Radio {
         }
     }
 
-    /// Decide on the inputs held now, publish, and hand it to the link.
-    fn steer(&mut self) -> anyhow::Result<()> {
-        let cmd = decide(&self.cfg, monotonic_ns(), &self.inputs);
-        self.last_decided = Instant::now();
+    /// Decide on the inputs held at `now_ns`, publish, and hand it to the link.
+    fn steer(&mut self, now_ns: u64) -> anyhow::Result<()> {
+        let cmd = decide(&self.cfg, now_ns, &self.inputs);
+        self.last_decided_ns = now_ns;
         self.setpoints.publish(setpoint_of(&cmd))?;
         if let Err(err) = self.link.send(&cmd) {
             self.link_failed("send", err);
@@ -109,6 +143,50 @@ impl Radio {
     }
 }
 
+impl Service for Radio {
+    type Ports = InputPorts;
+
+    /// The heartbeat: with no input for one period the radio decides on
+    /// what it holds, so a silent upstream still ends in zero velocity.
+    fn deadline_ns(&self) -> u64 {
+        self.last_decided_ns + self.heartbeat_ns
+    }
+
+    fn take_events(&mut self, ports: &InputPorts) -> Result<(), BusError> {
+        ports.take_events(&mut self.deaths)
+    }
+
+    /// Every input that changed something is decided on at once.
+    fn on_wake(&mut self, ports: &InputPorts, now_ns: u64) -> anyhow::Result<()> {
+        let link = &mut self.link;
+        let (changed, estop) = ports.drain(&mut self.inputs, &mut self.deaths, now_ns, |p| {
+            if let Err(err) = link.forward_pose(p) {
+                warn!(link = link.name(), error = %format!("{err:#}"), "link pose forward failed");
+            }
+        })?;
+        if let Some(order) = &estop {
+            self.on_estop(order);
+        }
+        if changed.any() {
+            self.steer(now_ns)?;
+        }
+        Ok(())
+    }
+
+    fn on_tick(&mut self, _ports: &InputPorts, now_ns: u64) -> anyhow::Result<()> {
+        self.steer(now_ns)
+    }
+
+    /// Zero velocity, then stop the link.
+    fn on_stop(&mut self, _ports: &InputPorts) -> anyhow::Result<()> {
+        info!("hint-radio: stopping; zero velocity, then stop");
+        let _ = self
+            .setpoints
+            .publish(Setpoint::stop(SetpointMode::Watchdog));
+        self.link.shutdown()
+    }
+}
+
 /// Runs the radio until SIGTERM/SIGINT, then commands zero and closes the link.
 pub fn run(
     bus: &Bus,
@@ -116,49 +194,9 @@ pub fn run(
     link: Box<dyn SetpointLink>,
     latch: Option<EStopLatch>,
 ) -> anyhow::Result<()> {
-    let ports = InputPorts::open(bus)?;
-    let heartbeat = Duration::from_secs_f64(1.0 / cfg.rate_hz);
-    let mut radio = Radio {
-        cfg,
-        link,
-        latch,
-        setpoints: bus.publisher(&topics::SETPOINT)?,
-        inputs: Inputs::default(),
-        reasons: ReasonLog::default(),
-        last_decided: Instant::now(),
-    };
-    radio.restore_latch();
-    let waitset = bus.waitset()?;
-    let _guards = ports.attach(&waitset)?;
-    let mut deaths = Deaths::default();
-    info!(
-        domain = bus.domain().name(),
-        link = radio.link.name(),
-        "hint-radio: streaming"
-    );
-    loop {
-        let timeout = (radio.last_decided + heartbeat).saturating_duration_since(Instant::now());
-        let go_on = hint_bus::serve_once(&waitset, timeout, || ports.take_events(&mut deaths))?;
-        if !go_on || bus.stop_requested() {
-            break;
-        }
-        let link = &mut radio.link;
-        let (changed, estop) = ports.drain(&mut radio.inputs, &mut deaths, |p| {
-            if let Err(err) = link.forward_pose(p) {
-                warn!(link = link.name(), error = %format!("{err:#}"), "link pose forward failed");
-            }
-        })?;
-        if let Some(order) = &estop {
-            radio.on_estop(order);
-        }
-        if changed.any() || radio.last_decided.elapsed() >= heartbeat {
-            radio.steer()?;
-        }
-        bus.maintain();
-    }
-    info!("hint-radio: stopping; zero velocity, then stop");
-    let _ = radio
-        .setpoints
-        .publish(Setpoint::stop(SetpointMode::Watchdog));
-    radio.link.shutdown()
+    let (mut radio, ports) = Radio::open(bus, cfg, link, latch, SystemClock.now_ns())?;
+    hint_service::serve(bus, &ports, &mut radio, &SystemClock)
 }
+
+#[cfg(test)]
+mod tests;

@@ -64,11 +64,27 @@ impl<T: Message> TopicPublisher<T> {
 
     /// Publishes without validating: only for fault fixtures that must put
     /// bad input on a topic to test that receivers drop it.
-    pub fn publish_unchecked(&self, mut msg: T) -> Result<T, BusError> {
+    pub fn publish_unchecked(&self, msg: T) -> Result<T, BusError> {
+        self.send(msg, monotonic_ns())
+    }
+
+    /// Publishes (validated) as made at `stamp_ns` instead of now: for a
+    /// test that runs a service on a mock clock and so must stamp what it
+    /// feeds it on that clock. Not for services.
+    pub fn publish_stamped(&self, msg: T, stamp_ns: u64) -> Result<T, BusError> {
+        msg.validate().map_err(|cause| BusError::InvalidOutgoing {
+            topic: self.services.name,
+            kind: T::KIND,
+            cause,
+        })?;
+        self.send(msg, stamp_ns)
+    }
+
+    fn send(&self, mut msg: T, stamp_ns: u64) -> Result<T, BusError> {
         let header = msg.header_mut();
         header.seq = self.next_seq.get();
         header.publisher_id = self.publisher_id;
-        header.stamp_ns = monotonic_ns();
+        header.stamp_ns = stamp_ns;
         if T::IS_SOURCE && header.source_stamp_ns == 0 {
             header.source_stamp_ns = header.stamp_ns;
         }

@@ -1,0 +1,182 @@
+//! The radio's loop in-process on a mock clock: the watchdog, the e-stop
+//! and the push yield, each decided on the time the test sets, not slept.
+
+use super::*;
+use hint_bus::{Bus, BusConfig, Domain, TopicPublisher, TopicSubscriber};
+use hint_msgs::{EStop, Estimate, Pose, PushPhase, PushState};
+use hint_service::{Harness, MockClock};
+use std::time::Duration;
+
+struct World {
+    _bus: Bus,
+    poses: TopicPublisher<Pose>,
+    estimates: TopicPublisher<Estimate>,
+    push_states: TopicPublisher<PushState>,
+    estops: TopicPublisher<EStop>,
+    setpoints: TopicSubscriber<Setpoint>,
+    domain: Domain,
+}
+
+impl Drop for World {
+    fn drop(&mut self) {
+        let _ = Bus::sweep(&self.domain);
+    }
+}
+
+/// A radio on a private domain, with the test's own ports beside it.
+fn radio(name: &str) -> (Harness<Radio>, World) {
+    let domain = Domain::new(&format!("radio-{name}-{}", std::process::id())).unwrap();
+    let bus = Bus::open(&BusConfig::with_fixed_domain("hint-radio", &domain)).unwrap();
+    let clock = MockClock::default();
+    let (radio, ports) = Radio::open(
+        &bus,
+        ControlConfig::default(),
+        Box::new(crate::link::SimLink),
+        None,
+        clock.now_ns(),
+    )
+    .unwrap();
+    let world = World {
+        poses: bus.publisher(&topics::POSE).unwrap(),
+        estimates: bus.publisher(&topics::ESTIMATE).unwrap(),
+        push_states: bus.publisher(&topics::PUSH_STATE).unwrap(),
+        estops: bus.publisher(&topics::ESTOP).unwrap(),
+        setpoints: bus.subscriber(&topics::SETPOINT).unwrap(),
+        _bus: bus,
+        domain,
+    };
+    (Harness::new(radio, ports, clock), world)
+}
+
+fn committed_estimate() -> Estimate {
+    let mut e = hint_bus::testing::estimate();
+    e.commitments = 1;
+    e
+}
+
+/// The newest setpoint the radio published since the last look.
+#[track_caller]
+fn last_setpoint(w: &World) -> Setpoint {
+    let mut last = None;
+    while let Some(sp) = w.setpoints.receive().unwrap() {
+        last = Some(sp);
+    }
+    last.expect("the radio published a setpoint")
+}
+
+#[track_caller]
+fn mode(w: &World) -> SetpointMode {
+    last_setpoint(w).mode().unwrap()
+}
+
+const MS: Duration = Duration::from_millis(1);
+
+#[test]
+fn a_fresh_pose_and_commitment_fly_and_a_pose_gone_silent_is_zeroed_by_the_heartbeat() {
+    let (mut h, w) = radio("stale-pose");
+    w.poses
+        .publish_stamped(hint_bus::testing::pose(), h.clock.now_ns())
+        .unwrap();
+    w.estimates
+        .publish_stamped(committed_estimate(), h.clock.now_ns())
+        .unwrap();
+    h.step(MS).unwrap();
+    let sp = last_setpoint(&w);
+    assert_eq!(sp.mode().unwrap(), SetpointMode::Streaming);
+    assert!(sp.velocity[0].abs() + sp.velocity[1].abs() > 0.0, "{sp:?}");
+    // Within the pose timeout (100 ms) the heartbeat still streams ...
+    h.step(98 * MS).unwrap();
+    assert_eq!(mode(&w), SetpointMode::Streaming);
+    // ... past it, with no new input at all, the next heartbeat (at most a
+    // period, 20 ms, later) zeroes; none comes before.
+    h.step(3 * MS).unwrap();
+    assert!(w.setpoints.receive().unwrap().is_none());
+    h.step(18 * MS).unwrap();
+    let sp = last_setpoint(&w);
+    assert_eq!(sp.mode().unwrap(), SetpointMode::Watchdog);
+    assert_eq!([sp.velocity[0], sp.velocity[1]], [0.0, 0.0]);
+    // A fresh pose brings it back.
+    w.poses
+        .publish_stamped(hint_bus::testing::pose(), h.clock.now_ns())
+        .unwrap();
+    h.step(MS).unwrap();
+    assert_eq!(mode(&w), SetpointMode::Streaming);
+}
+
+#[test]
+fn the_heartbeat_decides_only_when_no_input_came_for_a_period() {
+    let (mut h, w) = radio("heartbeat");
+    // 19 ms after the start: before the 50 Hz heartbeat, nothing.
+    h.step(19 * MS).unwrap();
+    assert!(w.setpoints.receive().unwrap().is_none());
+    h.step(MS).unwrap();
+    // No pose ever: the watchdog's zero.
+    assert_eq!(mode(&w), SetpointMode::Watchdog);
+    assert!(w.setpoints.receive().unwrap().is_none());
+}
+
+#[test]
+fn an_engaged_estop_stops_the_blimp_however_fresh_its_inputs() {
+    let (mut h, w) = radio("estop");
+    w.poses
+        .publish_stamped(hint_bus::testing::pose(), h.clock.now_ns())
+        .unwrap();
+    w.estimates
+        .publish_stamped(committed_estimate(), h.clock.now_ns())
+        .unwrap();
+    h.step(MS).unwrap();
+    assert_eq!(mode(&w), SetpointMode::Streaming);
+    w.estops
+        .publish_stamped(EStop::engage("test", "wall").unwrap(), h.clock.now_ns())
+        .unwrap();
+    h.step(MS).unwrap();
+    assert_eq!(mode(&w), SetpointMode::EStop);
+    for _ in 0..3 {
+        w.poses
+            .publish_stamped(hint_bus::testing::pose(), h.clock.now_ns())
+            .unwrap();
+        w.estimates
+            .publish_stamped(committed_estimate(), h.clock.now_ns())
+            .unwrap();
+        h.step(10 * MS).unwrap();
+        assert_eq!(mode(&w), SetpointMode::EStop);
+    }
+    w.estops
+        .publish_stamped(EStop::reset("test", "clear").unwrap(), h.clock.now_ns())
+        .unwrap();
+    w.poses
+        .publish_stamped(hint_bus::testing::pose(), h.clock.now_ns())
+        .unwrap();
+    h.step(MS).unwrap();
+    assert_eq!(mode(&w), SetpointMode::Streaming);
+}
+
+#[test]
+fn a_push_yields_and_a_push_state_gone_silent_mid_push_is_the_watchdog() {
+    let (mut h, w) = radio("push");
+    w.poses
+        .publish_stamped(hint_bus::testing::pose(), h.clock.now_ns())
+        .unwrap();
+    w.estimates
+        .publish_stamped(committed_estimate(), h.clock.now_ns())
+        .unwrap();
+    w.push_states
+        .publish_stamped(
+            PushState::new(PushPhase::InPush, 1, 60, 3),
+            h.clock.now_ns(),
+        )
+        .unwrap();
+    h.step(MS).unwrap();
+    assert_eq!(mode(&w), SetpointMode::Yielding);
+    // Poses keep coming, the push detector is silent past its 300 ms timeout.
+    for _ in 0..31 {
+        w.poses
+            .publish_stamped(hint_bus::testing::pose(), h.clock.now_ns())
+            .unwrap();
+        w.estimates
+            .publish_stamped(committed_estimate(), h.clock.now_ns())
+            .unwrap();
+        h.step(10 * MS).unwrap();
+    }
+    assert_eq!(mode(&w), SetpointMode::Watchdog);
+}
