@@ -106,6 +106,19 @@ impl VoiceConfig {
     }
 }
 
+/// No file: typed, English.
+impl Default for VoiceConfig {
+    fn default() -> Self {
+        Self::typed()
+    }
+}
+
+impl hint_service::ServiceConfig for VoiceConfig {
+    fn validate(&self) -> anyhow::Result<()> {
+        VoiceConfig::validate(self).map_err(anyhow::Error::msg)
+    }
+}
+
 /// Out-of-grammar rejection: how the grammar's answer is checked.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]

@@ -19,9 +19,7 @@ use crate::decoder::Heard;
 use crate::vocab::{Command, Vocabulary};
 use anyhow::{Context, Result};
 use hint_bus::{Bus, TopicPublisher, TopicSubscriber};
-use hint_msgs::{
-    monotonic_ns, topics, BlimpId, DirectionalHint, EStop, HintSource, Label, Pose, Transcript,
-};
+use hint_msgs::{topics, BlimpId, DirectionalHint, EStop, HintSource, Label, Pose, Transcript};
 use std::collections::VecDeque;
 use tracing::{debug, info, warn};
 
@@ -30,9 +28,9 @@ pub const HANDOVER_TEXT: &str = "<handover>";
 /// Held hints older than this are forgotten (no active process took them).
 const HOLD_NS: u64 = 30_000_000_000;
 /// How long a standby waits before it counts the other voice processes.
-const ALONE_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
+const ALONE_GRACE_NS: u64 = 2_000_000_000;
 
-/// An utterance's place in time (monotonic ns).
+/// An utterance's place in time (ns on the clock headers carry).
 #[derive(Debug, Clone, Copy)]
 pub struct UtteranceTimes {
     pub speech_end_ns: u64,
@@ -62,11 +60,12 @@ pub struct VoicePublisher {
     blimp: BlimpId,
     held: VecDeque<(u64, DirectionalHint)>,
     last_other_stamp: u64,
-    opened: std::time::Instant,
+    opened_ns: u64,
     pub published_hints: u64,
 }
 
 impl VoicePublisher {
+    /// Its ports on `bus`, opened at `now_ns` (a standby's grace counts from it).
     pub fn open(
         bus: &Bus,
         label: &str,
@@ -74,6 +73,7 @@ impl VoicePublisher {
         vocabulary: Vocabulary,
         min_confidence: f32,
         role: Role,
+        now_ns: u64,
     ) -> Result<Self> {
         Ok(Self {
             label: Label::new("decoder id", label).context("the decoder id")?,
@@ -91,13 +91,13 @@ impl VoicePublisher {
             blimp: bus.blimp().clone(),
             held: VecDeque::new(),
             last_other_stamp: 0,
-            opened: std::time::Instant::now(),
+            opened_ns: now_ns,
             published_hints: 0,
         })
     }
 
     /// Keep the newest tracked pose; a standby also watches for a hand-over.
-    pub fn poll(&mut self) -> Result<()> {
+    pub fn poll(&mut self, now_ns: u64) -> Result<()> {
         if let Some(p) = self.poses.latest()? {
             if p.is_tracked() {
                 self.last_pose = Some(p);
@@ -125,7 +125,7 @@ impl VoicePublisher {
         // A standby with no other voice process on the bus (it was restarted
         // after its swap, or started alone) would hold hints for ever.
         if self.role == Role::Standby
-            && self.opened.elapsed() > ALONE_GRACE
+            && now_ns.saturating_sub(self.opened_ns) > ALONE_GRACE_NS
             && self.others.publisher_count() <= 1
         {
             warn!("standby, but no other voice process is on the bus: active");
@@ -150,17 +150,18 @@ impl VoicePublisher {
     }
 
     /// The pose at the utterance's end: taken before decoding starts.
-    pub fn pose_now(&mut self) -> Result<Option<Pose>> {
-        self.poll()?;
+    pub fn pose_now(&mut self, now_ns: u64) -> Result<Option<Pose>> {
+        self.poll(now_ns)?;
         Ok(self.last_pose)
     }
 
-    /// Publish what was heard; returns the command if it made one.
+    /// Publish what was heard, at `now_ns`; returns the command if it made one.
     pub fn heard(
         &mut self,
         heard: Option<Heard>,
         times: UtteranceTimes,
         pose: Option<Pose>,
+        now_ns: u64,
     ) -> Result<Option<Command>> {
         let id = self.next_id;
         self.next_id += 1;
@@ -232,14 +233,13 @@ impl VoicePublisher {
                             self.hints.publish(hint)?;
                             self.published_hints += 1;
                             let latency_ms =
-                                (monotonic_ns().saturating_sub(times.speech_end_ns)) as f64 / 1e6;
+                                now_ns.saturating_sub(times.speech_end_ns) as f64 / 1e6;
                             info!(utterance = id, command = c.name(), text = %heard.text,
                                 confidence = heard.confidence, latency_ms = format!("{latency_ms:.0}"), "hint published");
                         }
                         Role::Standby => {
-                            let now = monotonic_ns();
                             self.held
-                                .retain(|(end, _)| now.saturating_sub(*end) < HOLD_NS);
+                                .retain(|(end, _)| now_ns.saturating_sub(*end) < HOLD_NS);
                             self.held.push_back((times.speech_end_ns, hint));
                             info!(utterance = id, command = c.name(), text = %heard.text,
                                 confidence = heard.confidence, "standby: hint held");
@@ -262,15 +262,18 @@ impl VoicePublisher {
         Ok(command)
     }
 
-    /// The old process's last word in a swap: it has stopped listening now.
-    pub fn hand_over(&mut self) -> Result<()> {
+    /// The old process's last word in a swap: it stopped listening at `now_ns`.
+    pub fn hand_over(&mut self, now_ns: u64) -> Result<()> {
         if self.role != Role::Active {
             return Ok(());
         }
         let mut t = Transcript::new(0, self.label, HANDOVER_TEXT, 0.0, false)?;
-        t.header.source_stamp_ns = monotonic_ns();
+        t.header.source_stamp_ns = now_ns;
         self.transcripts.publish(t)?;
         info!(hints = self.published_hints, "hand-over sent");
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests;
