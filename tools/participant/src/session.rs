@@ -2,8 +2,8 @@
 
 use crate::person::{Person, PersonRules};
 use crate::trial::{Deed, RestWatch, TrialRun};
-use anyhow::{Context, Result};
-use hint_bus::{Bus, BusConfig, TopicPublisher, TopicSubscriber};
+use anyhow::Result;
+use hint_bus::{Bus, TopicPublisher, TopicSubscriber};
 use hint_msgs::{topics, BlimpId, DirectionalHint, Estimate, HintSource, Impulse, Label, Pose};
 use hint_sim::participant::ParticipantTask;
 use hint_sim::{LabScene, Observation, Participant, Recognizer, SimConfig, Strategy, Word};
@@ -100,16 +100,14 @@ const TICK: Duration = Duration::from_millis(20);
 
 impl Session {
     /// `blimps`: the lab's blimps in roster order; empty for the one blimp
-    /// of `--blimp` / $HINT_BLIMP / "one".
+    /// of the bus (`--blimp` / $HINT_BLIMP / "one").
     pub fn open(
+        bus: Bus,
         lab: LabScene,
         sim: SimConfig,
         plan: TrialPlan,
-        domain: Option<&str>,
         blimps: &[BlimpId],
     ) -> Result<Self> {
-        let bus =
-            Bus::open(&BusConfig::new("hint-participant", domain)).context("opening the bus")?;
         let ids = if blimps.is_empty() {
             vec![bus.blimp().clone()]
         } else {
