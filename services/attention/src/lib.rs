@@ -15,8 +15,10 @@
 //!    `--state` file); without one, or with one it cannot use, it starts
 //!    with nobody.
 
+pub mod config;
 pub mod policy;
 pub mod restamp;
+pub mod router;
 pub mod saved;
 
 pub use policy::{Policy, Unrouted};
