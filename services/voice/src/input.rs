@@ -74,6 +74,10 @@ pub fn choose(flags: &InputFlags, cfg: &VoiceConfig) -> anyhow::Result<Choice> {
         return Ok(Choice::Typed);
     }
     anyhow::ensure!(audio, "no input: give --typed, --wav, --raw-rate or --mic");
+    anyhow::ensure!(
+        !f.mic || cfg!(feature = "mic"),
+        "--mic needs a build with `--features mic`"
+    );
     Ok(Choice::Audio(AudioInputs {
         wav: f.wav,
         realtime: f.realtime,
@@ -130,7 +134,7 @@ pub fn spawn(choice: &Choice) -> anyhow::Result<Stream> {
         #[cfg(feature = "mic")]
         sources.push(Box::new(audio::MicSource::open()?));
         #[cfg(not(feature = "mic"))]
-        anyhow::bail!("--mic needs a build with `--features mic`");
+        unreachable!("choose() refuses --mic without the feature");
     }
     let what = sources
         .iter()
@@ -217,5 +221,10 @@ mod tests {
         assert_eq!(choose(&typed, &cfg).unwrap(), Choice::Typed);
         let e = choose(&InputFlags::default(), &engine(Engine::Vosk)).unwrap_err();
         assert!(e.to_string().contains("no input"), "{e}");
+        let mic = InputFlags {
+            mic: true,
+            ..InputFlags::default()
+        };
+        assert_eq!(choose(&mic, &cfg).is_ok(), cfg!(feature = "mic"));
     }
 }
