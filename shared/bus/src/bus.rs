@@ -2,7 +2,7 @@
 
 use crate::domain::BusConfig;
 use crate::{BusError, Domain, Ipc, TopicPublisher, TopicSubscriber};
-use hint_msgs::{BlimpId, Message, Topic};
+use hint_msgs::{graph, BlimpId, Message, Topic};
 use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeBuilder, NodeState, NodeView};
 use iceoryx2::prelude::{
@@ -31,6 +31,12 @@ pub struct Bus {
     /// The blimp this process serves: its per-blimp topics are this blimp's.
     blimp: BlimpId,
     node: Node<Ipc>,
+    node_name: String,
+    /// The processes of `hint_msgs::graph` this node is (the radio's node
+    /// is both `hint-radio run` and `hint-radio estop`; the bridge's
+    /// `hint-bridge-in` is `hint-bridge`). Empty for a node the table does
+    /// not know (a test's, a benchmark's): its ports are not checked.
+    graph: Vec<&'static graph::Process>,
     config: Config,
     last_cleanup: Cell<Instant>,
 }
@@ -75,10 +81,23 @@ impl Bus {
                 domain: domain.name().to_string(),
                 cause: format!("{e:?}"),
             })?;
+        let graph = graph::PROCESSES
+            .iter()
+            .filter(|p| {
+                let b = p.binary();
+                config.node_name == b
+                    || config
+                        .node_name
+                        .strip_prefix(b)
+                        .is_some_and(|rest| rest.starts_with('-'))
+            })
+            .collect();
         let bus = Self {
             domain,
             blimp,
             node,
+            node_name: config.node_name.clone(),
+            graph,
             config: iox_config,
             last_cleanup: Cell::new(Instant::now()),
         };
@@ -116,12 +135,12 @@ impl Bus {
 
     /// A publisher on `topic`; a per-blimp topic is this process's blimp's.
     pub fn publisher<T: Message>(&self, topic: &Topic<T>) -> Result<TopicPublisher<T>, BusError> {
-        TopicPublisher::open(&self.node, topic, &self.blimp)
+        self.publisher_for(topic, &self.blimp)
     }
 
     /// A subscriber on `topic`; a per-blimp topic is this process's blimp's.
     pub fn subscriber<T: Message>(&self, topic: &Topic<T>) -> Result<TopicSubscriber<T>, BusError> {
-        TopicSubscriber::open(&self.node, topic, &self.blimp)
+        self.subscriber_for(topic, &self.blimp)
     }
 
     /// A publisher on `blimp`'s `topic`, for a process that serves several
@@ -131,6 +150,7 @@ impl Bus {
         topic: &Topic<T>,
         blimp: &BlimpId,
     ) -> Result<TopicPublisher<T>, BusError> {
+        self.check_port(topic.name, graph::Direction::Publishes)?;
         TopicPublisher::open(&self.node, topic, blimp)
     }
 
@@ -140,7 +160,28 @@ impl Bus {
         topic: &Topic<T>,
         blimp: &BlimpId,
     ) -> Result<TopicSubscriber<T>, BusError> {
+        self.check_port(topic.name, graph::Direction::Subscribes)?;
         TopicSubscriber::open(&self.node, topic, blimp)
+    }
+
+    /// Refuses a port the graph does not list for this process.
+    fn check_port(&self, topic: &'static str, dir: graph::Direction) -> Result<(), BusError> {
+        let listed = |p: &&graph::Process| {
+            p.ports(dir)
+                .iter()
+                .any(|port| *port == graph::EVERY_TOPIC || *port == topic)
+        };
+        if self.graph.is_empty() || self.graph.iter().any(listed) {
+            return Ok(());
+        }
+        Err(BusError::PortNotInGraph {
+            node: self.node_name.clone(),
+            verb: match dir {
+                graph::Direction::Publishes => "publish",
+                graph::Direction::Subscribes => "subscribe to",
+            },
+            topic,
+        })
     }
 
     /// A WaitSet for waiting on several topics (attach subscribers with
@@ -240,7 +281,8 @@ impl Bus {
 /// One turn of a service loop: waits on `waitset` until something attached
 /// wakes it or `timeout` passes, then runs `on_wake` once (also on a
 /// timeout, so a loop can drain ports it did not attach). Ok(false) when
-/// SIGINT or SIGTERM asks the service to stop; `on_wake`'s first error ends
+/// SIGINT or SIGTERM asks the service to stop (another signal that cuts the
+/// wait short is no reason to); `on_wake`'s first error ends
 /// the wait and is returned.
 pub fn serve_once<E: From<BusError>>(
     waitset: &WaitSet<Ipc>,
@@ -263,7 +305,11 @@ pub fn serve_once<E: From<BusError>>(
         return Err(e);
     }
     match outcome {
-        Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => Ok(false),
+        Ok(WaitSetRunResult::TerminationRequest) => Ok(false),
+        // Any signal that interrupts the wait (SIGCONT after a SIGSTOP, a
+        // SIGWINCH), not only SIGINT: go on. A SIGINT or SIGTERM is seen
+        // by the next wait's own check, and by `Bus::stop_requested`.
+        Ok(WaitSetRunResult::Interrupt) => Ok(true),
         Ok(_) => Ok(true),
         Err(e) => Err(BusError::WaitSet {
             cause: format!("{e:?}"),

@@ -18,6 +18,14 @@ pub enum BusError {
         domain: String,
         cause: String,
     },
+    /// The lab's graph (`hint_msgs::graph`) does not list this port for
+    /// this process: the code and the table have drifted apart.
+    #[error("{node} may not {verb} {topic}: hint_msgs::graph does not list that port for it")]
+    PortNotInGraph {
+        node: String,
+        verb: &'static str,
+        topic: &'static str,
+    },
     #[error("topic name {name:?} is not a valid iceoryx2 service name")]
     InvalidTopicName { name: String },
     /// A mismatch (another build's layout, a QoS the creator set differently)

@@ -14,6 +14,7 @@ struct World {
     states: TopicSubscriber<PushState>,
     domain: Domain,
     _bus: Bus,
+    _test_bus: Bus,
 }
 
 impl Drop for World {
@@ -25,14 +26,18 @@ impl Drop for World {
 fn push(name: &str) -> (Harness<Push>, World) {
     let domain = Domain::new(&format!("push-{name}-{}", std::process::id())).unwrap();
     let bus = Bus::open(&BusConfig::with_fixed_domain("hint-push", &domain)).unwrap();
+    // The test's own ports on a node of its own: the graph lets the
+    // service open only its own.
+    let test_bus = Bus::open(&BusConfig::with_fixed_domain("test-world", &domain)).unwrap();
     let clock = MockClock::default();
     let (service, ports) = Push::open(&bus, PushConfig::default(), clock.now_ns()).unwrap();
     let world = World {
-        poses: bus.publisher(&topics::POSE).unwrap(),
-        increments: bus.subscriber(&topics::PUSH_INCREMENT).unwrap(),
-        states: bus.subscriber(&topics::PUSH_STATE).unwrap(),
+        poses: test_bus.publisher(&topics::POSE).unwrap(),
+        increments: test_bus.subscriber(&topics::PUSH_INCREMENT).unwrap(),
+        states: test_bus.subscriber(&topics::PUSH_STATE).unwrap(),
         domain,
         _bus: bus,
+        _test_bus: test_bus,
     };
     (Harness::new(service, ports, clock), world)
 }

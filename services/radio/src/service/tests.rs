@@ -9,6 +9,7 @@ use std::time::Duration;
 
 struct World {
     _bus: Bus,
+    _test_bus: Bus,
     poses: TopicPublisher<Pose>,
     estimates: TopicPublisher<Estimate>,
     push_states: TopicPublisher<PushState>,
@@ -27,6 +28,9 @@ impl Drop for World {
 fn radio(name: &str) -> (Harness<Radio>, World) {
     let domain = Domain::new(&format!("radio-{name}-{}", std::process::id())).unwrap();
     let bus = Bus::open(&BusConfig::with_fixed_domain("hint-radio", &domain)).unwrap();
+    // The test's own ports on a node of its own: the graph lets the
+    // service open only its own.
+    let test_bus = Bus::open(&BusConfig::with_fixed_domain("test-world", &domain)).unwrap();
     let clock = MockClock::default();
     let (radio, ports) = Radio::open(
         &bus,
@@ -37,12 +41,13 @@ fn radio(name: &str) -> (Harness<Radio>, World) {
     )
     .unwrap();
     let world = World {
-        poses: bus.publisher(&topics::POSE).unwrap(),
-        estimates: bus.publisher(&topics::ESTIMATE).unwrap(),
-        push_states: bus.publisher(&topics::PUSH_STATE).unwrap(),
-        estops: bus.publisher(&topics::ESTOP).unwrap(),
-        setpoints: bus.subscriber(&topics::SETPOINT).unwrap(),
+        poses: test_bus.publisher(&topics::POSE).unwrap(),
+        estimates: test_bus.publisher(&topics::ESTIMATE).unwrap(),
+        push_states: test_bus.publisher(&topics::PUSH_STATE).unwrap(),
+        estops: test_bus.publisher(&topics::ESTOP).unwrap(),
+        setpoints: test_bus.subscriber(&topics::SETPOINT).unwrap(),
         _bus: bus,
+        _test_bus: test_bus,
         domain,
     };
     (Harness::new(radio, ports, clock), world)
