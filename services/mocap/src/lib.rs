@@ -4,12 +4,16 @@
 //! - [`natnet`]: the wire protocol, one module per message type.
 //! - [`axes`], [`velocity`], [`tracker`]: frames to z-up poses with a velocity.
 //! - [`session`]: the handshake and timers, without sockets; [`sockets`]: UDP.
+//! - [`service`]: the session as a service (its own loop on the sockets'
+//!   channel, handlers given the time); [`cli`]: the flags.
 //! - [`throttle`]: counts of per-frame trouble, logged at most once a second.
 
 pub mod axes;
+pub mod cli;
 pub mod config;
 pub mod natnet;
 pub mod rate;
+pub mod service;
 pub mod session;
 pub mod sockets;
 pub mod throttle;

@@ -1,15 +1,16 @@
 //! The UDP side: a command socket (requests out; replies, and in unicast
 //! mode the frames, in) and in multicast mode a data socket joined to the
 //! group. One reader thread per socket feeds a channel with each datagram
-//! and its arrival time.
+//! and its arrival time; the service waits on that channel.
 
 use crate::config::{MocapConfig, StreamMode};
 use crate::session::Datagram;
 use anyhow::{Context, Result};
 use socket2::{Domain, Protocol, Socket, Type};
+use std::cell::RefCell;
 use std::net::{SocketAddr, SocketAddrV4, UdpSocket};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{channel, Receiver};
+use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, TryRecvError};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
@@ -20,7 +21,9 @@ const READ_TIMEOUT: Duration = Duration::from_millis(100);
 
 pub struct NatNetSockets {
     command: UdpSocket,
-    pub received: Receiver<Datagram>,
+    received: Receiver<Datagram>,
+    /// The datagram that ended a wait, until it is taken.
+    waiting: RefCell<Option<Datagram>>,
     stop: Arc<AtomicBool>,
     readers: Vec<JoinHandle<()>>,
 }
@@ -100,6 +103,7 @@ impl NatNetSockets {
         Ok(Self {
             command,
             received,
+            waiting: RefCell::new(None),
             stop,
             readers,
         })
@@ -111,6 +115,34 @@ impl NatNetSockets {
 
     pub fn send(&self, bytes: &[u8], to: SocketAddr) -> std::io::Result<usize> {
         self.command.send_to(bytes, to)
+    }
+
+    /// Block until a datagram waits or `timeout` passes (the datagram stays
+    /// for [`Self::next_datagram`]).
+    pub fn wait_for_datagram(&self, timeout: Duration) -> Result<()> {
+        if self.waiting.borrow().is_some() {
+            return Ok(());
+        }
+        match self.received.recv_timeout(timeout) {
+            Ok(d) => *self.waiting.borrow_mut() = Some(d),
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => {
+                anyhow::bail!("the NatNet socket readers stopped")
+            }
+        }
+        Ok(())
+    }
+
+    /// The next datagram received, if any, without blocking.
+    pub fn next_datagram(&self) -> Result<Option<Datagram>> {
+        if let Some(d) = self.waiting.borrow_mut().take() {
+            return Ok(Some(d));
+        }
+        match self.received.try_recv() {
+            Ok(d) => Ok(Some(d)),
+            Err(TryRecvError::Empty) => Ok(None),
+            Err(TryRecvError::Disconnected) => anyhow::bail!("the NatNet socket readers stopped"),
+        }
     }
 }
 
