@@ -24,7 +24,8 @@ pub struct GestureConfig {
     pub threads: usize,
     /// The label on every hint.
     pub decoder_id: String,
-    /// The bus domain when neither HINT_DOMAIN nor --domain gives one.
+    /// The bus domain when neither HINT_DOMAIN nor --domain gives one
+    /// (`--domain` wins over this; HINT_DOMAIN over both).
     pub domain: Option<String>,
     pub camera: CameraConfig,
     pub detector: DetectorConfig,
@@ -78,6 +79,12 @@ impl GestureConfig {
         self.classifier.check()?;
         self.calibration.check()?;
         self.hold.check()
+    }
+}
+
+impl hint_service::ServiceConfig for GestureConfig {
+    fn validate(&self) -> anyhow::Result<()> {
+        Ok(self.check()?)
     }
 }
 

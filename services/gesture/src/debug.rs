@@ -123,3 +123,19 @@ pub fn write(path: &Path, img: &Mat) -> anyhow::Result<()> {
     anyhow::ensure!(ok, "imwrite refused {}", path.display());
     Ok(())
 }
+
+/// `seen` drawn on `image`, written to `path`; a failure is logged, not fatal.
+pub fn write_seen(path: &Path, image: &Mat, seen: &crate::sight::Sight) {
+    let hands: Vec<_> = seen
+        .hands
+        .iter()
+        .map(|h| (h.hand.clone(), h.classified.clone()))
+        .collect();
+    let result = annotate(image, &hands, &seen.caption())
+        .map_err(anyhow::Error::from)
+        .and_then(|img| write(path, &img));
+    match result {
+        Ok(()) => tracing::debug!(path = %path.display(), "debug image written"),
+        Err(e) => tracing::warn!(path = %path.display(), error = %e, "debug image not written"),
+    }
+}

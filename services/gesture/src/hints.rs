@@ -1,10 +1,13 @@
 //! The bus side: the robot's recent poses (to find the one at a frame's
-//! time) and the hint a held gesture becomes.
+//! time) and the hint a held gesture becomes. The ports are opened once and
+//! kept apart from what is remembered between frames (`Hints`), as
+//! `hint_service` wants them.
 
 use crate::calibration::world_to_command;
 use crate::hold::Held;
 use anyhow::{Context, Result};
-use hint_bus::{Bus, TopicPublisher, TopicSubscriber};
+use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
+use hint_bus::{Bus, BusError, Ipc, TopicPublisher, TopicSubscriber};
 use hint_msgs::{topics, BlimpId, DirectionalHint, HintSource, Label, Pose};
 use std::collections::VecDeque;
 use tracing::{info, warn};
@@ -46,10 +49,35 @@ impl PoseHistory {
     }
 }
 
-pub struct GesturePublisher {
-    label: Label,
+/// The ports: the hints out, the robot's poses in.
+pub struct HintPorts {
     hints: TopicPublisher<DirectionalHint>,
     poses: TopicSubscriber<Pose>,
+}
+
+impl HintPorts {
+    pub fn open(bus: &Bus) -> Result<Self> {
+        Ok(Self {
+            hints: bus.publisher(&topics::DIRECTIONAL_HINT)?,
+            poses: bus.subscriber(&topics::POSE)?,
+        })
+    }
+}
+
+impl hint_service::Ports for HintPorts {
+    /// Nothing wakes the loop: the frames pace it, and the poses that came
+    /// meanwhile are taken on each turn.
+    fn attach<'w, 'a>(
+        &'a self,
+        _waitset: &'w WaitSet<Ipc>,
+    ) -> Result<Vec<WaitSetGuard<'w, 'a, Ipc>>, BusError> {
+        Ok(Vec::new())
+    }
+}
+
+/// What the hints need remembered: the label, the poses, the next id.
+pub struct Hints {
+    label: Label,
     history: PoseHistory,
     /// The blimp whose pose turns a pointed way into a command direction.
     blimp: BlimpId,
@@ -57,12 +85,10 @@ pub struct GesturePublisher {
     pub published: u64,
 }
 
-impl GesturePublisher {
-    pub fn open(bus: &Bus, decoder_id: &str) -> Result<Self> {
+impl Hints {
+    pub fn new(bus: &Bus, decoder_id: &str) -> Result<Self> {
         Ok(Self {
             label: Label::new("decoder id", decoder_id).context("the decoder id")?,
-            hints: bus.publisher(&topics::DIRECTIONAL_HINT)?,
-            poses: bus.subscriber(&topics::POSE)?,
             history: PoseHistory::default(),
             blimp: bus.blimp().clone(),
             next_id: 1,
@@ -71,8 +97,8 @@ impl GesturePublisher {
     }
 
     /// Take the poses that arrived.
-    pub fn poll(&mut self) -> Result<()> {
-        while let Some(p) = self.poses.receive()? {
+    pub fn take_poses(&mut self, ports: &HintPorts) -> Result<()> {
+        while let Some(p) = ports.poses.receive()? {
             self.history.push(p);
         }
         Ok(())
@@ -81,11 +107,12 @@ impl GesturePublisher {
     /// The hint for a held gesture, with the pose at the frame's time.
     pub fn publish(
         &mut self,
+        ports: &HintPorts,
         held: &Held,
         frame_ns: u64,
         confidence: f32,
     ) -> Result<Option<DirectionalHint>> {
-        self.poll()?;
+        self.take_poses(ports)?;
         let id = self.next_id;
         self.next_id += 1;
         let Some(pose) = self.history.at(frame_ns) else {
@@ -107,7 +134,7 @@ impl GesturePublisher {
         );
         hint.header.source_stamp_ns = pose.header.source_stamp_ns;
         let hint = hint.with_pose_of(&self.blimp);
-        self.hints.publish(hint)?;
+        ports.hints.publish(hint)?;
         self.published += 1;
         info!(
             hint = id,
