@@ -58,3 +58,30 @@ impl FrameCounts {
         );
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sight(disagreeing: Vec<[f64; 2]>) -> Sight {
+        Sight {
+            hands: Vec::new(),
+            gesture: None,
+            image_direction: None,
+            world_direction: None,
+            confidence: 0.0,
+            disagreeing,
+        }
+    }
+
+    #[test]
+    fn a_disagreement_is_noted_when_it_begins_not_on_every_frame() {
+        let mut d = Disagreement::default();
+        let apart = || sight(vec![[1.0, 0.0], [0.0, -1.0]]);
+        assert!(!d.observe(&sight(Vec::new())));
+        assert!(d.observe(&apart()), "they begin to disagree");
+        assert!(!d.observe(&apart()), "still: not again");
+        assert!(!d.observe(&sight(Vec::new())), "they agree");
+        assert!(d.observe(&apart()), "a new disagreement");
+    }
+}

@@ -211,7 +211,7 @@ impl GestureService {
         let held = self.hold.observe(frame.t_s, seen.directing());
         let every = self.cfg.debug.every_n_frames as u64;
         if let Some(dir) = &self.cfg.debug.dir {
-            if every > 0 && self.counts.frames % every == 0 {
+            if every > 0 && self.counts.frames.is_multiple_of(every) {
                 debug::write_seen(&dir.join("latest.jpg"), &frame.image, seen);
             }
         }

@@ -54,10 +54,13 @@ impl FrameSource for ScriptedSource {
     }
 }
 
-/// Sees `seeing` (a gesture and its image direction, or no hand); counts its looks.
+/// A gesture and its image direction, or no hand.
+type Seeing = Option<(Gesture, [f64; 2])>;
+
+/// Sees `seeing`; counts its looks.
 #[derive(Clone, Default)]
 struct ScriptedEyes {
-    seeing: Rc<Cell<Option<(Gesture, [f64; 2])>>>,
+    seeing: Rc<Cell<Seeing>>,
     looks: Rc<Cell<u32>>,
 }
 
