@@ -8,9 +8,9 @@ use crate::settings::{FilterSettings, Resolved};
 use crate::task::{ArrivalWatch, TaskConfig, TaskState};
 use anyhow::{Context, Result};
 use hint_bus::{Bus, BusConfig, TopicPublisher, TopicSubscriber};
-use hint_intent::{DirectionalHint, HintSource, IntentFilter, PushIncrement};
-use hint_msgs::{topics, Estimate, EvidenceKind, Intent, Pose};
-use nalgebra::Vector2;
+use hint_intent::wire::PushSamples;
+use hint_intent::{DirectionalHint, IntentFilter};
+use hint_msgs::{topics, Estimate, EvidenceKind, Pose};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use tracing::{info, warn};
@@ -54,24 +54,10 @@ struct Live {
     estimates: TopicPublisher<Estimate>,
     checkpoint: CheckpointFile,
     last_publish: Instant,
-    positions: Vec<Vector2<f64>>,
-    velocities: Vec<Vector2<f64>>,
+    samples: PushSamples,
     task_config: TaskConfig,
     task: TaskState,
     arrival: ArrivalWatch,
-}
-
-fn intent(filter: &IntentFilter, e: &hint_intent::Estimate) -> Intent {
-    let a = e.matrix();
-    let g = filter.scene().position(e.goal);
-    Intent::new(
-        e.goal as u32,
-        [g.x, g.y],
-        [a[(0, 0)], a[(0, 1)], a[(1, 0)], a[(1, 1)]],
-        e.shape.theta1,
-        e.shape.theta2,
-        e.shape.r,
-    )
 }
 
 impl Live {
@@ -84,8 +70,8 @@ impl Live {
         let f = &self.filter;
         let mut msg = Estimate::new(
             f.step(),
-            intent(f, f.committed()),
-            intent(f, f.provisional()),
+            f.committed().to_intent(f.scene()),
+            f.provisional().to_intent(f.scene()),
             f.varsigma(),
             f.posterior(),
             kind,
@@ -122,19 +108,7 @@ impl Live {
             }
         }
         self.last_increment = Instant::now();
-        self.positions.clear();
-        self.velocities.clear();
-        for s in m.samples() {
-            self.positions
-                .push(Vector2::new(s.position[0], s.position[1]));
-            self.velocities
-                .push(Vector2::new(s.velocity[0], s.velocity[1]));
-        }
-        let inc = PushIncrement {
-            positions: &self.positions,
-            velocities: &self.velocities,
-            last: m.is_last(),
-        };
+        let inc = self.samples.load(m);
         match self.filter.push(&inc) {
             Ok(out) => {
                 if out.committed {
@@ -158,21 +132,14 @@ impl Live {
             warn!(hint = m.hint_id, why, "hint dropped");
             return Ok(());
         }
-        let source = match m.source() {
-            Ok(hint_msgs::HintSource::Voice) => HintSource::Voice,
-            Ok(hint_msgs::HintSource::Gesture) => HintSource::Gesture,
-            Ok(hint_msgs::HintSource::Typed) => HintSource::Typed,
+        let hint = match DirectionalHint::try_from(m) {
+            Ok(h) => h,
             Err(e) => {
                 warn!(error = %e, "hint dropped");
                 return Ok(());
             }
         };
-        let hint = DirectionalHint {
-            direction: Vector2::new(m.direction[0], m.direction[1]),
-            position: Vector2::new(m.position[0], m.position[1]),
-            heading: m.heading,
-            source,
-        };
+        let source = hint.source;
         match self.filter.direction(&hint) {
             Ok(_) => {
                 info!(hint = m.hint_id, decoder = m.decoder.as_str().unwrap_or("?"), ?source,
@@ -329,8 +296,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         estimates,
         checkpoint,
         last_publish: Instant::now(),
-        positions: Vec::with_capacity(hint_msgs::MAX_PUSH_SAMPLES),
-        velocities: Vec::with_capacity(hint_msgs::MAX_PUSH_SAMPLES),
+        samples: PushSamples::with_capacity(hint_msgs::MAX_PUSH_SAMPLES),
         arrival: ArrivalWatch::new(&task_config),
         task_config,
         task,

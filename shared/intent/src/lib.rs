@@ -19,6 +19,8 @@ pub mod particles;
 pub mod question;
 pub mod scene;
 pub mod shape;
+#[cfg(feature = "msgs")]
+pub mod wire;
 
 pub use evidence::{
     DirectionalHint, EvidenceError, HintSource, NamedGoal, PushIncrement, NAME_CONFUSION,

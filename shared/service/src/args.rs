@@ -14,7 +14,8 @@ pub struct ServiceArgs {
     /// naming the field.
     #[arg(long, global = true, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
+    /// iceoryx2 domain; $HINT_DOMAIN wins over it (so a supervisor's
+    /// environment places every process), else "lab".
     #[arg(long, global = true)]
     pub domain: Option<String>,
     /// The blimp this process serves: its per-blimp topics are
