@@ -6,13 +6,14 @@ use crate::checkpoint::CheckpointFile;
 use crate::evidence::{EvidenceGate, Verdict};
 use crate::settings::{FilterSettings, Resolved};
 use crate::task::{ArrivalWatch, TaskConfig, TaskState};
-use anyhow::{Context, Result};
-use hint_bus::{Bus, BusConfig, TopicPublisher, TopicSubscriber};
+use anyhow::Result;
+use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
+use hint_bus::{Bus, BusError, Ipc, TopicPublisher, TopicSubscriber};
 use hint_intent::wire::PushSamples;
 use hint_intent::{DirectionalHint, IntentFilter};
 use hint_msgs::{topics, Estimate, EvidenceKind, Pose};
+use hint_service::{Clock, Service, ServiceArgs, SystemClock};
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
 use tracing::{info, warn};
 
 #[derive(clap::Args, Debug)]
@@ -33,27 +34,26 @@ pub struct RunArgs {
     /// radio can tell a quiet filter from a dead one.
     #[arg(long, default_value_t = 10.0)]
     pub heartbeat_hz: f64,
-    /// iceoryx2 domain (else $HINT_DOMAIN, else "lab").
-    #[arg(long)]
-    pub domain: Option<String>,
-    /// The blimp this process serves: its per-blimp topics are
-    /// `hint/<blimp>/...` (else $HINT_BLIMP, else "one").
-    #[arg(long)]
-    pub blimp: Option<String>,
+    /// `--config` (the filter's parameters and a `[task]` table), `--domain`, `--blimp`.
+    #[command(flatten)]
+    pub service: ServiceArgs,
 }
 
 /// A push whose increments stop for this long is over: its detector died
 /// mid-push (increments come every 100 ms while a push lasts).
-const PUSH_ABANDONED_AFTER: Duration = Duration::from_secs(1);
+const PUSH_ABANDONED_AFTER_NS: u64 = 1_000_000_000;
 
-struct Live {
+pub struct Live {
     filter: IntentFilter,
-    /// When the push under way last sent an increment.
-    last_increment: Instant,
+    /// When the push under way last sent an increment, ns.
+    last_increment_ns: u64,
     gate: EvidenceGate,
     estimates: TopicPublisher<Estimate>,
     checkpoint: CheckpointFile,
-    last_publish: Instant,
+    last_publish_ns: u64,
+    heartbeat_ns: u64,
+    /// The newest pose, read at the loop's pace only to see an arrival.
+    pose: Option<Pose>,
     samples: PushSamples,
     task_config: TaskConfig,
     task: TaskState,
@@ -63,6 +63,7 @@ struct Live {
 impl Live {
     fn publish(
         &mut self,
+        now_ns: u64,
         kind: EvidenceKind,
         evidence_stamp_ns: u64,
         source_stamp_ns: u64,
@@ -81,12 +82,12 @@ impl Live {
         msg.commitments = f.commitments();
         msg.task = self.task.task;
         self.estimates.publish(msg)?;
-        self.last_publish = Instant::now();
+        self.last_publish_ns = now_ns;
         Ok(())
     }
 
-    fn stepped(&mut self, kind: EvidenceKind, stamp: u64, source: u64) -> Result<()> {
-        self.publish(kind, stamp, source)?;
+    fn stepped(&mut self, now_ns: u64, kind: EvidenceKind, stamp: u64, source: u64) -> Result<()> {
+        self.publish(now_ns, kind, stamp, source)?;
         if let Err(e) = self.checkpoint.write(&self.filter.checkpoint(), &self.task) {
             // Flying on matters more than the file: log and go on.
             warn!(error = %format!("{e:#}"), "could not write the checkpoint");
@@ -94,7 +95,7 @@ impl Live {
         Ok(())
     }
 
-    fn on_increment(&mut self, m: &hint_msgs::PushIncrement) -> Result<()> {
+    fn on_increment(&mut self, m: &hint_msgs::PushIncrement, now_ns: u64) -> Result<()> {
         match self.gate.increment(m) {
             Verdict::Apply => {}
             Verdict::Drop(why) => {
@@ -107,7 +108,7 @@ impl Live {
                 return Ok(());
             }
         }
-        self.last_increment = Instant::now();
+        self.last_increment_ns = now_ns;
         let inc = self.samples.load(m);
         match self.filter.push(&inc) {
             Ok(out) => {
@@ -115,6 +116,7 @@ impl Live {
                     info!(push = m.push_id, goal = self.goal_name(), posterior = ?self.filter.posterior(), "push committed");
                 }
                 self.stepped(
+                    now_ns,
                     EvidenceKind::Push,
                     m.header.stamp_ns,
                     m.header.source_stamp_ns,
@@ -127,7 +129,7 @@ impl Live {
         }
     }
 
-    fn on_hint(&mut self, m: &hint_msgs::DirectionalHint) -> Result<()> {
+    fn on_hint(&mut self, m: &hint_msgs::DirectionalHint, now_ns: u64) -> Result<()> {
         if let Verdict::Drop(why) = self.gate.hint(m) {
             warn!(hint = m.hint_id, why, "hint dropped");
             return Ok(());
@@ -145,6 +147,7 @@ impl Live {
                 info!(hint = m.hint_id, decoder = m.decoder.as_str().unwrap_or("?"), ?source,
                     direction = ?m.direction, goal = self.goal_name(), "hint committed");
                 self.stepped(
+                    now_ns,
                     EvidenceKind::Hint,
                     m.header.stamp_ns,
                     m.header.source_stamp_ns,
@@ -160,27 +163,28 @@ impl Live {
     /// Ends a push whose increments stopped (a detector killed mid-push;
     /// its successor starts afresh): commit on what arrived rather than wait
     /// for a last increment that never comes.
-    fn abandon_stale_push(&mut self) -> Result<()> {
-        if !self.filter.push_active() || self.last_increment.elapsed() < PUSH_ABANDONED_AFTER {
+    fn abandon_stale_push(&mut self, now_ns: u64) -> Result<()> {
+        if !self.filter.push_active()
+            || now_ns.saturating_sub(self.last_increment_ns) < PUSH_ABANDONED_AFTER_NS
+        {
             return Ok(());
         }
         self.gate.abandon_push();
         if let Some(out) = self.filter.abandon_push() {
             warn!(committed = out.committed, goal = self.goal_name(), posterior = ?self.filter.posterior(),
                 "push abandoned: no increment for 1 s (its detector stopped mid-push); committed on the samples that arrived");
-            let now = hint_msgs::monotonic_ns();
-            self.stepped(EvidenceKind::Push, now, 0)?;
+            self.stepped(now_ns, EvidenceKind::Push, now_ns, 0)?;
         }
         Ok(())
     }
 
     /// A new task once the robot has settled at the goal it was last
     /// committed to on evidence (see `task`).
-    fn watch_arrival(&mut self, pose: Option<&Pose>) -> Result<()> {
+    fn watch_arrival(&mut self, now_ns: u64) -> Result<()> {
         if !self.task_config.new_after_arrival {
             return Ok(());
         }
-        let Some(pose) = pose else {
+        let Some(pose) = self.pose else {
             return Ok(());
         };
         let f = &self.filter;
@@ -205,7 +209,7 @@ impl Live {
         };
         info!(task = self.task.task, at = self.goal_name(), shapes = ?self.task_config.shapes,
             posterior_before = ?before, "new task: the blimp settled at its goal; the goals are back to the scene prior");
-        self.stepped(EvidenceKind::None, 0, 0)
+        self.stepped(now_ns, EvidenceKind::None, 0, 0)
     }
 
     fn goal_name(&self) -> &str {
@@ -213,23 +217,59 @@ impl Live {
     }
 }
 
-fn drain_increments(
-    live: &mut Live,
-    sub: &TopicSubscriber<hint_msgs::PushIncrement>,
-) -> Result<()> {
-    sub.take_events()?;
-    while let Some(m) = sub.receive()? {
-        live.on_increment(&m)?;
-    }
-    Ok(())
+/// The filter's ports: evidence in (both wake the loop), the pose read at
+/// the loop's pace, the estimate out.
+pub struct FilterPorts {
+    increments: TopicSubscriber<hint_msgs::PushIncrement>,
+    /// Cues routed to this blimp by hint-attention, with its pose.
+    hints: TopicSubscriber<hint_msgs::DirectionalHint>,
+    poses: TopicSubscriber<Pose>,
 }
 
-fn drain_hints(live: &mut Live, sub: &TopicSubscriber<hint_msgs::DirectionalHint>) -> Result<()> {
-    sub.take_events()?;
-    while let Some(m) = sub.receive()? {
-        live.on_hint(&m)?;
+impl hint_service::Ports for FilterPorts {
+    fn attach<'w, 'a>(
+        &'a self,
+        waitset: &'w WaitSet<Ipc>,
+    ) -> Result<Vec<WaitSetGuard<'w, 'a, Ipc>>, BusError> {
+        Ok(vec![
+            self.increments.attach_to(waitset)?,
+            self.hints.attach_to(waitset)?,
+        ])
     }
-    Ok(())
+}
+
+impl Service for Live {
+    type Ports = FilterPorts;
+
+    /// Without evidence, a heartbeat keeps the estimate fresh for the
+    /// radio's watchdog (and a push that went silent is seen within it).
+    fn deadline_ns(&self) -> u64 {
+        self.last_publish_ns + self.heartbeat_ns
+    }
+
+    fn take_events(&mut self, ports: &FilterPorts) -> Result<(), BusError> {
+        ports.increments.take_events()?;
+        ports.hints.take_events()?;
+        Ok(())
+    }
+
+    fn on_wake(&mut self, ports: &FilterPorts, now_ns: u64) -> Result<()> {
+        while let Some(m) = ports.increments.receive()? {
+            self.on_increment(&m, now_ns)?;
+        }
+        while let Some(m) = ports.hints.receive()? {
+            self.on_hint(&m, now_ns)?;
+        }
+        self.abandon_stale_push(now_ns)?;
+        if let Some(p) = ports.poses.latest()? {
+            self.pose = Some(p);
+        }
+        self.watch_arrival(now_ns)
+    }
+
+    fn on_tick(&mut self, _ports: &FilterPorts, now_ns: u64) -> Result<()> {
+        self.publish(now_ns, EvidenceKind::None, 0, 0)
+    }
 }
 
 /// Start from the checkpoint if it was made for this scene and these
@@ -265,69 +305,63 @@ fn start_filter(
     ))
 }
 
+impl Live {
+    /// The filter (from its checkpoint when it matches) and its ports on
+    /// `bus`; its first estimate goes out at once.
+    pub fn open(
+        bus: &Bus,
+        args: &RunArgs,
+        resolved: Resolved,
+        now_ns: u64,
+    ) -> Result<(Self, FilterPorts)> {
+        anyhow::ensure!(
+            args.heartbeat_hz > 0.0 && args.heartbeat_hz.is_finite(),
+            "--heartbeat-hz must be > 0"
+        );
+        let checkpoint = CheckpointFile::new(args.checkpoint.clone())?;
+        let task_config = resolved.task;
+        let (filter, task) = start_filter(args, resolved, &checkpoint)?;
+        let ports = FilterPorts {
+            increments: bus.subscriber(&topics::PUSH_INCREMENT)?,
+            hints: bus.subscriber(&topics::ROUTED_HINT)?,
+            poses: bus.subscriber(&topics::POSE)?,
+        };
+        let mut live = Live {
+            gate: EvidenceGate::default(),
+            last_increment_ns: now_ns,
+            filter,
+            estimates: bus.publisher(&topics::ESTIMATE)?,
+            checkpoint,
+            last_publish_ns: now_ns,
+            heartbeat_ns: (1e9 / args.heartbeat_hz) as u64,
+            pose: None,
+            samples: PushSamples::with_capacity(hint_msgs::MAX_PUSH_SAMPLES),
+            arrival: ArrivalWatch::new(&task_config),
+            task_config,
+            task,
+        };
+        live.publish(now_ns, EvidenceKind::None, 0, 0)?;
+        info!(
+            domain = bus.domain().name(),
+            "hint-filter run: waiting for evidence"
+        );
+        Ok((live, ports))
+    }
+}
+
+/// `hint-filter run`: the scene and parameters resolved and checked before
+/// the bus opens, then the runtime's loop.
 pub fn run(args: RunArgs) -> Result<()> {
-    anyhow::ensure!(
-        args.heartbeat_hz > 0.0 && args.heartbeat_hz.is_finite(),
-        "--heartbeat-hz must be > 0"
-    );
-    let mut resolved = args.filter.resolve()?;
+    let mut resolved = args.filter.resolve(args.service.config.as_deref())?;
     if args.no_new_task {
         resolved.task.new_after_arrival = false;
     }
-    let task_config = resolved.task;
     info!(scene = %args.filter.scene.display(), goals = resolved.scene.len(), seed = args.filter.seed,
-        config = ?resolved.config, task = ?task_config, checkpoint = %args.checkpoint.display(), "hint-filter run: configured");
-    let checkpoint = CheckpointFile::new(args.checkpoint.clone())?;
-    let (filter, task) = start_filter(&args, resolved, &checkpoint)?;
-    let bus = Bus::open(
-        &BusConfig::new("hint-filter", args.domain.as_deref()).for_blimp(args.blimp.as_deref()),
-    )
-    .context("opening the bus")?;
-    let increments = bus.subscriber(&topics::PUSH_INCREMENT)?;
-    // Cues come routed to this blimp by hint-attention, with its pose.
-    let hints = bus.subscriber(&topics::ROUTED_HINT)?;
-    // Read at the loop's pace (10 Hz or on evidence), only to see an arrival.
-    let poses = bus.subscriber(&topics::POSE)?;
-    let estimates = bus.publisher(&topics::ESTIMATE)?;
-    let mut live = Live {
-        gate: EvidenceGate::default(),
-        last_increment: Instant::now(),
-        filter,
-        estimates,
-        checkpoint,
-        last_publish: Instant::now(),
-        samples: PushSamples::with_capacity(hint_msgs::MAX_PUSH_SAMPLES),
-        arrival: ArrivalWatch::new(&task_config),
-        task_config,
-        task,
-    };
-    let mut pose = None;
-    live.publish(EvidenceKind::None, 0, 0)?;
-    let waitset = bus.waitset()?;
-    let _guards = [increments.attach_to(&waitset)?, hints.attach_to(&waitset)?];
-    let heartbeat = Duration::from_secs_f64(1.0 / args.heartbeat_hz);
-    info!(
-        domain = bus.domain().name(),
-        "hint-filter run: waiting for evidence"
-    );
-    loop {
-        let go_on = hint_bus::serve_once(&waitset, heartbeat, || {
-            drain_increments(&mut live, &increments)?;
-            drain_hints(&mut live, &hints)
-        })?;
-        if !go_on {
-            info!("hint-filter run: stopping");
-            return Ok(());
-        }
-        live.abandon_stale_push()?;
-        if let Some(p) = poses.latest()? {
-            pose = Some(p);
-        }
-        live.watch_arrival(pose.as_ref())?;
-        // Without evidence, a heartbeat keeps the estimate fresh for the radio's watchdog.
-        if live.last_publish.elapsed() >= heartbeat {
-            live.publish(EvidenceKind::None, 0, 0)?;
-        }
-        bus.maintain();
-    }
+        config = ?resolved.config, task = ?resolved.task, checkpoint = %args.checkpoint.display(), "hint-filter run: configured");
+    let bus = args.service.open_bus("hint-filter")?;
+    let (mut live, ports) = Live::open(&bus, &args, resolved, SystemClock.now_ns())?;
+    hint_service::serve(&bus, &ports, &mut live, &SystemClock)
 }
+
+#[cfg(test)]
+mod tests;

@@ -11,6 +11,10 @@ use std::io::{BufRead, Write};
 pub struct ReplayArgs {
     #[command(flatten)]
     pub filter: FilterSettings,
+    /// Filter parameters (TOML; any field omitted keeps its default; a
+    /// `[task]` table is accepted and unused). `run` takes the same file.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<std::path::PathBuf>,
 }
 
 /// One input line.
@@ -108,7 +112,7 @@ fn answer(filter: &IntentFilter, committed: bool) -> Answer<'_> {
 }
 
 pub fn run(args: ReplayArgs) -> Result<()> {
-    let resolved = args.filter.resolve()?;
+    let resolved = args.filter.resolve(args.config.as_deref())?;
     tracing::info!(
         scene = %args.filter.scene.display(),
         goals = resolved.scene.len(),

@@ -11,10 +11,6 @@ pub struct FilterSettings {
     /// or a top-level prior_fractions = [...].
     #[arg(long)]
     pub scene: PathBuf,
-    /// Filter parameters (TOML; any field omitted keeps its default), and a
-    /// `[task]` table for `run`: when a new task begins after an arrival.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
     /// Seed of the filter's random generator.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -33,9 +29,12 @@ pub struct Resolved {
 }
 
 impl FilterSettings {
-    pub fn resolve(&self) -> Result<Resolved> {
+    /// The scene and the parameters of `config` (a TOML file: any field
+    /// omitted keeps its default; a `[task]` table for `run`), with the
+    /// `--set` overrides, all checked.
+    pub fn resolve(&self, config: Option<&Path>) -> Result<Resolved> {
         let scene = load_scene(&self.scene)?;
-        let (mut config, task) = match &self.config {
+        let (mut config, task) = match config {
             Some(path) => load_config(path)?,
             None => (FilterConfig::default(), TaskConfig::default()),
         };

@@ -1,0 +1,134 @@
+//! The live filter in-process on a mock clock: the estimate's heartbeat,
+//! and a push whose detector went silent ended after a second of the
+//! test's clock, not of waiting.
+
+use super::*;
+use crate::settings::{FilterSettings, Resolved};
+use crate::task::TaskConfig;
+use hint_bus::{BusConfig, Domain};
+use hint_intent::{FilterConfig, Goal, Scene};
+use hint_msgs::PushSample;
+use hint_service::{Harness, MockClock};
+use nalgebra::Vector2;
+use std::time::Duration;
+
+struct World {
+    increments: TopicPublisher<hint_msgs::PushIncrement>,
+    estimates: TopicSubscriber<Estimate>,
+    domain: Domain,
+    dir: std::path::PathBuf,
+    _bus: Bus,
+    _test_bus: Bus,
+}
+
+impl Drop for World {
+    fn drop(&mut self) {
+        let _ = Bus::sweep(&self.domain);
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+fn filter(name: &str) -> (Harness<Live>, World) {
+    let tag = format!("filter-{name}-{}", std::process::id());
+    let domain = Domain::new(&tag).unwrap();
+    let dir = std::env::temp_dir().join(&tag);
+    std::fs::create_dir_all(&dir).unwrap();
+    let bus = Bus::open(&BusConfig::with_fixed_domain("hint-filter", &domain)).unwrap();
+    let test_bus = Bus::open(&BusConfig::with_fixed_domain("test-world", &domain)).unwrap();
+    let goal = |name: &str, x: f64, y: f64| Goal {
+        name: name.into(),
+        position: Vector2::new(x, y),
+    };
+    let scene = Scene::uniform(vec![goal("door", 3.0, 0.0), goal("window", 0.0, 3.0)]).unwrap();
+    let config = FilterConfig {
+        particles: 200,
+        ..FilterConfig::default()
+    };
+    let resolved = Resolved {
+        scene,
+        params: config.validate().unwrap(),
+        config,
+        task: TaskConfig::default(),
+    };
+    let args = RunArgs {
+        filter: FilterSettings {
+            scene: "unused".into(),
+            seed: 1,
+            overrides: vec![],
+        },
+        checkpoint: dir.join("filter.ckpt"),
+        fresh: true,
+        no_new_task: false,
+        heartbeat_hz: 10.0,
+        service: ServiceArgs::default(),
+    };
+    let clock = MockClock::default();
+    let (live, ports) = Live::open(&bus, &args, resolved, clock.now_ns()).unwrap();
+    let world = World {
+        increments: test_bus.publisher(&topics::PUSH_INCREMENT).unwrap(),
+        estimates: test_bus.subscriber(&topics::ESTIMATE).unwrap(),
+        domain,
+        dir,
+        _bus: bus,
+        _test_bus: test_bus,
+    };
+    (Harness::new(live, ports, clock), world)
+}
+
+fn estimates(w: &World) -> Vec<Estimate> {
+    std::iter::from_fn(|| w.estimates.receive().unwrap()).collect()
+}
+
+const MS: Duration = Duration::from_millis(1);
+
+#[test]
+fn without_evidence_the_estimate_goes_out_once_per_heartbeat() {
+    let (mut h, w) = filter("heartbeat");
+    // The estimate of the start (kept as history for late joiners) and the
+    // first heartbeat, 100 ms later.
+    h.step(101 * MS).unwrap();
+    assert!(!estimates(&w).is_empty());
+    h.step(98 * MS).unwrap();
+    assert!(estimates(&w).is_empty(), "not before the next 100 ms");
+    h.step(2 * MS).unwrap();
+    assert_eq!(estimates(&w).len(), 1);
+    h.step(100 * MS).unwrap();
+    assert_eq!(estimates(&w).len(), 1);
+}
+
+#[test]
+fn a_push_whose_increments_stop_for_a_second_is_committed_on_what_arrived() {
+    let (mut h, w) = filter("abandon");
+    // Two increments of a push towards the door (+x), then silence.
+    for first in [0u32, 12] {
+        let samples: Vec<PushSample> = (0..12)
+            .map(|i| PushSample {
+                stamp_ns: h.clock.now_ns() + i,
+                position: [0.01 * (first + i as u32) as f64, 0.0],
+                velocity: [0.3, 0.0],
+            })
+            .collect();
+        let m = hint_msgs::PushIncrement::new(1, 600, first, &samples, false).unwrap();
+        w.increments.publish_stamped(m, h.clock.now_ns()).unwrap();
+        h.step(100 * MS).unwrap();
+    }
+    assert!(h.service.filter.push_active());
+    let before = estimates(&w);
+    assert!(
+        before.iter().all(|e| e.commitments == 0),
+        "no commitment mid-push"
+    );
+    // 0.9 s after the last increment the push is still under way ...
+    for _ in 0..9 {
+        h.step(100 * MS).unwrap();
+    }
+    assert!(h.service.filter.push_active());
+    assert!(estimates(&w).iter().all(|e| e.commitments == 0));
+    // ... past 1 s it is over, committed on the 24 samples that came.
+    h.step(100 * MS).unwrap();
+    h.step(MS).unwrap();
+    assert!(!h.service.filter.push_active());
+    let last = estimates(&w).pop().expect("the commitment was published");
+    assert_eq!(last.commitments, 1);
+    assert_eq!(last.committed.goal, 0, "the door");
+}
