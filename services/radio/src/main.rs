@@ -2,51 +2,14 @@
 //! yield to pushes, and zero the velocity when an input goes stale (the loop
 //! is `hint_radio::service`).
 
+mod cli;
+
 use anyhow::Result;
-use clap::{Parser, Subcommand};
+use clap::Parser;
+use cli::{Args, Cmd};
 use hint_radio::config::RadioConfig;
 use hint_radio::estop_latch::EStopLatch;
-use hint_service::ServiceArgs;
-use std::path::PathBuf;
 use tracing::info;
-
-/// Streams the committed intent's velocity to the blimp, with a safety watchdog.
-#[derive(Parser, Debug)]
-#[command(version, about, long_about = None)]
-struct Args {
-    #[command(subcommand)]
-    command: Option<Cmd>,
-    /// `--config` (TOML: `link`, `[control]`, `[crazyflie]`), `--domain`, `--blimp`.
-    #[command(flatten)]
-    service: ServiceArgs,
-    /// Keep an engaged e-stop in this file (one per radio), so a radio
-    /// restarted after a crash comes back stopped; `estop` given the same
-    /// file engages or resets it even while the radio is down.
-    #[arg(long, global = true, value_name = "FILE")]
-    estop_latch: Option<PathBuf>,
-}
-
-#[derive(Subcommand, Debug)]
-enum Cmd {
-    /// Run the radio (the default).
-    Run,
-    /// Engage the emergency stop: every radio stops the blimp and refuses
-    /// setpoints until `estop --reset`.
-    Estop {
-        /// Release the emergency stop instead.
-        #[arg(long)]
-        reset: bool,
-        /// Why, for the logs.
-        #[arg(long, default_value = "operator")]
-        reason: String,
-    },
-    /// Serve a fake Crazyflie on UDP, to try `uri = "udp://…"` without
-    /// hardware; logs what it received once a second (no bus).
-    FakeCrazyflie {
-        #[arg(long, default_value = "127.0.0.1:19850")]
-        listen: std::net::SocketAddr,
-    },
-}
 
 fn main() -> Result<()> {
     hint_runtime::init_logging();
