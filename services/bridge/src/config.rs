@@ -170,6 +170,35 @@ fn default_summary_s() -> f64 {
     30.0
 }
 
+/// What a file that sets nothing would give (the serde defaults).
+impl Default for BridgeConfig {
+    fn default() -> Self {
+        Self {
+            domain: None,
+            key_prefix: default_key_prefix(),
+            blimps: None,
+            mode: ZenohMode::default(),
+            listen: Vec::new(),
+            connect: Vec::new(),
+            scouting_multicast: yes(),
+            zenoh_config: None,
+            tls: None,
+            inbound_queue: default_queue(),
+            summary_s: default_summary_s(),
+            forward: Vec::new(),
+        }
+    }
+}
+
+/// The file's values and its forwarding list, checked before anything
+/// opens (the streams are expanded again for the bridge's own blimp).
+impl hint_service::ServiceConfig for BridgeConfig {
+    fn validate(&self) -> anyhow::Result<()> {
+        self.routes(&BlimpId::default_blimp())?;
+        Ok(())
+    }
+}
+
 impl BridgeConfig {
     /// Checks the forwarding list against `hint_msgs::topics` and expands it
     /// into streams, each with its key; `own_blimp` is the bridge's blimp
