@@ -13,6 +13,7 @@
 mod args;
 mod clock;
 mod serve;
+pub mod testing;
 
 pub use args::{ServiceArgs, ServiceConfig};
 pub use clock::{Clock, MockClock, SystemClock};

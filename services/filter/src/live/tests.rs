@@ -5,9 +5,9 @@
 use super::*;
 use crate::settings::{FilterSettings, Resolved};
 use crate::task::TaskConfig;
-use hint_bus::{BusConfig, Domain};
 use hint_intent::{FilterConfig, Goal, Scene};
 use hint_msgs::PushSample;
+use hint_service::testing::TestDomain;
 use hint_service::{Harness, MockClock};
 use nalgebra::Vector2;
 use std::time::Duration;
@@ -15,26 +15,21 @@ use std::time::Duration;
 struct World {
     increments: TopicPublisher<hint_msgs::PushIncrement>,
     estimates: TopicSubscriber<Estimate>,
-    domain: Domain,
     dir: std::path::PathBuf,
-    _bus: Bus,
-    _test_bus: Bus,
+    /// Last: the ports above close before the domain is swept.
+    _bus: TestDomain,
 }
 
 impl Drop for World {
     fn drop(&mut self) {
-        let _ = Bus::sweep(&self.domain);
         let _ = std::fs::remove_dir_all(&self.dir);
     }
 }
 
 fn filter(name: &str) -> (Harness<Live>, World) {
-    let tag = format!("filter-{name}-{}", std::process::id());
-    let domain = Domain::new(&tag).unwrap();
-    let dir = std::env::temp_dir().join(&tag);
+    let bus = TestDomain::new("hint-filter", &format!("filter-{name}"));
+    let dir = std::env::temp_dir().join(bus.domain().name());
     std::fs::create_dir_all(&dir).unwrap();
-    let bus = Bus::open(&BusConfig::with_fixed_domain("hint-filter", &domain)).unwrap();
-    let test_bus = Bus::open(&BusConfig::with_fixed_domain("test-world", &domain)).unwrap();
     let goal = |name: &str, x: f64, y: f64| Goal {
         name: name.into(),
         position: Vector2::new(x, y),
@@ -63,14 +58,12 @@ fn filter(name: &str) -> (Harness<Live>, World) {
         service: ServiceArgs::default(),
     };
     let clock = MockClock::default();
-    let (live, ports) = Live::open(&bus, &args, resolved, clock.now_ns()).unwrap();
+    let (live, ports) = Live::open(bus.service(), &args, resolved, clock.now_ns()).unwrap();
     let world = World {
-        increments: test_bus.publisher(&topics::PUSH_INCREMENT).unwrap(),
-        estimates: test_bus.subscriber(&topics::ESTIMATE).unwrap(),
-        domain,
+        increments: bus.test().publisher(&topics::PUSH_INCREMENT).unwrap(),
+        estimates: bus.test().subscriber(&topics::ESTIMATE).unwrap(),
         dir,
         _bus: bus,
-        _test_bus: test_bus,
     };
     (Harness::new(live, ports, clock), world)
 }

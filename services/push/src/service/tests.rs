@@ -3,7 +3,7 @@
 //! counted, all at mocap times the test sets.
 
 use super::*;
-use hint_bus::{BusConfig, Domain};
+use hint_service::testing::TestDomain;
 use hint_service::{Clock, Harness, MockClock};
 
 const FRAME: Duration = Duration::from_nanos(1_000_000_000 / 120);
@@ -12,32 +12,21 @@ struct World {
     poses: TopicPublisher<Pose>,
     increments: TopicSubscriber<PushIncrement>,
     states: TopicSubscriber<PushState>,
-    domain: Domain,
-    _bus: Bus,
-    _test_bus: Bus,
-}
-
-impl Drop for World {
-    fn drop(&mut self) {
-        let _ = Bus::sweep(&self.domain);
-    }
+    /// Last: the ports above close before the domain is swept.
+    _bus: TestDomain,
 }
 
 fn push(name: &str) -> (Harness<Push>, World) {
-    let domain = Domain::new(&format!("push-{name}-{}", std::process::id())).unwrap();
-    let bus = Bus::open(&BusConfig::with_fixed_domain("hint-push", &domain)).unwrap();
-    // The test's own ports on a node of its own: the graph lets the
-    // service open only its own.
-    let test_bus = Bus::open(&BusConfig::with_fixed_domain("test-world", &domain)).unwrap();
+    let bus = TestDomain::new("hint-push", &format!("push-{name}"));
     let clock = MockClock::default();
-    let (service, ports) = Push::open(&bus, PushConfig::default(), clock.now_ns()).unwrap();
+    let (service, ports) =
+        Push::open(bus.service(), PushConfig::default(), clock.now_ns()).unwrap();
+    let t = bus.test();
     let world = World {
-        poses: test_bus.publisher(&topics::POSE).unwrap(),
-        increments: test_bus.subscriber(&topics::PUSH_INCREMENT).unwrap(),
-        states: test_bus.subscriber(&topics::PUSH_STATE).unwrap(),
-        domain,
+        poses: t.publisher(&topics::POSE).unwrap(),
+        increments: t.subscriber(&topics::PUSH_INCREMENT).unwrap(),
+        states: t.subscriber(&topics::PUSH_STATE).unwrap(),
         _bus: bus,
-        _test_bus: test_bus,
     };
     (Harness::new(service, ports, clock), world)
 }

@@ -2,55 +2,50 @@
 //! and the push yield, each decided on the time the test sets, not slept.
 
 use super::*;
-use hint_bus::{Bus, BusConfig, Domain, TopicPublisher, TopicSubscriber};
+use hint_bus::{TopicPublisher, TopicSubscriber};
 use hint_msgs::{EStop, Estimate, Pose, PushPhase, PushState};
+use hint_service::testing::TestDomain;
 use hint_service::{Harness, MockClock};
 use std::time::Duration;
 
 struct World {
-    _bus: Bus,
-    _test_bus: Bus,
     poses: TopicPublisher<Pose>,
     estimates: TopicPublisher<Estimate>,
     push_states: TopicPublisher<PushState>,
     estops: TopicPublisher<EStop>,
     setpoints: TopicSubscriber<Setpoint>,
-    domain: Domain,
-}
-
-impl Drop for World {
-    fn drop(&mut self) {
-        let _ = Bus::sweep(&self.domain);
-    }
+    /// Last: the ports above close before the domain is swept.
+    _bus: TestDomain,
 }
 
 /// A radio on a private domain, with the test's own ports beside it.
 fn radio(name: &str) -> (Harness<Radio>, World) {
-    let domain = Domain::new(&format!("radio-{name}-{}", std::process::id())).unwrap();
-    let bus = Bus::open(&BusConfig::with_fixed_domain("hint-radio", &domain)).unwrap();
-    // The test's own ports on a node of its own: the graph lets the
-    // service open only its own.
-    let test_bus = Bus::open(&BusConfig::with_fixed_domain("test-world", &domain)).unwrap();
+    let bus = TestDomain::new("hint-radio", &format!("radio-{name}"));
     let clock = MockClock::default();
-    let (radio, ports) = Radio::open(
-        &bus,
-        ControlConfig::default(),
-        Box::new(crate::link::SimLink),
-        None,
-        clock.now_ns(),
-    )
-    .unwrap();
+    let link = Box::new(crate::link::SimLink);
+    let cfg = ControlConfig::default();
+    let (radio, ports) = Radio::open(bus.service(), cfg, link, None, clock.now_ns()).unwrap();
+    let t = bus.test();
     let world = World {
-        poses: test_bus.publisher(&topics::POSE).unwrap(),
-        estimates: test_bus.publisher(&topics::ESTIMATE).unwrap(),
-        push_states: test_bus.publisher(&topics::PUSH_STATE).unwrap(),
-        estops: test_bus.publisher(&topics::ESTOP).unwrap(),
-        setpoints: test_bus.subscriber(&topics::SETPOINT).unwrap(),
+        poses: t.publisher(&topics::POSE).unwrap(),
+        estimates: t.publisher(&topics::ESTIMATE).unwrap(),
+        push_states: t.publisher(&topics::PUSH_STATE).unwrap(),
+        estops: t.publisher(&topics::ESTOP).unwrap(),
+        setpoints: t.subscriber(&topics::SETPOINT).unwrap(),
         _bus: bus,
-        _test_bus: test_bus,
-        domain,
     };
     (Harness::new(radio, ports, clock), world)
+}
+
+/// A fresh pose and a committed estimate, stamped now.
+fn fresh_inputs(h: &Harness<Radio>, w: &World) {
+    let now = h.clock.now_ns();
+    w.poses
+        .publish_stamped(hint_bus::testing::pose(), now)
+        .unwrap();
+    w.estimates
+        .publish_stamped(committed_estimate(), now)
+        .unwrap();
 }
 
 fn committed_estimate() -> Estimate {
@@ -79,12 +74,7 @@ const MS: Duration = Duration::from_millis(1);
 #[test]
 fn a_fresh_pose_and_commitment_fly_and_a_pose_gone_silent_is_zeroed_by_the_heartbeat() {
     let (mut h, w) = radio("stale-pose");
-    w.poses
-        .publish_stamped(hint_bus::testing::pose(), h.clock.now_ns())
-        .unwrap();
-    w.estimates
-        .publish_stamped(committed_estimate(), h.clock.now_ns())
-        .unwrap();
+    fresh_inputs(&h, &w);
     h.step(MS).unwrap();
     let sp = last_setpoint(&w);
     assert_eq!(sp.mode().unwrap(), SetpointMode::Streaming);
@@ -123,12 +113,7 @@ fn the_heartbeat_decides_only_when_no_input_came_for_a_period() {
 #[test]
 fn an_engaged_estop_stops_the_blimp_however_fresh_its_inputs() {
     let (mut h, w) = radio("estop");
-    w.poses
-        .publish_stamped(hint_bus::testing::pose(), h.clock.now_ns())
-        .unwrap();
-    w.estimates
-        .publish_stamped(committed_estimate(), h.clock.now_ns())
-        .unwrap();
+    fresh_inputs(&h, &w);
     h.step(MS).unwrap();
     assert_eq!(mode(&w), SetpointMode::Streaming);
     w.estops
@@ -137,12 +122,7 @@ fn an_engaged_estop_stops_the_blimp_however_fresh_its_inputs() {
     h.step(MS).unwrap();
     assert_eq!(mode(&w), SetpointMode::EStop);
     for _ in 0..3 {
-        w.poses
-            .publish_stamped(hint_bus::testing::pose(), h.clock.now_ns())
-            .unwrap();
-        w.estimates
-            .publish_stamped(committed_estimate(), h.clock.now_ns())
-            .unwrap();
+        fresh_inputs(&h, &w);
         h.step(10 * MS).unwrap();
         assert_eq!(mode(&w), SetpointMode::EStop);
     }
@@ -159,12 +139,7 @@ fn an_engaged_estop_stops_the_blimp_however_fresh_its_inputs() {
 #[test]
 fn a_push_yields_and_a_push_state_gone_silent_mid_push_is_the_watchdog() {
     let (mut h, w) = radio("push");
-    w.poses
-        .publish_stamped(hint_bus::testing::pose(), h.clock.now_ns())
-        .unwrap();
-    w.estimates
-        .publish_stamped(committed_estimate(), h.clock.now_ns())
-        .unwrap();
+    fresh_inputs(&h, &w);
     w.push_states
         .publish_stamped(
             PushState::new(PushPhase::InPush, 1, 60, 3),
@@ -175,12 +150,7 @@ fn a_push_yields_and_a_push_state_gone_silent_mid_push_is_the_watchdog() {
     assert_eq!(mode(&w), SetpointMode::Yielding);
     // Poses keep coming, the push detector is silent past its 300 ms timeout.
     for _ in 0..31 {
-        w.poses
-            .publish_stamped(hint_bus::testing::pose(), h.clock.now_ns())
-            .unwrap();
-        w.estimates
-            .publish_stamped(committed_estimate(), h.clock.now_ns())
-            .unwrap();
+        fresh_inputs(&h, &w);
         h.step(10 * MS).unwrap();
     }
     assert_eq!(mode(&w), SetpointMode::Watchdog);

@@ -1,0 +1,58 @@
+//! For a service's in-process tests: a private domain with a node named as
+//! the service and one for the test's own ports.
+
+use hint_bus::{Bus, BusConfig, Domain};
+
+/// A private domain (`<name>-<pid>`), swept when dropped. The service
+/// opens its ports on [`TestDomain::service`], a node of its own name, so
+/// the graph's check applies to it; the test publishes its inputs and reads
+/// the outputs on [`TestDomain::test`] (`test-world`, a node the graph does
+/// not know). Keep it as the last field of the test's struct, after the
+/// ports.
+pub struct TestDomain {
+    service: Bus,
+    test: Bus,
+    domain: Domain,
+}
+
+impl TestDomain {
+    pub fn new(service_node: &str, name: &str) -> Self {
+        let domain = Domain::new(&format!("{name}-{}", std::process::id()))
+            .expect("a test's domain name is valid");
+        Self {
+            service: Self::node(&domain, service_node),
+            test: Self::node(&domain, "test-world"),
+            domain,
+        }
+    }
+
+    fn node(domain: &Domain, name: &str) -> Bus {
+        Bus::open(&BusConfig::with_fixed_domain(name, domain)).expect("the test's bus opens")
+    }
+
+    /// The service's node.
+    pub fn service(&self) -> &Bus {
+        &self.service
+    }
+
+    /// The test's node, for its own ports.
+    pub fn test(&self) -> &Bus {
+        &self.test
+    }
+
+    /// Another node on the domain: a second process of a service (a
+    /// standby beside the active one).
+    pub fn another(&self, node: &str) -> Bus {
+        Self::node(&self.domain, node)
+    }
+
+    pub fn domain(&self) -> &Domain {
+        &self.domain
+    }
+}
+
+impl Drop for TestDomain {
+    fn drop(&mut self) {
+        let _ = Bus::sweep(&self.domain);
+    }
+}
