@@ -16,6 +16,22 @@ fn run(args: &[&str]) -> String {
     String::from_utf8(out.stdout).expect("utf-8 table")
 }
 
+/// `run` with a small filter, the output in `dir` and the summary in
+/// `dir/summary.json` (returned with the table).
+fn run_in(dir: &Path, args: &[&str]) -> (String, std::path::PathBuf) {
+    let summary = dir.join("summary.json");
+    let mut all = args.to_vec();
+    all.extend([
+        "--filter",
+        "particles=400",
+        "--out",
+        dir.to_str().unwrap(),
+        "--summary-json",
+        summary.to_str().unwrap(),
+    ]);
+    (run(&all), summary)
+}
+
 fn read_json(p: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(p).expect("file written")).expect("valid JSON")
 }
@@ -70,17 +86,7 @@ fn exp3_writes_its_bars_as_png_and_svg_and_merges_the_summary() {
     let summary = dir.join("summary.json");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(&summary, r#"{"exp1": {"kept": true}}"#).unwrap();
-    run(&[
-        "exp3",
-        "--trials",
-        "2",
-        "--filter",
-        "particles=400",
-        "--out",
-        dir.to_str().unwrap(),
-        "--summary-json",
-        summary.to_str().unwrap(),
-    ]);
+    run_in(&dir, &["exp3", "--trials", "2"]);
     for ext in ["png", "svg"] {
         let p = dir.join("exp3").join(format!("mean_interactions.{ext}"));
         assert!(
@@ -102,20 +108,7 @@ fn exp3_writes_its_bars_as_png_and_svg_and_merges_the_summary() {
 #[test]
 fn exp2_draws_its_scene_and_reports_success_and_collisions() {
     let dir = std::env::temp_dir().join(format!("hint-exp-scene-{}", std::process::id()));
-    let summary = dir.join("summary.json");
-    let table = run(&[
-        "exp2",
-        "--trials",
-        "3",
-        "--jobs",
-        "2",
-        "--filter",
-        "particles=400",
-        "--out",
-        dir.to_str().unwrap(),
-        "--summary-json",
-        summary.to_str().unwrap(),
-    ]);
+    let (table, summary) = run_in(&dir, &["exp2", "--trials", "3", "--jobs", "2"]);
     assert!(table.contains("touched the obstacle"), "{table}");
     let png = dir.join("exp2/scene.png");
     assert!(std::fs::metadata(&png)
@@ -138,20 +131,7 @@ fn exp2_draws_its_scene_and_reports_success_and_collisions() {
 #[test]
 fn a_session_run_reports_each_belief_condition_over_every_task() {
     let out = std::env::temp_dir().join(format!("hint-exp-session-{}", std::process::id()));
-    let summary = out.join("summary.json");
-    let table = run(&[
-        "session",
-        "--trials",
-        "3",
-        "--tasks",
-        "5",
-        "--filter",
-        "particles=400",
-        "--out",
-        out.to_str().unwrap(),
-        "--summary-json",
-        summary.to_str().unwrap(),
-    ]);
+    let (table, summary) = run_in(&out, &["session", "--trials", "3", "--tasks", "5"]);
     for c in [
         "one belief",
         "new task, shapes kept",
