@@ -4,26 +4,17 @@
 //! the time the test sets, not slept.
 
 use super::*;
-use hint_bus::{BusConfig, Domain};
 use hint_intent::SceneFile;
+use hint_service::testing::TestDomain;
 use hint_service::{Clock, Harness, MockClock};
 use std::time::Duration;
 
 struct Lab {
-    /// The world's node, and the test's own (the graph lets the world open
-    /// only its own ports).
-    _bus: Bus,
-    _test_bus: Bus,
     setpoints: TopicPublisher<Setpoint>,
     impulses: TopicPublisher<Impulse>,
     poses: TopicSubscriber<Pose>,
-    domain: Domain,
-}
-
-impl Drop for Lab {
-    fn drop(&mut self) {
-        let _ = Bus::sweep(&self.domain);
-    }
+    /// Last: the ports above close before the domain is swept.
+    _bus: TestDomain,
 }
 
 const RATE: Rate = Rate {
@@ -36,16 +27,14 @@ const FRAME: Duration = Duration::from_millis(10);
 
 /// A world of one blimp at the sim lab's start, on a private domain.
 fn world(name: &str) -> (Harness<World>, Lab) {
-    let domain = Domain::new(&format!("sim-{name}-{}", std::process::id())).unwrap();
-    let bus = Bus::open(&BusConfig::with_fixed_domain("hint-sim", &domain)).unwrap();
-    let test_bus = Bus::open(&BusConfig::with_fixed_domain("test-lab", &domain)).unwrap();
+    let bus = TestDomain::new("hint-sim", &format!("sim-{name}"));
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/scenes/sim_lab.toml");
     let file: SceneFile = hint_runtime::load_toml(&scene).unwrap();
     let lab = LabScene::from_file(&file).unwrap();
-    let roster = Roster::single(bus.blimp().clone());
+    let roster = Roster::single(bus.service().blimp().clone());
     let clock = MockClock::default();
     let (world, ports) = World::open(
-        &bus,
+        bus.service(),
         SimConfig::default(),
         lab,
         &RATE,
@@ -54,13 +43,12 @@ fn world(name: &str) -> (Harness<World>, Lab) {
         clock.now_ns(),
     )
     .unwrap();
+    let t = bus.test();
     let lab = Lab {
-        setpoints: test_bus.publisher(&topics::SETPOINT).unwrap(),
-        impulses: test_bus.publisher(&topics::SIM_IMPULSE).unwrap(),
-        poses: test_bus.subscriber(&topics::POSE).unwrap(),
+        setpoints: t.publisher(&topics::SETPOINT).unwrap(),
+        impulses: t.publisher(&topics::SIM_IMPULSE).unwrap(),
+        poses: t.subscriber(&topics::POSE).unwrap(),
         _bus: bus,
-        _test_bus: test_bus,
-        domain,
     };
     (Harness::new(world, ports, clock), lab)
 }
