@@ -5,7 +5,8 @@
 
 use super::*;
 use crate::natnet::{id, split_header};
-use hint_bus::{BusConfig, Domain, TopicSubscriber};
+use hint_bus::TopicSubscriber;
+use hint_service::testing::TestDomain;
 use hint_service::{Harness, MockClock};
 use std::cell::RefCell;
 use std::collections::VecDeque;
@@ -35,19 +36,10 @@ impl Wire for Rc<FakeWire> {
 }
 
 struct Lab {
-    /// The client's node, and the test's own (the graph lets the client
-    /// open only its own ports).
-    _bus: Bus,
-    _test_bus: Bus,
     wire: Rc<FakeWire>,
     poses: TopicSubscriber<Pose>,
-    domain: Domain,
-}
-
-impl Drop for Lab {
-    fn drop(&mut self) {
-        let _ = Bus::sweep(&self.domain);
-    }
+    /// Last: the port above closes before the domain is swept.
+    _bus: TestDomain,
 }
 
 fn server() -> SocketAddr {
@@ -70,9 +62,7 @@ fn frame(number: i32, tracked: bool) -> Vec<u8> {
 
 /// A unicast client of RaceQuad (the recordings' body) on a private domain.
 fn mocap(name: &str) -> (Harness<Mocap>, Lab) {
-    let domain = Domain::new(&format!("mocap-{name}-{}", std::process::id())).unwrap();
-    let bus = Bus::open(&BusConfig::with_fixed_domain("hint-mocap", &domain)).unwrap();
-    let test_bus = Bus::open(&BusConfig::with_fixed_domain("test-lab", &domain)).unwrap();
+    let bus = TestDomain::new("hint-mocap", &format!("mocap-{name}"));
     let cfg = MocapConfig {
         server_address: Some("10.0.0.2".parse().unwrap()),
         mode: StreamMode::Unicast,
@@ -80,14 +70,12 @@ fn mocap(name: &str) -> (Harness<Mocap>, Lab) {
         ..MocapConfig::default()
     };
     let clock = MockClock::default();
-    let mocap = Mocap::open(&bus, cfg, clock.now_ns()).unwrap();
+    let mocap = Mocap::open(bus.service(), cfg, clock.now_ns()).unwrap();
     let wire = Rc::new(FakeWire::default());
     let lab = Lab {
-        poses: test_bus.subscriber(&topics::POSE).unwrap(),
+        poses: bus.test().subscriber(&topics::POSE).unwrap(),
         wire: wire.clone(),
         _bus: bus,
-        _test_bus: test_bus,
-        domain,
     };
     (Harness::new(mocap, NatNet(Box::new(wire)), clock), lab)
 }
