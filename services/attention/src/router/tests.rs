@@ -4,8 +4,8 @@
 //! republished at the heartbeat, not before.
 
 use super::*;
-use hint_bus::{BusConfig, Domain};
 use hint_msgs::{AttentionReason, HintSource, Label, PushPhase};
+use hint_service::testing::TestDomain;
 use hint_service::{Clock, Harness, MockClock};
 use std::time::Duration;
 
@@ -13,22 +13,13 @@ const BLIMPS: [&str; 3] = ["one", "two", "three"];
 const MS: Duration = Duration::from_millis(1);
 
 struct World {
-    /// The router's node, and the test's own (the graph lets the router
-    /// open only its own ports).
-    bus: Bus,
-    _test_bus: Bus,
     hints: TopicPublisher<DirectionalHint>,
     poses: Vec<TopicPublisher<Pose>>,
     pushes: Vec<TopicPublisher<PushState>>,
     routed: Vec<TopicSubscriber<DirectionalHint>>,
     attention: TopicSubscriber<Attention>,
-    domain: Domain,
-}
-
-impl Drop for World {
-    fn drop(&mut self) {
-        let _ = Bus::sweep(&self.domain);
-    }
+    /// Last: the ports above close before the domain is swept.
+    bus: TestDomain,
 }
 
 fn id(s: &str) -> BlimpId {
@@ -37,9 +28,8 @@ fn id(s: &str) -> BlimpId {
 
 /// A router of three blimps on a private domain, with the test's ports.
 fn router(name: &str) -> (Harness<Router>, World) {
-    let domain = Domain::new(&format!("attn-{name}-{}", std::process::id())).unwrap();
-    let bus = Bus::open(&BusConfig::with_fixed_domain("hint-attention", &domain)).unwrap();
-    let test_bus = Bus::open(&BusConfig::with_fixed_domain("test-person", &domain)).unwrap();
+    let bus = TestDomain::new("hint-attention", &format!("attn-{name}"));
+    let test_bus = bus.test();
     let roster = Roster::parse(
         "[[blimp]]\nid = \"one\"\n[[blimp]]\nid = \"two\"\n[[blimp]]\nid = \"three\"",
     )
@@ -65,11 +55,10 @@ fn router(name: &str) -> (Harness<Router>, World) {
             .collect(),
         attention: test_bus.subscriber(&topics::ATTENTION).unwrap(),
         bus,
-        _test_bus: test_bus,
-        domain,
     };
+    // The test's ports first: the router says the attention as it opens.
     let (router, lanes) = Router::open(
-        &world.bus,
+        world.bus.service(),
         roster,
         &AttentionConfig::default(),
         None,
@@ -102,11 +91,7 @@ impl World {
 
     fn every_pose(&self, h: &Harness<Router>) {
         for p in &self.poses {
-            p.publish_stamped(
-                Pose::tracked([0.0, 0.0, 1.0], [0.0; 3], 0.0),
-                h.clock.now_ns(),
-            )
-            .unwrap();
+            stamp(h, p, [0.0, 0.0, 1.0]);
         }
     }
 
