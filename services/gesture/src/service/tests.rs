@@ -6,8 +6,9 @@
 
 use super::*;
 use crate::classify::Gesture;
-use hint_bus::{BusConfig, Domain, TopicPublisher, TopicSubscriber};
+use hint_bus::{TopicPublisher, TopicSubscriber};
 use hint_msgs::{topics, DirectionalHint, Pose};
+use hint_service::testing::TestDomain;
 use hint_service::{Harness, MockClock};
 use std::cell::{Cell, RefCell};
 use std::collections::VecDeque;
@@ -86,14 +87,8 @@ struct World {
     opens: Rc<Cell<u32>>,
     poses: TopicPublisher<Pose>,
     hints: TopicSubscriber<DirectionalHint>,
-    domain: Domain,
-    _buses: [Bus; 2],
-}
-
-impl Drop for World {
-    fn drop(&mut self) {
-        let _ = Bus::sweep(&self.domain);
-    }
+    /// Last: the ports above close before the domain is swept.
+    _bus: TestDomain,
 }
 
 impl World {
@@ -114,8 +109,7 @@ fn gesture(
     realtime: bool,
     failing_opens: u32,
 ) -> (Harness<GestureService>, World) {
-    let domain = Domain::new(&format!("gesture-{name}-{}", std::process::id())).unwrap();
-    let bus = Bus::open(&BusConfig::with_fixed_domain("hint-gesture", &domain)).unwrap();
+    let bus = TestDomain::new("hint-gesture", &format!("gesture-{name}"));
     let clock = MockClock::default();
     let script = Rc::new(RefCell::new(VecDeque::new()));
     let source = ScriptedSource {
@@ -130,21 +124,32 @@ fn gesture(
         anyhow::ensure!(o.get() > failing_opens, "no models here (test)");
         Ok(Box::new(e.clone()) as Box<dyn Eyes>)
     });
-    let (service, ports) =
-        GestureService::open(&bus, cfg, Box::new(source), open, realtime, clock.now_ns()).unwrap();
-    // The test's own ports on a node of its own: the graph lets
-    // hint-gesture open only its ports.
-    let test_bus = Bus::open(&BusConfig::with_fixed_domain("test-gesture", &domain)).unwrap();
+    let (service, ports) = GestureService::open(
+        bus.service(),
+        cfg,
+        Box::new(source),
+        open,
+        realtime,
+        clock.now_ns(),
+    )
+    .unwrap();
     let world = World {
         script,
         eyes,
         opens,
-        poses: test_bus.publisher(&topics::POSE).unwrap(),
-        hints: test_bus.subscriber(&topics::DIRECTIONAL_HINT).unwrap(),
-        domain,
-        _buses: [bus, test_bus],
+        poses: bus.test().publisher(&topics::POSE).unwrap(),
+        hints: bus.test().subscriber(&topics::DIRECTIONAL_HINT).unwrap(),
+        _bus: bus,
     };
     (Harness::new(service, ports, clock), world)
+}
+
+/// The loop's configuration with a video for its source.
+fn video() -> GestureConfig {
+    GestureConfig {
+        source: "clip.avi".into(),
+        ..GestureConfig::default()
+    }
 }
 
 /// A frame every `FRAME` for `n` frames, with a fresh pose beside each;
@@ -231,11 +236,7 @@ fn missing_models_are_retried_every_ten_seconds_on_the_clock() {
 
 #[test]
 fn a_realtime_video_frame_waits_for_its_own_time_and_the_end_ends_the_loop() {
-    let cfg = GestureConfig {
-        source: "clip.avi".into(),
-        ..GestureConfig::default()
-    };
-    let (mut h, w) = gesture("paced", cfg, true, 0);
+    let (mut h, w) = gesture("paced", video(), true, 0);
     w.feed([Script::Video(0.0), Script::Video(0.1), Script::End]);
     h.step(MS).unwrap();
     assert_eq!(w.eyes.looks.get(), 1, "the first frame is due at once");
@@ -254,11 +255,7 @@ fn a_realtime_video_frame_waits_for_its_own_time_and_the_end_ends_the_loop() {
 
 #[test]
 fn without_realtime_a_video_is_read_as_fast_as_it_comes() {
-    let cfg = GestureConfig {
-        source: "clip.avi".into(),
-        ..GestureConfig::default()
-    };
-    let (mut h, w) = gesture("fast", cfg, false, 0);
+    let (mut h, w) = gesture("fast", video(), false, 0);
     w.feed((0..5).map(|i| Script::Video(i as f64)));
     for _ in 0..5 {
         h.step(MS).unwrap();
