@@ -4,8 +4,9 @@
 use super::*;
 use crate::decoder::{DecodeError, Heard};
 use crate::service::Role;
-use hint_bus::{BusConfig, Domain, TopicPublisher, TopicSubscriber};
+use hint_bus::{TopicPublisher, TopicSubscriber};
 use hint_msgs::{topics, DirectionalHint, HintSource, Pose, Transcript};
+use hint_service::testing::TestDomain;
 use hint_service::MockClock;
 
 const CHUNK_NS: u64 = 20_000_000; // audio::CHUNK at 16 kHz
@@ -32,25 +33,16 @@ struct Lab {
     transcripts: TopicSubscriber<Transcript>,
     poses: TopicPublisher<Pose>,
     clock: MockClock,
-    _voice_bus: Bus,
-    _bus: Bus,
-    domain: Domain,
-}
-
-impl Drop for Lab {
-    fn drop(&mut self) {
-        let _ = Bus::sweep(&self.domain);
-    }
+    /// Last: the ports above close before the domain is swept.
+    _bus: TestDomain,
 }
 
 fn listener(name: &str, decoder: Box<dyn Decoder>, source: HintSource) -> (Lab, Listener) {
-    let domain = Domain::new(&format!("voice-l{name}-{}", std::process::id())).unwrap();
-    let bus = Bus::open(&BusConfig::with_fixed_domain("test", &domain)).unwrap();
-    let voice_bus = Bus::open(&BusConfig::with_fixed_domain("hint-voice", &domain)).unwrap();
+    let bus = TestDomain::new("hint-voice", &format!("voice-l{name}"));
     let clock = MockClock::default();
     let cfg = VoiceConfig::typed();
     let out = VoicePublisher::open(
-        &voice_bus,
+        bus.service(),
         "test-en",
         source,
         cfg.vocabulary.clone(),
@@ -59,14 +51,13 @@ fn listener(name: &str, decoder: Box<dyn Decoder>, source: HintSource) -> (Lab, 
         clock.now_ns(),
     )
     .unwrap();
+    let t = bus.test();
     let lab = Lab {
-        hints: bus.subscriber(&topics::DIRECTIONAL_HINT).unwrap(),
-        transcripts: bus.subscriber(&topics::TRANSCRIPT).unwrap(),
-        poses: bus.publisher(&topics::POSE).unwrap(),
+        hints: t.subscriber(&topics::DIRECTIONAL_HINT).unwrap(),
+        transcripts: t.subscriber(&topics::TRANSCRIPT).unwrap(),
+        poses: t.publisher(&topics::POSE).unwrap(),
         clock: clock.clone(),
-        _voice_bus: voice_bus,
         _bus: bus,
-        domain,
     };
     lab.poses
         .publish(Pose::tracked([1.5, -0.5, 1.0], [0.0; 3], 0.25))

@@ -3,7 +3,7 @@
 //! hand-over stamped on the time the test sets, not slept.
 
 use super::*;
-use hint_bus::{BusConfig, Domain};
+use hint_service::testing::TestDomain;
 use hint_service::{Clock, MockClock};
 use std::time::Duration;
 
@@ -14,37 +14,29 @@ struct Lab {
     hints: TopicSubscriber<DirectionalHint>,
     estops: TopicSubscriber<EStop>,
     clock: MockClock,
-    _bus: Bus,
-    domain: Domain,
+    /// Last: the ports above close before the domain is swept.
+    bus: TestDomain,
 }
 
-impl Drop for Lab {
-    fn drop(&mut self) {
-        let _ = Bus::sweep(&self.domain);
-    }
-}
-
-/// One voice process: its publisher on a node of its own.
+/// One voice process: its publisher on a node of its own, gone with it.
 struct Voice {
     out: VoicePublisher,
     _bus: Bus,
 }
 
 fn lab(name: &str) -> Lab {
-    let domain = Domain::new(&format!("voice-{name}-{}", std::process::id())).unwrap();
-    let bus = Bus::open(&BusConfig::with_fixed_domain("test", &domain)).unwrap();
+    let bus = TestDomain::new("hint-voice", &format!("voice-{name}"));
     Lab {
-        hints: bus.subscriber(&topics::DIRECTIONAL_HINT).unwrap(),
-        estops: bus.subscriber(&topics::ESTOP).unwrap(),
+        hints: bus.test().subscriber(&topics::DIRECTIONAL_HINT).unwrap(),
+        estops: bus.test().subscriber(&topics::ESTOP).unwrap(),
         clock: MockClock::default(),
-        _bus: bus,
-        domain,
+        bus,
     }
 }
 
 impl Lab {
     fn voice(&self, label: &str, role: Role) -> Voice {
-        let bus = Bus::open(&BusConfig::with_fixed_domain("hint-voice", &self.domain)).unwrap();
+        let bus = self.bus.another("hint-voice");
         let out = VoicePublisher::open(
             &bus,
             label,
@@ -60,6 +52,16 @@ impl Lab {
 
     fn now(&self) -> u64 {
         self.clock.now_ns()
+    }
+
+    /// Speech of `text` that ends now, heard by each of `voices` after
+    /// `delay` (the decoding).
+    fn all_hear(&self, voices: [&mut Voice; 2], text: &str, delay: Duration) {
+        let end = self.now();
+        self.clock.advance(delay);
+        for v in voices {
+            v.hear(text, end, self.now());
+        }
     }
 
     /// The hints on the topic since the last look: (decoder, direction).
@@ -111,10 +113,7 @@ fn the_standby_holds_its_hints_until_the_active_hands_over_then_only_it_hints() 
     let mut new = lab.voice("new", Role::Standby);
 
     // Both hear "go right": only the active one's hint is on the topic.
-    let end = lab.now();
-    lab.clock.advance(300 * MS);
-    old.hear("go right", end, lab.now());
-    new.hear("go right", end, lab.now());
+    lab.all_hear([&mut old, &mut new], "go right", 300 * MS);
     new.out.poll(lab.now()).unwrap();
     assert_eq!(lab.hints(), vec![from("old", RIGHT)]);
     assert_eq!(new.held(), 1);
@@ -123,10 +122,7 @@ fn the_standby_holds_its_hints_until_the_active_hands_over_then_only_it_hints() 
     // still holds ("go left", heard by both).
     lab.clock.advance(3000 * MS);
     new.out.poll(lab.now()).unwrap();
-    let end = lab.now();
-    lab.clock.advance(300 * MS);
-    old.hear("go left", end, lab.now());
-    new.hear("go left", end, lab.now());
+    lab.all_hear([&mut old, &mut new], "go left", 300 * MS);
     new.out.poll(lab.now()).unwrap();
     assert_eq!(lab.hints(), vec![from("old", LEFT)]);
     assert_eq!(new.held(), 2);
@@ -197,15 +193,11 @@ fn an_active_gone_without_a_hand_over_leaves_the_standby_the_hints_after_its_las
     let mut old = lab.voice("old", Role::Active);
     let mut new = lab.voice("new", Role::Standby);
     // "go left" held, then nothing for 31 s: forgotten once the next is held.
-    let end = lab.now();
-    old.hear("go left", end, lab.now());
-    new.hear("go left", end, lab.now());
+    lab.all_hear([&mut old, &mut new], "go left", Duration::ZERO);
     lab.clock.advance(31_000 * MS);
     // Both hear "go back" (the old one's last transcript); only the
     // standby hears "straight": the old one dies before its end.
-    let last = lab.now();
-    old.hear("go back", last, lab.now());
-    new.hear("go back", last, lab.now());
+    lab.all_hear([&mut old, &mut new], "go back", Duration::ZERO);
     assert_eq!(new.held(), 1, "a hint held over 30 s is forgotten");
     lab.clock.advance(400 * MS);
     let end = lab.now();
