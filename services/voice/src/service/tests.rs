@@ -56,7 +56,7 @@ impl Lab {
 
     /// Speech of `text` that ends now, heard by each of `voices` after
     /// `delay` (the decoding).
-    fn all_hear(&self, voices: [&mut Voice; 2], text: &str, delay: Duration) {
+    fn hear<const N: usize>(&self, voices: [&mut Voice; N], text: &str, delay: Duration) {
         let end = self.now();
         self.clock.advance(delay);
         for v in voices {
@@ -113,7 +113,7 @@ fn the_standby_holds_its_hints_until_the_active_hands_over_then_only_it_hints() 
     let mut new = lab.voice("new", Role::Standby);
 
     // Both hear "go right": only the active one's hint is on the topic.
-    lab.all_hear([&mut old, &mut new], "go right", 300 * MS);
+    lab.hear([&mut old, &mut new], "go right", 300 * MS);
     new.out.poll(lab.now()).unwrap();
     assert_eq!(lab.hints(), vec![from("old", RIGHT)]);
     assert_eq!(new.held(), 1);
@@ -122,7 +122,7 @@ fn the_standby_holds_its_hints_until_the_active_hands_over_then_only_it_hints() 
     // still holds ("go left", heard by both).
     lab.clock.advance(3000 * MS);
     new.out.poll(lab.now()).unwrap();
-    lab.all_hear([&mut old, &mut new], "go left", 300 * MS);
+    lab.hear([&mut old, &mut new], "go left", 300 * MS);
     new.out.poll(lab.now()).unwrap();
     assert_eq!(lab.hints(), vec![from("old", LEFT)]);
     assert_eq!(new.held(), 2);
@@ -134,9 +134,7 @@ fn the_standby_holds_its_hints_until_the_active_hands_over_then_only_it_hints() 
     old.out.hand_over(stopped).unwrap();
     drop(old); // the process exits
     lab.clock.advance(50 * MS);
-    let end = lab.now();
-    lab.clock.advance(300 * MS);
-    new.hear("go back", end, lab.now());
+    lab.hear([&mut new], "go back", 300 * MS);
     assert!(lab.hints().is_empty(), "held until the hand-over is read");
 
     // Reading the hand-over it publishes only the held hint of speech
@@ -146,8 +144,7 @@ fn the_standby_holds_its_hints_until_the_active_hands_over_then_only_it_hints() 
     assert_eq!(new.held(), 0);
     // Active from now on: its hints go out at once.
     lab.clock.advance(MS);
-    let end = lab.now();
-    new.hear("straight", end, lab.now());
+    lab.hear([&mut new], "straight", Duration::ZERO);
     assert_eq!(lab.hints(), vec![from("new", STRAIGHT)]);
 }
 
@@ -171,8 +168,7 @@ fn a_standby_alone_on_the_bus_waits_out_its_grace_then_hints_what_it_held() {
     let lab = lab("alone");
     let mut new = lab.voice("new", Role::Standby);
     lab.clock.advance(500 * MS);
-    let end = lab.now();
-    new.hear("go left", end, lab.now());
+    lab.hear([&mut new], "go left", Duration::ZERO);
     lab.clock.advance(1499 * MS); // 1.999 s after it opened
     new.out.poll(lab.now()).unwrap();
     assert!(lab.hints().is_empty(), "holding within the 2 s grace");
@@ -182,8 +178,7 @@ fn a_standby_alone_on_the_bus_waits_out_its_grace_then_hints_what_it_held() {
     lab.clock.advance(MS);
     new.out.poll(lab.now()).unwrap();
     assert_eq!(lab.hints(), vec![from("new", LEFT)]);
-    let end = lab.now();
-    new.hear("go right", end, lab.now());
+    lab.hear([&mut new], "go right", Duration::ZERO);
     assert_eq!(lab.hints(), vec![from("new", RIGHT)]);
 }
 
@@ -193,15 +188,14 @@ fn an_active_gone_without_a_hand_over_leaves_the_standby_the_hints_after_its_las
     let mut old = lab.voice("old", Role::Active);
     let mut new = lab.voice("new", Role::Standby);
     // "go left" held, then nothing for 31 s: forgotten once the next is held.
-    lab.all_hear([&mut old, &mut new], "go left", Duration::ZERO);
+    lab.hear([&mut old, &mut new], "go left", Duration::ZERO);
     lab.clock.advance(31_000 * MS);
     // Both hear "go back" (the old one's last transcript); only the
     // standby hears "straight": the old one dies before its end.
-    lab.all_hear([&mut old, &mut new], "go back", Duration::ZERO);
+    lab.hear([&mut old, &mut new], "go back", Duration::ZERO);
     assert_eq!(new.held(), 1, "a hint held over 30 s is forgotten");
     lab.clock.advance(400 * MS);
-    let end = lab.now();
-    new.hear("straight", end, lab.now());
+    lab.hear([&mut new], "straight", Duration::ZERO);
     new.out.poll(lab.now()).unwrap();
     assert_eq!(lab.hints(), vec![from("old", LEFT), from("old", BACK)]);
     drop(old); // gone, no hand-over
