@@ -91,11 +91,15 @@ fn a_fresh_pose_and_commitment_fly_and_a_pose_gone_silent_is_zeroed_by_the_heart
     assert_eq!(sp.mode().unwrap(), SetpointMode::Watchdog);
     assert_eq!([sp.velocity[0], sp.velocity[1]], [0.0, 0.0]);
     // A fresh pose brings it back.
-    w.poses
-        .publish_stamped(hint_bus::testing::pose(), h.clock.now_ns())
-        .unwrap();
+    streams_on_a_fresh_pose(&mut h, &w);
+}
+
+#[track_caller]
+fn streams_on_a_fresh_pose(h: &mut Harness<Radio>, w: &World) {
+    let pose = hint_bus::testing::pose();
+    w.poses.publish_stamped(pose, h.clock.now_ns()).unwrap();
     h.step(MS).unwrap();
-    assert_eq!(mode(&w), SetpointMode::Streaming);
+    assert_eq!(mode(w), SetpointMode::Streaming);
 }
 
 #[test]
@@ -129,11 +133,7 @@ fn an_engaged_estop_stops_the_blimp_however_fresh_its_inputs() {
     w.estops
         .publish_stamped(EStop::reset("test", "clear").unwrap(), h.clock.now_ns())
         .unwrap();
-    w.poses
-        .publish_stamped(hint_bus::testing::pose(), h.clock.now_ns())
-        .unwrap();
-    h.step(MS).unwrap();
-    assert_eq!(mode(&w), SetpointMode::Streaming);
+    streams_on_a_fresh_pose(&mut h, &w);
 }
 
 #[test]
