@@ -87,6 +87,9 @@ impl Live {
     }
 
     fn stepped(&mut self, now_ns: u64, kind: EvidenceKind, stamp: u64, source: u64) -> Result<()> {
+        if kind != EvidenceKind::None {
+            self.arrival.evidence();
+        }
         self.publish(now_ns, kind, stamp, source)?;
         if let Err(e) = self.checkpoint.write(&self.filter.checkpoint(), &self.task) {
             // Flying on matters more than the file: log and go on.

@@ -97,6 +97,13 @@ impl ArrivalWatch {
         }
         false
     }
+
+    /// Evidence arrived: the person is still at it (correcting a blimp at
+    /// the wrong goal, say), so the stay starts over and the new task waits
+    /// for a full dwell after the last cue rather than discarding it.
+    pub fn evidence(&mut self) {
+        self.inside_since_ns = None;
+    }
 }
 
 #[cfg(test)]
@@ -119,6 +126,24 @@ mod tests {
         assert!(w.settled(1000 * MS, at, GOAL, true));
         // The stay starts over: not again at once.
         assert!(!w.settled(1100 * MS, at, GOAL, true));
+    }
+
+    #[test]
+    fn a_cue_during_the_stay_starts_it_over() {
+        let mut w = watch();
+        let at = Some([2.4, 0.1]);
+        assert!(!w.settled(0, at, GOAL, true));
+        w.evidence();
+        assert!(!w.settled(600 * MS, at, GOAL, true));
+        assert!(
+            !w.settled(1000 * MS, at, GOAL, true),
+            "1 s after the stay began, 0.4 s after the cue"
+        );
+        assert!(!w.settled(1500 * MS, at, GOAL, true));
+        assert!(
+            w.settled(1600 * MS, at, GOAL, true),
+            "a full dwell after the cue"
+        );
     }
 
     #[test]
