@@ -243,7 +243,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn defaults_match_the_issue() {
+    fn defaults_are_the_documented_values() {
         let p = FilterParams::default();
         assert_eq!(p.particles, 2000);
         assert_eq!(p.window_samples, 600.0);
