@@ -60,8 +60,14 @@ pub struct TaskState {
 pub struct ArrivalWatch {
     radius_m: f64,
     dwell_ns: u64,
-    /// Stamp of the first pose of the current stay within the radius.
+    /// Stamp of the first pose of the current stay within the radius, and
+    /// the goal it is a stay at.
     inside_since_ns: Option<u64>,
+    stay_goal: Option<[f64; 2]>,
+    /// A cue came during the stay at this goal: the person is not done
+    /// with it (correcting a blimp settled at the wrong goal), so no new
+    /// task there until the blimp leaves or another goal is committed.
+    corrected_at: Option<[f64; 2]>,
 }
 
 impl ArrivalWatch {
@@ -70,13 +76,15 @@ impl ArrivalWatch {
             radius_m: cfg.radius_m,
             dwell_ns: (cfg.dwell_s * 1e9) as u64,
             inside_since_ns: None,
+            stay_goal: None,
+            corrected_at: None,
         }
     }
 
     /// One look: the newest tracked position and its stamp (None if
     /// untracked), the committed goal's position, and whether a new task may
     /// begin now. True once the robot has stayed within the radius for the
-    /// dwell time; the stay then starts over.
+    /// dwell time with no cue during the stay; the stay then starts over.
     pub fn settled(
         &mut self,
         stamp_ns: u64,
@@ -86,9 +94,16 @@ impl ArrivalWatch {
     ) -> bool {
         let inside =
             position.is_some_and(|p| (p[0] - goal[0]).hypot(p[1] - goal[1]) <= self.radius_m);
-        if !(inside && may_begin) {
+        if !inside || self.corrected_at.is_some_and(|g| g != goal) {
+            self.corrected_at = None;
+        }
+        if !(inside && may_begin) || self.corrected_at.is_some() {
             self.inside_since_ns = None;
             return false;
+        }
+        if self.stay_goal != Some(goal) {
+            self.inside_since_ns = None;
+            self.stay_goal = Some(goal);
         }
         let since = *self.inside_since_ns.get_or_insert(stamp_ns);
         if stamp_ns.saturating_sub(since) >= self.dwell_ns {
@@ -98,11 +113,13 @@ impl ArrivalWatch {
         false
     }
 
-    /// Evidence arrived: the person is still at it (correcting a blimp at
-    /// the wrong goal, say), so the stay starts over and the new task waits
-    /// for a full dwell after the last cue rather than discarding it.
+    /// Evidence arrived. During a stay it means the person is still at
+    /// this goal's task; before one (the cue that sends the blimp) it
+    /// changes nothing.
     pub fn evidence(&mut self) {
-        self.inside_since_ns = None;
+        if self.inside_since_ns.take().is_some() {
+            self.corrected_at = self.stay_goal;
+        }
     }
 }
 
@@ -129,21 +146,39 @@ mod tests {
     }
 
     #[test]
-    fn a_cue_during_the_stay_starts_it_over() {
+    fn a_cue_during_the_stay_holds_off_a_new_task_until_the_blimp_leaves_or_the_goal_changes() {
         let mut w = watch();
         let at = Some([2.4, 0.1]);
         assert!(!w.settled(0, at, GOAL, true));
+        // The person corrects the blimp where it stands.
         w.evidence();
+        for t in [600, 1000, 3000, 9000] {
+            assert!(
+                !w.settled(t * MS, at, GOAL, true),
+                "{t} ms: still correcting"
+            );
+        }
+        // Another goal committed: a stay there may end the task.
+        let other = [0.0, 2.5];
+        let there = Some([0.1, 2.4]);
+        assert!(!w.settled(10_000 * MS, there, other, true));
+        assert!(w.settled(11_000 * MS, there, other, true));
+        // Or the blimp left and came back.
+        let mut w = watch();
+        assert!(!w.settled(0, at, GOAL, true));
+        w.evidence();
+        assert!(!w.settled(500 * MS, Some([1.0, 0.0]), GOAL, true), "out");
         assert!(!w.settled(600 * MS, at, GOAL, true));
-        assert!(
-            !w.settled(1000 * MS, at, GOAL, true),
-            "1 s after the stay began, 0.4 s after the cue"
-        );
-        assert!(!w.settled(1500 * MS, at, GOAL, true));
-        assert!(
-            w.settled(1600 * MS, at, GOAL, true),
-            "a full dwell after the cue"
-        );
+        assert!(w.settled(1600 * MS, at, GOAL, true));
+    }
+
+    #[test]
+    fn the_cue_that_sends_the_blimp_does_not_hold_off_its_arrival() {
+        let mut w = watch();
+        w.evidence();
+        let at = Some([2.4, 0.1]);
+        assert!(!w.settled(0, at, GOAL, true));
+        assert!(w.settled(1000 * MS, at, GOAL, true));
     }
 
     #[test]
