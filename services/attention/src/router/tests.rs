@@ -134,7 +134,7 @@ fn a_named_cue_goes_to_its_blimp_and_an_unaddressed_one_follows_it() {
     h.step(MS).unwrap();
     assert_eq!(
         w.routed(),
-        [vec![], vec![], vec![]],
+        [Vec::<u64>::new(), vec![], vec![]],
         "nobody named yet: dropped"
     );
     assert_eq!(w.attention().last().unwrap().dropped, 1);
