@@ -68,6 +68,10 @@ pub struct ArrivalWatch {
     /// with it (correcting a blimp settled at the wrong goal), so no new
     /// task there until the blimp leaves or another goal is committed.
     corrected_at: Option<[f64; 2]>,
+    /// The committed goal the robot was within the radius of at the last
+    /// look, whether or not a new task could begin then (right after one
+    /// has, say).
+    inside_goal: Option<[f64; 2]>,
 }
 
 impl ArrivalWatch {
@@ -78,6 +82,7 @@ impl ArrivalWatch {
             inside_since_ns: None,
             stay_goal: None,
             corrected_at: None,
+            inside_goal: None,
         }
     }
 
@@ -94,6 +99,7 @@ impl ArrivalWatch {
     ) -> bool {
         let inside =
             position.is_some_and(|p| (p[0] - goal[0]).hypot(p[1] - goal[1]) <= self.radius_m);
+        self.inside_goal = inside.then_some(goal);
         if !inside || self.corrected_at.is_some_and(|g| g != goal) {
             self.corrected_at = None;
         }
@@ -113,12 +119,14 @@ impl ArrivalWatch {
         false
     }
 
-    /// Evidence arrived. During a stay it means the person is still at
-    /// this goal's task; before one (the cue that sends the blimp) it
-    /// changes nothing.
+    /// Evidence arrived. With the robot at its committed goal it means the
+    /// person is still at this goal's task (also right after a new task
+    /// began there); before it arrives (the cue that sends it) it changes
+    /// nothing.
     pub fn evidence(&mut self) {
-        if self.inside_since_ns.take().is_some() {
-            self.corrected_at = self.stay_goal;
+        self.inside_since_ns = None;
+        if self.inside_goal.is_some() {
+            self.corrected_at = self.inside_goal;
         }
     }
 }
@@ -170,6 +178,21 @@ mod tests {
         assert!(!w.settled(500 * MS, Some([1.0, 0.0]), GOAL, true), "out");
         assert!(!w.settled(600 * MS, at, GOAL, true));
         assert!(w.settled(1600 * MS, at, GOAL, true));
+    }
+
+    #[test]
+    fn a_cue_right_after_a_new_task_at_the_same_goal_holds_off_another() {
+        let mut w = watch();
+        let at = Some([2.4, 0.1]);
+        assert!(!w.settled(0, at, GOAL, true));
+        assert!(w.settled(1000 * MS, at, GOAL, true), "the first new task");
+        // Just after it no new task may begin (nothing committed since) ...
+        assert!(!w.settled(1100 * MS, at, GOAL, false));
+        // ... then a cue that leaves the blimp where it is.
+        w.evidence();
+        for t in [1200, 2200, 5000] {
+            assert!(!w.settled(t * MS, at, GOAL, true), "{t} ms");
+        }
     }
 
     #[test]
