@@ -60,10 +60,8 @@ pub struct TaskState {
 pub struct ArrivalWatch {
     radius_m: f64,
     dwell_ns: u64,
-    /// Stamp of the first pose of the current stay within the radius, and
-    /// the goal it is a stay at.
+    /// Stamp of the first pose of the current stay within the radius.
     inside_since_ns: Option<u64>,
-    stay_goal: Option<[f64; 2]>,
     /// A cue came during the stay at this goal: the person is not done
     /// with it (correcting a blimp settled at the wrong goal), so no new
     /// task there until the blimp leaves or another goal is committed.
@@ -80,7 +78,6 @@ impl ArrivalWatch {
             radius_m: cfg.radius_m,
             dwell_ns: (cfg.dwell_s * 1e9) as u64,
             inside_since_ns: None,
-            stay_goal: None,
             corrected_at: None,
             inside_goal: None,
         }
@@ -99,7 +96,7 @@ impl ArrivalWatch {
     ) -> bool {
         let inside =
             position.is_some_and(|p| (p[0] - goal[0]).hypot(p[1] - goal[1]) <= self.radius_m);
-        self.inside_goal = inside.then_some(goal);
+        let was_inside = std::mem::replace(&mut self.inside_goal, inside.then_some(goal));
         if !inside || self.corrected_at.is_some_and(|g| g != goal) {
             self.corrected_at = None;
         }
@@ -107,9 +104,9 @@ impl ArrivalWatch {
             self.inside_since_ns = None;
             return false;
         }
-        if self.stay_goal != Some(goal) {
+        // A stay at another goal than the last look's starts over.
+        if was_inside != Some(goal) {
             self.inside_since_ns = None;
-            self.stay_goal = Some(goal);
         }
         let since = *self.inside_since_ns.get_or_insert(stamp_ns);
         if stamp_ns.saturating_sub(since) >= self.dwell_ns {

@@ -108,9 +108,12 @@ impl Push {
         };
         let det = &mut self.detector;
         det.observe(obs, self.commanded.at(obs.stamp_ns), &mut self.events);
-        for e in std::mem::take(&mut self.events) {
+        // The buffer goes back after, so a pose costs no allocation.
+        let mut events = std::mem::take(&mut self.events);
+        for e in events.drain(..) {
             self.on_event(e)?;
         }
+        self.events = events;
         Ok(())
     }
 
