@@ -20,6 +20,8 @@ pub mod policy;
 pub mod restamp;
 pub mod router;
 pub mod saved;
+#[doc(hidden)]
+pub mod testing;
 
 pub use policy::{Policy, Unrouted};
 pub use restamp::{for_blimp, Restamped};

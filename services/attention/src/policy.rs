@@ -135,7 +135,8 @@ impl Policy {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use hint_msgs::{HintSource, Label, Message};
+    use crate::testing::{id, left};
+    use hint_msgs::Message;
 
     fn roster3() -> Roster {
         Roster::parse(
@@ -144,24 +145,8 @@ mod tests {
         .unwrap()
     }
 
-    fn id(s: &str) -> BlimpId {
-        BlimpId::new(s).unwrap()
-    }
-
     fn hint(to: Option<&str>) -> DirectionalHint {
-        let h = DirectionalHint::new(
-            HintSource::Voice,
-            Label::new("d", "test").unwrap(),
-            1,
-            [0.0, -1.0],
-            [0.0, 0.0],
-            0.0,
-            1.0,
-        );
-        match to {
-            Some(b) => h.addressed_to(&id(b)),
-            None => h,
-        }
+        left(1, to)
     }
 
     fn pushing(push_id: u64) -> PushState {

@@ -6,7 +6,8 @@
 //! that carried the attention).
 
 use hint_bus::{Bus, BusConfig, Domain, TopicSubscriber, DOMAIN_ENV};
-use hint_msgs::{topics, Attention, BlimpId, DirectionalHint, HintSource, Label, Pose};
+use hint_attention::testing::{id, left};
+use hint_msgs::{topics, Attention, DirectionalHint, Pose};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -17,10 +18,6 @@ const BLIMPS: [&str; 3] = ["one", "two", "three"];
 
 fn roster() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/lab/multi/blimps.toml")
-}
-
-fn id(s: &str) -> BlimpId {
-    BlimpId::new(s).unwrap()
 }
 
 fn start_router(domain: &Domain, state: &Path) -> Child {
@@ -101,22 +98,6 @@ fn wait_attention(attention: &TopicSubscriber<Attention>, holder: Option<&str>) 
                 .any(|a| a.blimp().map(|b| b.to_string()).as_deref() == holder)
         },
     );
-}
-
-fn left(hint_id: u64, to: Option<&str>) -> DirectionalHint {
-    let h = DirectionalHint::new(
-        HintSource::Voice,
-        Label::new("decoder", "test").unwrap(),
-        hint_id,
-        [0.0, -1.0],
-        [0.0, 0.0],
-        0.0,
-        1.0,
-    );
-    match to {
-        Some(b) => h.addressed_to(&id(b)),
-        None => h,
-    }
 }
 
 /// How many cues each blimp got within `window`.

@@ -34,50 +34,34 @@ const SUBSCRIBERS: usize = 16;
 /// A subscriber may hold the sample it is working on while taking the next.
 const BORROWED: usize = 2;
 
+/// A topic's QoS from what differs between topics (history, buffer,
+/// publisher slots); the slots every topic shares come from the constants above.
+const fn qos(history: usize, subscriber_buffer: usize, max_publishers: usize) -> TopicQos {
+    TopicQos {
+        history,
+        subscriber_buffer,
+        subscriber_max_borrowed: BORROWED,
+        max_publishers,
+        max_subscribers: SUBSCRIBERS,
+        max_nodes: NODES,
+    }
+}
+
 /// Poses at f_m (120 Hz in the lab). Buffer 128 ≈ 1 s. No history: the next
 /// pose is 8 ms away, and a stale one would look fresh to a late joiner that
 /// did not check its stamp. Publishers: the mocap service or the simulator,
 /// a replay, a test injector, one spare.
-pub const POSE: Topic<Pose> = Topic::per_blimp(
-    "hint/mocap/pose",
-    TopicQos {
-        history: 0,
-        subscriber_buffer: 128,
-        subscriber_max_borrowed: BORROWED,
-        max_publishers: 4,
-        max_subscribers: SUBSCRIBERS,
-        max_nodes: NODES,
-    },
-);
+pub const POSE: Topic<Pose> = Topic::per_blimp("hint/mocap/pose", qos(0, 128, 4));
 
 /// Push increments at the filter step rate (10 Hz) during a push. Buffer 16
 /// ≈ 1.6 s: every increment is evidence and must reach the filter. No history
 /// (evidence; see the module doc).
-pub const PUSH_INCREMENT: Topic<PushIncrement> = Topic::per_blimp(
-    "hint/push/increment",
-    TopicQos {
-        history: 0,
-        subscriber_buffer: 16,
-        subscriber_max_borrowed: BORROWED,
-        max_publishers: 4,
-        max_subscribers: SUBSCRIBERS,
-        max_nodes: NODES,
-    },
-);
+pub const PUSH_INCREMENT: Topic<PushIncrement> =
+    Topic::per_blimp("hint/push/increment", qos(0, 16, 4));
 
 /// Push detector state, on change and at a low steady rate. History 1: a
 /// radio restarted mid-push must know at once that it has to yield.
-pub const PUSH_STATE: Topic<PushState> = Topic::per_blimp(
-    "hint/push/state",
-    TopicQos {
-        history: 1,
-        subscriber_buffer: 16,
-        subscriber_max_borrowed: BORROWED,
-        max_publishers: 4,
-        max_subscribers: SUBSCRIBERS,
-        max_nodes: NODES,
-    },
-);
+pub const PUSH_STATE: Topic<PushState> = Topic::per_blimp("hint/push/state", qos(1, 16, 4));
 
 /// Directional hints from every cue source (voice decoders, gestures, the
 /// simulated participant, typed input), addressed to a blimp or not; "cue"
@@ -85,120 +69,41 @@ pub const PUSH_STATE: Topic<PushState> = Topic::per_blimp(
 /// blimp on [`ROUTED_HINT`]. Rare, but a burst must not be lost: buffer 16.
 /// No history (evidence). Publishers 8: two voice decoders during a hot
 /// swap, gesture, participant, typed, replay, two spare.
-pub const DIRECTIONAL_HINT: Topic<DirectionalHint> = Topic::new(
-    "hint/cue/direction",
-    TopicQos {
-        history: 0,
-        subscriber_buffer: 16,
-        subscriber_max_borrowed: BORROWED,
-        max_publishers: 8,
-        max_subscribers: SUBSCRIBERS,
-        max_nodes: NODES,
-    },
-);
+pub const DIRECTIONAL_HINT: Topic<DirectionalHint> =
+    Topic::new("hint/cue/direction", qos(0, 16, 8));
 
 /// The hints `hint-attention` gave to this blimp, with this blimp's pose:
 /// what its filter takes as evidence. As for [`DIRECTIONAL_HINT`]: buffer
 /// 16, no history. Publishers: the router, a replay, a test, spares.
-pub const ROUTED_HINT: Topic<DirectionalHint> = Topic::per_blimp(
-    "hint/cue/routed",
-    TopicQos {
-        history: 0,
-        subscriber_buffer: 16,
-        subscriber_max_borrowed: BORROWED,
-        max_publishers: 4,
-        max_subscribers: SUBSCRIBERS,
-        max_nodes: NODES,
-    },
-);
+pub const ROUTED_HINT: Topic<DirectionalHint> = Topic::per_blimp("hint/cue/routed", qos(0, 16, 4));
 
 /// Which blimp an unaddressed cue goes to, and why (named, pushed, the only
 /// one). History 1: a monitor that starts shows it at once. (A restarted
 /// router starts with nobody: history lives in the publisher that died.)
-pub const ATTENTION: Topic<Attention> = Topic::new(
-    "hint/cue/attention",
-    TopicQos {
-        history: 1,
-        subscriber_buffer: 16,
-        subscriber_max_borrowed: BORROWED,
-        max_publishers: 4,
-        max_subscribers: SUBSCRIBERS,
-        max_nodes: NODES,
-    },
-);
+pub const ATTENTION: Topic<Attention> = Topic::new("hint/cue/attention", qos(1, 16, 4));
 
 /// What the voice decoders heard. History 1 so a monitor that starts shows
 /// the last utterance. Publishers 8 as for hints.
-pub const TRANSCRIPT: Topic<Transcript> = Topic::new(
-    "hint/voice/transcript",
-    TopicQos {
-        history: 1,
-        subscriber_buffer: 16,
-        subscriber_max_borrowed: BORROWED,
-        max_publishers: 8,
-        max_subscribers: SUBSCRIBERS,
-        max_nodes: NODES,
-    },
-);
+pub const TRANSCRIPT: Topic<Transcript> = Topic::new("hint/voice/transcript", qos(1, 16, 8));
 
 /// The filter's estimate after every evidence step (≤ 10 Hz). History 1: the
 /// radio, restarted, must steer by the last committed estimate without
 /// waiting for new evidence. Publishers: the filter, a replay, spares.
-pub const ESTIMATE: Topic<Estimate> = Topic::per_blimp(
-    "hint/filter/estimate",
-    TopicQos {
-        history: 1,
-        subscriber_buffer: 16,
-        subscriber_max_borrowed: BORROWED,
-        max_publishers: 4,
-        max_subscribers: SUBSCRIBERS,
-        max_nodes: NODES,
-    },
-);
+pub const ESTIMATE: Topic<Estimate> = Topic::per_blimp("hint/filter/estimate", qos(1, 16, 4));
 
 /// What the radio commanded, every radio tick (50 Hz). Buffer 64 ≈ 1.3 s.
 /// History 1 for the monitor's mode display.
-pub const SETPOINT: Topic<Setpoint> = Topic::per_blimp(
-    "hint/radio/setpoint",
-    TopicQos {
-        history: 1,
-        subscriber_buffer: 64,
-        subscriber_max_borrowed: BORROWED,
-        max_publishers: 4,
-        max_subscribers: SUBSCRIBERS,
-        max_nodes: NODES,
-    },
-);
+pub const SETPOINT: Topic<Setpoint> = Topic::per_blimp("hint/radio/setpoint", qos(1, 64, 4));
 
 /// Emergency stop, lab-wide (docs/decisions/estop-lab-wide.md). Anyone may publish: 16 slots.
 /// History 1 so a radio that (re)starts while an e-stop is engaged sees it,
 /// as long as the publisher that sent it is alive (history lives in the
 /// publisher).
-pub const ESTOP: Topic<EStop> = Topic::new(
-    "hint/radio/estop",
-    TopicQos {
-        history: 1,
-        subscriber_buffer: 8,
-        subscriber_max_borrowed: BORROWED,
-        max_publishers: 16,
-        max_subscribers: SUBSCRIBERS,
-        max_nodes: NODES,
-    },
-);
+pub const ESTOP: Topic<EStop> = Topic::new("hint/radio/estop", qos(1, 8, 16));
 
 /// The simulated participant's pushes to `hint-sim` (simulation only). Rare;
 /// buffer 8, no history (a replayed shove would push twice).
-pub const SIM_IMPULSE: Topic<Impulse> = Topic::per_blimp(
-    "hint/sim/impulse",
-    TopicQos {
-        history: 0,
-        subscriber_buffer: 8,
-        subscriber_max_borrowed: BORROWED,
-        max_publishers: 4,
-        max_subscribers: SUBSCRIBERS,
-        max_nodes: NODES,
-    },
-);
+pub const SIM_IMPULSE: Topic<Impulse> = Topic::per_blimp("hint/sim/impulse", qos(0, 8, 4));
 
 /// Every topic's name, for tools that list or record them all.
 pub const ALL_NAMES: [&str; 11] = [

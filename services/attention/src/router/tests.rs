@@ -4,7 +4,8 @@
 //! republished at the heartbeat, not before.
 
 use super::*;
-use hint_msgs::{AttentionReason, HintSource, Label, PushPhase};
+use crate::testing::{id, left};
+use hint_msgs::{AttentionReason, PushPhase};
 use hint_service::testing::TestDomain;
 use hint_service::{Clock, Harness, MockClock};
 use std::time::Duration;
@@ -20,10 +21,6 @@ struct World {
     attention: TopicSubscriber<Attention>,
     /// Last: the ports above close before the domain is swept.
     bus: TestDomain,
-}
-
-fn id(s: &str) -> BlimpId {
-    BlimpId::new(s).unwrap()
 }
 
 /// A router of three blimps on a private domain, with the test's ports.
@@ -66,22 +63,6 @@ fn router(name: &str) -> (Harness<Router>, World) {
     )
     .unwrap();
     (Harness::new(router, lanes, clock), world)
-}
-
-fn left(hint_id: u64, to: Option<&str>) -> DirectionalHint {
-    let h = DirectionalHint::new(
-        HintSource::Voice,
-        Label::new("decoder", "test").unwrap(),
-        hint_id,
-        [0.0, -1.0],
-        [0.0, 0.0],
-        0.0,
-        1.0,
-    );
-    match to {
-        Some(b) => h.addressed_to(&id(b)),
-        None => h,
-    }
 }
 
 impl World {
