@@ -1,6 +1,7 @@
 //! Opening a topic's two iceoryx2 services with its one QoS, retrying races.
 
 use crate::events;
+use crate::publisher::create_with_cleanup;
 use crate::{BusError, Ipc};
 use hint_msgs::{BlimpId, Message, Topic, TopicQos};
 use iceoryx2::node::Node;
@@ -29,13 +30,19 @@ pub(crate) struct TopicServices<T: Message> {
 }
 
 impl<T: Message> TopicServices<T> {
-    /// Creating a `port` (publisher, listener, ...) on these services failed.
-    pub(crate) fn port_error(&self, port: &'static str, cause: &dyn std::fmt::Debug) -> BusError {
-        BusError::CreatePort {
+    /// Creates a `port` (publisher, listener, ...) on these services, freeing
+    /// dead nodes' slots when they are full; a failure names the port.
+    pub(crate) fn create_port<P, E: std::fmt::Debug>(
+        &self,
+        node: &Node<Ipc>,
+        port: &'static str,
+        create: impl FnMut() -> Result<P, E>,
+    ) -> Result<P, BusError> {
+        create_with_cleanup(node, create).map_err(|cause| BusError::CreatePort {
             topic: self.name,
             port,
             cause: format!("{cause:?}"),
-        }
+        })
     }
 }
 

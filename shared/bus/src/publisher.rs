@@ -34,11 +34,12 @@ impl<T: Message> TopicPublisher<T> {
         blimp: &BlimpId,
     ) -> Result<Self, BusError> {
         let services = open_topic(node, topic, blimp)?;
-        let port_err = |port, e: &dyn std::fmt::Debug| services.port_error(port, e);
-        let publisher = create_with_cleanup(node, || services.pubsub.publisher_builder().create())
-            .map_err(|e| port_err("publisher", &e))?;
-        let notifier = create_with_cleanup(node, || services.event.notifier_builder().create())
-            .map_err(|e| port_err("notifier", &e))?;
+        let publisher = services.create_port(node, "publisher", || {
+            services.pubsub.publisher_builder().create()
+        })?;
+        let notifier = services.create_port(node, "notifier", || {
+            services.event.notifier_builder().create()
+        })?;
         Ok(Self {
             topic: topic.name,
             publisher_id: publisher_id(publisher.id().value()),

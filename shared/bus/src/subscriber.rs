@@ -2,7 +2,6 @@
 
 use crate::events::TopicEvents;
 use crate::open::{open_topic, TopicServices};
-use crate::publisher::create_with_cleanup;
 use crate::{BusError, Ipc};
 use hint_msgs::{BlimpId, Message, Topic};
 use iceoryx2::node::Node;
@@ -42,19 +41,15 @@ impl<T: Message> TopicSubscriber<T> {
         blimp: &BlimpId,
     ) -> Result<Self, BusError> {
         let services = open_topic(node, topic, blimp)?;
-        let port_err = |port, e: &dyn std::fmt::Debug| services.port_error(port, e);
         // The listener first: a sample sent between the two creations then
         // still wakes us.
-        let listener = create_with_cleanup(node, || services.event.listener_builder().create())
-            .map_err(|e| port_err("listener", &e))?;
-        let subscriber = create_with_cleanup(node, || {
-            services
-                .pubsub
-                .subscriber_builder()
-                .history_request(topic.qos.history)
-                .create()
-        })
-        .map_err(|e| port_err("subscriber", &e))?;
+        let listener = services.create_port(node, "listener", || {
+            services.event.listener_builder().create()
+        })?;
+        let subscriber = services.create_port(node, "subscriber", || {
+            let builder = services.pubsub.subscriber_builder();
+            builder.history_request(topic.qos.history).create()
+        })?;
         Ok(Self {
             topic: topic.name,
             services,
