@@ -1,34 +1,20 @@
 //! Which blimp the person is attending to: where an unaddressed cue goes.
 
-use crate::message::impl_header_access;
+use crate::message::{impl_header_access, wire_enum};
 use crate::{BlimpId, BlimpName, Header, InvalidMessage, Message};
 use iceoryx2::prelude::ZeroCopySend;
 
-/// Why `hint-attention` holds the blimp it holds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum AttentionReason {
-    /// Nobody has interacted with any blimp yet (and there are several).
-    Nobody = 0,
-    /// The lab flies one blimp: every cue is for it.
-    Only = 1,
-    /// The person named it in a spoken cue.
-    Named = 2,
-    /// The person pushed it.
-    Pushed = 3,
-}
-
-impl AttentionReason {
-    pub fn from_code(code: u8) -> Result<Self, InvalidMessage> {
-        match code {
-            0 => Ok(Self::Nobody),
-            1 => Ok(Self::Only),
-            2 => Ok(Self::Named),
-            3 => Ok(Self::Pushed),
-            code => Err(InvalidMessage::UnknownCode {
-                field: "attention reason",
-                code,
-            }),
-        }
+wire_enum! {
+    /// Why `hint-attention` holds the blimp it holds.
+    pub enum AttentionReason as "attention reason" {
+        /// Nobody has interacted with any blimp yet (and there are several).
+        Nobody = 0,
+        /// The lab flies one blimp: every cue is for it.
+        Only = 1,
+        /// The person named it in a spoken cue.
+        Named = 2,
+        /// The person pushed it.
+        Pushed = 3,
     }
 }
 

@@ -1,7 +1,7 @@
 //! What the filter believes: the committed and provisional intent and the goal posterior.
 
 use crate::error::{finite, in_range};
-use crate::message::impl_header_access;
+use crate::message::{impl_header_access, wire_enum};
 use crate::{CapacityError, Header, InvalidMessage, Message};
 use iceoryx2::prelude::ZeroCopySend;
 use std::f64::consts::PI;
@@ -66,26 +66,13 @@ impl Intent {
     }
 }
 
-/// Which evidence produced an estimate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum EvidenceKind {
-    /// The prior, or a belief restored from a checkpoint, or a periodic republish.
-    None = 0,
-    Push = 1,
-    Hint = 2,
-}
-
-impl EvidenceKind {
-    pub fn from_code(code: u8) -> Result<Self, InvalidMessage> {
-        match code {
-            0 => Ok(Self::None),
-            1 => Ok(Self::Push),
-            2 => Ok(Self::Hint),
-            code => Err(InvalidMessage::UnknownCode {
-                field: "estimate evidence kind",
-                code,
-            }),
-        }
+wire_enum! {
+    /// Which evidence produced an estimate.
+    pub enum EvidenceKind as "estimate evidence kind" {
+        /// The prior, or a belief restored from a checkpoint, or a periodic republish.
+        None = 0,
+        Push = 1,
+        Hint = 2,
     }
 }
 

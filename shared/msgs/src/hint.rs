@@ -1,17 +1,18 @@
 //! "Go that way": a directional hint from voice (`hint-voice`) or a gesture.
 
 use crate::error::{finite, in_range};
-use crate::message::impl_header_access;
+use crate::message::{impl_header_access, wire_enum};
 use crate::{BlimpId, BlimpName, Header, InvalidMessage, Label, Message};
 use iceoryx2::prelude::ZeroCopySend;
 
-/// Where a hint came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum HintSource {
-    Voice = 1,
-    Gesture = 2,
-    /// An operator at a keyboard, or a test.
-    Typed = 3,
+wire_enum! {
+    /// Where a hint came from.
+    pub enum HintSource as "hint source" {
+        Voice = 1,
+        Gesture = 2,
+        /// An operator at a keyboard, or a test.
+        Typed = 3,
+    }
 }
 
 impl HintSource {
@@ -22,20 +23,6 @@ impl HintSource {
     /// pose the producer used.
     pub fn is_world_fixed(self) -> bool {
         matches!(self, Self::Gesture)
-    }
-}
-
-impl HintSource {
-    pub fn from_code(code: u8) -> Result<Self, InvalidMessage> {
-        match code {
-            1 => Ok(Self::Voice),
-            2 => Ok(Self::Gesture),
-            3 => Ok(Self::Typed),
-            code => Err(InvalidMessage::UnknownCode {
-                field: "hint source",
-                code,
-            }),
-        }
     }
 }
 

@@ -38,3 +38,31 @@ macro_rules! impl_header_access {
     };
 }
 pub(crate) use impl_header_access;
+
+/// An enum a message carries as a `u8` code: its variants and codes are
+/// written once, and `from_code` (which refuses an unknown code, naming
+/// `$field`) follows from them.
+macro_rules! wire_enum {
+    (
+        $(#[$meta:meta])*
+        pub enum $name:ident as $field:literal {
+            $($(#[$vmeta:meta])* $variant:ident = $code:literal,)+
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub enum $name {
+            $($(#[$vmeta])* $variant = $code,)+
+        }
+
+        impl $name {
+            pub fn from_code(code: u8) -> Result<Self, $crate::InvalidMessage> {
+                match code {
+                    $($code => Ok(Self::$variant),)+
+                    code => Err($crate::InvalidMessage::UnknownCode { field: $field, code }),
+                }
+            }
+        }
+    };
+}
+pub(crate) use wire_enum;

@@ -1,7 +1,7 @@
 //! A push, as `hint-push` detects it: the window's samples in increments, and its state.
 
 use crate::error::{finite, flag};
-use crate::message::impl_header_access;
+use crate::message::{impl_header_access, wire_enum};
 use crate::{CapacityError, Header, InvalidMessage, Message};
 use iceoryx2::prelude::ZeroCopySend;
 
@@ -150,28 +150,15 @@ impl Message for PushIncrement {
     }
 }
 
-/// Where the push detector is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum PushPhase {
-    /// Watching for a push.
-    Idle = 0,
-    /// A push window is open: the radio yields.
-    InPush = 1,
-    /// A push just ended: detection is held off so one shove is not two pushes.
-    Cooldown = 2,
-}
-
-impl PushPhase {
-    pub fn from_code(code: u8) -> Result<Self, InvalidMessage> {
-        match code {
-            0 => Ok(Self::Idle),
-            1 => Ok(Self::InPush),
-            2 => Ok(Self::Cooldown),
-            code => Err(InvalidMessage::UnknownCode {
-                field: "push phase",
-                code,
-            }),
-        }
+wire_enum! {
+    /// Where the push detector is.
+    pub enum PushPhase as "push phase" {
+        /// Watching for a push.
+        Idle = 0,
+        /// A push window is open: the radio yields.
+        InPush = 1,
+        /// A push just ended: detection is held off so one shove is not two pushes.
+        Cooldown = 2,
     }
 }
 

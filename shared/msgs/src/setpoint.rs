@@ -1,7 +1,7 @@
 //! What `hint-radio` commanded, on every radio tick.
 
 use crate::error::{finite, in_range};
-use crate::message::impl_header_access;
+use crate::message::{impl_header_access, wire_enum};
 use crate::{Header, InvalidMessage, Message};
 use iceoryx2::prelude::ZeroCopySend;
 
@@ -9,31 +9,17 @@ use iceoryx2::prelude::ZeroCopySend;
 /// (config) is lower, this only catches a broken computation.
 pub const MAX_SETPOINT_SPEED_M_S: f64 = 5.0;
 
-/// Why the radio sent what it sent.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SetpointMode {
-    /// ẋ_d = A(x − x*) from the committed estimate, clamped.
-    Streaming = 1,
-    /// A push is under way: the person moves the blimp, the radio coasts or brakes.
-    Yielding = 2,
-    /// Stale pose, stale estimate or a dead upstream node: zero velocity.
-    Watchdog = 3,
-    /// Emergency stop engaged: zero velocity until reset.
-    EStop = 4,
-}
-
-impl SetpointMode {
-    pub fn from_code(code: u8) -> Result<Self, InvalidMessage> {
-        match code {
-            1 => Ok(Self::Streaming),
-            2 => Ok(Self::Yielding),
-            3 => Ok(Self::Watchdog),
-            4 => Ok(Self::EStop),
-            code => Err(InvalidMessage::UnknownCode {
-                field: "setpoint mode",
-                code,
-            }),
-        }
+wire_enum! {
+    /// Why the radio sent what it sent.
+    pub enum SetpointMode as "setpoint mode" {
+        /// ẋ_d = A(x − x*) from the committed estimate, clamped.
+        Streaming = 1,
+        /// A push is under way: the person moves the blimp, the radio coasts or brakes.
+        Yielding = 2,
+        /// Stale pose, stale estimate or a dead upstream node: zero velocity.
+        Watchdog = 3,
+        /// Emergency stop engaged: zero velocity until reset.
+        EStop = 4,
     }
 }
 
