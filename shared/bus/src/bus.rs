@@ -1,6 +1,7 @@
 //! A process's connection to one HINT domain: its iceoryx2 node.
 
 use crate::domain::BusConfig;
+use crate::open::{open_topic, TopicServices};
 use crate::{BusError, Domain, Ipc, TopicPublisher, TopicSubscriber};
 use hint_msgs::{graph, BlimpId, Message, Topic};
 use iceoryx2::config::Config;
@@ -150,8 +151,8 @@ impl Bus {
         topic: &Topic<T>,
         blimp: &BlimpId,
     ) -> Result<TopicPublisher<T>, BusError> {
-        self.check_port(topic.name, graph::Direction::Publishes)?;
-        TopicPublisher::open(&self.node, topic, blimp)
+        let dir = graph::Direction::Publishes;
+        self.open_port(topic, blimp, dir, TopicPublisher::open)
     }
 
     /// A subscriber on `blimp`'s `topic`.
@@ -160,8 +161,21 @@ impl Bus {
         topic: &Topic<T>,
         blimp: &BlimpId,
     ) -> Result<TopicSubscriber<T>, BusError> {
-        self.check_port(topic.name, graph::Direction::Subscribes)?;
-        TopicSubscriber::open(&self.node, topic, blimp)
+        let dir = graph::Direction::Subscribes;
+        self.open_port(topic, blimp, dir, TopicSubscriber::open)
+    }
+
+    /// Opens `blimp`'s `topic` for a port the graph lists for this process,
+    /// and the port on it.
+    fn open_port<T: Message, P>(
+        &self,
+        topic: &Topic<T>,
+        blimp: &BlimpId,
+        dir: graph::Direction,
+        port: impl FnOnce(&Node<Ipc>, &Topic<T>, TopicServices<T>) -> Result<P, BusError>,
+    ) -> Result<P, BusError> {
+        self.check_port(topic.name, dir)?;
+        port(&self.node, topic, open_topic(&self.node, topic, blimp)?)
     }
 
     /// Refuses a port the graph does not list for this process.

@@ -1,9 +1,9 @@
 //! Sending on a topic: stamp, validate, send, wake the subscribers.
 
 use crate::events;
-use crate::open::{open_topic, TopicServices};
+use crate::open::TopicServices;
 use crate::{BusError, Ipc};
-use hint_msgs::{monotonic_ns, BlimpId, Message, Topic};
+use hint_msgs::{monotonic_ns, Message, Topic};
 use iceoryx2::node::Node;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -28,12 +28,12 @@ pub struct TopicPublisher<T: Message> {
 }
 
 impl<T: Message> TopicPublisher<T> {
+    /// The port on `topic`'s opened `services`.
     pub(crate) fn open(
         node: &Node<Ipc>,
         topic: &Topic<T>,
-        blimp: &BlimpId,
+        services: TopicServices<T>,
     ) -> Result<Self, BusError> {
-        let services = open_topic(node, topic, blimp)?;
         let publisher = services.create_port(node, "publisher", || {
             services.pubsub.publisher_builder().create()
         })?;

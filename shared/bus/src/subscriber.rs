@@ -1,9 +1,9 @@
 //! Receiving on a topic: block until woken, drop what is invalid.
 
 use crate::events::TopicEvents;
-use crate::open::{open_topic, TopicServices};
+use crate::open::TopicServices;
 use crate::{BusError, Ipc};
-use hint_msgs::{BlimpId, Message, Topic};
+use hint_msgs::{Message, Topic};
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::subscriber::Subscriber;
@@ -35,12 +35,12 @@ pub struct TopicSubscriber<T: Message> {
 }
 
 impl<T: Message> TopicSubscriber<T> {
+    /// The port on `topic`'s opened `services`.
     pub(crate) fn open(
         node: &Node<Ipc>,
         topic: &Topic<T>,
-        blimp: &BlimpId,
+        services: TopicServices<T>,
     ) -> Result<Self, BusError> {
-        let services = open_topic(node, topic, blimp)?;
         // The listener first: a sample sent between the two creations then
         // still wakes us.
         let listener = services.create_port(node, "listener", || {
