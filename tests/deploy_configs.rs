@@ -5,7 +5,7 @@
 //! (known services, their needed flags, every service a lab's kind needs).
 
 use hint_bus::{Bus, BusConfig, Domain};
-use hint_system_tests::repo_root;
+use hint_system_tests::{output_ok, repo_root};
 use std::path::Path;
 use std::process::Command;
 
@@ -23,7 +23,8 @@ for g in o.process_group_configs:
 "#;
 
 fn supervisord_programs(conf: &str, run_dir: &Path) -> Vec<Vec<String>> {
-    let out = Command::new(hint_system_tests::python::python())
+    let mut command = Command::new(hint_system_tests::python::python());
+    command
         .args(["-c", READ_CONFIG])
         .arg(repo_root().join(conf))
         .env("HINT_RUN_DIR", run_dir)
@@ -31,13 +32,10 @@ fn supervisord_programs(conf: &str, run_dir: &Path) -> Vec<Vec<String>> {
         .env("HINT_BIN_DIR", "/opt/hint/bin")
         .env("HINT_TARGETS", "window")
         .env("HINT_SEED", "0")
-        .env("HINT_PARTICIPANT_AUTOSTART", "true")
-        .output()
-        .expect("the venv's python3 with supervisor (tools/setup.sh installs it)");
-    assert!(
-        out.status.success(),
-        "supervisord refuses {conf}: {}",
-        String::from_utf8_lossy(&out.stderr)
+        .env("HINT_PARTICIPANT_AUTOSTART", "true");
+    let out = output_ok(
+        &mut command,
+        &format!("supervisord's config check of {conf} (the venv's python3 with supervisor)"),
     );
     let mut rows: Vec<Vec<String>> = String::from_utf8_lossy(&out.stdout)
         .lines()
@@ -87,7 +85,15 @@ fn check_services(conf: &str, expected: &[&str], run_once: &[&str]) {
 fn the_sim_lab_config_runs_every_service_restarting_with_its_own_log() {
     check_services(
         "deploy/supervisord/sim-lab.conf",
-        &["sim", "filter", "attention", "push", "radio", "participant"],
+        &[
+            "sim",
+            "filter",
+            "attention",
+            "push",
+            "radio",
+            "speak",
+            "participant",
+        ],
         &["participant"],
     );
 }
@@ -137,6 +143,7 @@ fn the_real_lab_config_runs_every_service_restarting_with_its_own_log() {
             "radio",
             "voice",
             "gesture",
+            "speak",
         ],
         &[],
     );

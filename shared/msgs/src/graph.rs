@@ -137,11 +137,12 @@ pub const PROCESSES: &[Process] = &[
     Process {
         name: "hint-filter run",
         role: Role::Service,
-        publishes: &[topics::ESTIMATE.name],
+        publishes: &[topics::ESTIMATE.name, topics::QUESTION.name],
         subscribes: &[
             topics::PUSH_INCREMENT.name,
             topics::ROUTED_HINT.name,
             topics::POSE.name,
+            topics::NAMED_GOAL.name,
         ],
         per_blimp: true,
         launch_flags: &["--scene"],
@@ -200,11 +201,31 @@ pub const PROCESSES: &[Process] = &[
         // A tool's code, but the simulated lab launches it: it is the person.
         name: "hint-participant",
         role: Role::Service,
-        publishes: &[topics::DIRECTIONAL_HINT.name, topics::SIM_IMPULSE.name],
-        subscribes: &[topics::POSE.name, topics::ESTIMATE.name],
+        publishes: &[
+            topics::DIRECTIONAL_HINT.name,
+            topics::SIM_IMPULSE.name,
+            topics::NAMED_GOAL.name,
+        ],
+        subscribes: &[
+            topics::POSE.name,
+            topics::ESTIMATE.name,
+            topics::QUESTION.name,
+        ],
         per_blimp: false,
         launch_flags: &["--scene", "--targets"],
         needed_by: &[LabKind::Sim],
+    },
+    Process {
+        // One speaker for the room: every blimp's questions, aloud.
+        name: "hint-speak",
+        role: Role::Service,
+        publishes: &[topics::SPOKEN.name],
+        subscribes: &[topics::QUESTION.name],
+        per_blimp: false,
+        launch_flags: &[],
+        // People must hear a question to answer it; the simulated person
+        // reads it off the bus.
+        needed_by: &[LabKind::Real],
     },
     Process {
         name: "hint-bridge",
@@ -359,7 +380,8 @@ mod tests {
 
     /// Topics no service reads, only people through tools: the cue router's
     /// attention is for the monitor's display.
-    const TOOLS_ONLY: &[&str] = &[topics::ATTENTION.name];
+    /// What was said is for the monitor and the recorder too.
+    const TOOLS_ONLY: &[&str] = &[topics::ATTENTION.name, topics::SPOKEN.name];
 
     fn explicit(dir: Direction, role: Option<Role>) -> BTreeSet<&'static str> {
         PROCESSES
@@ -418,6 +440,11 @@ mod tests {
                     // The e-stop is pressed by a person (hint-radio estop,
                     // the monitor) or said to hint-voice; a sim lab runs without one.
                     if *topic == topics::ESTOP.name {
+                        continue;
+                    }
+                    // A goal's name is optional evidence: a real lab whose
+                    // voice decoders hear no goal names runs without it.
+                    if kind == LabKind::Real && *topic == topics::NAMED_GOAL.name {
                         continue;
                     }
                     assert!(

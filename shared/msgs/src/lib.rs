@@ -28,6 +28,7 @@ mod message;
 mod pose;
 mod push;
 mod qos;
+mod question;
 #[cfg(feature = "serde")]
 mod serde_array;
 mod setpoint;
@@ -48,6 +49,7 @@ pub use message::Message;
 pub use pose::{Pose, MAX_POSITION_M, MAX_SPEED_M_S};
 pub use push::{PushIncrement, PushPhase, PushSample, PushState, MAX_PUSH_SAMPLES};
 pub use qos::{Scope, Topic, TopicQos};
+pub use question::{Candidate, NamedGoal, Question, Spoken, SPOKEN_CAPACITY};
 pub use setpoint::{Setpoint, SetpointMode, MAX_SETPOINT_SPEED_M_S};
 pub use text::{FixedText, Label, LABEL_CAPACITY};
 pub use transcript::{Transcript, TRANSCRIPT_CAPACITY};

@@ -23,8 +23,8 @@
 //!   publisher's data segment), so they are generous but not unbounded.
 
 use crate::{
-    Attention, DirectionalHint, EStop, Estimate, Impulse, Pose, PushIncrement, PushState, Setpoint,
-    Topic, TopicQos, Transcript,
+    Attention, DirectionalHint, EStop, Estimate, Impulse, NamedGoal, Pose, PushIncrement,
+    PushState, Question, Setpoint, Spoken, Topic, TopicQos, Transcript,
 };
 
 /// Node slots per service: lab services (≈7) + tools (≈6) + bridge + taps, with room to spare.
@@ -105,8 +105,23 @@ pub const ESTOP: Topic<EStop> = Topic::new("hint/radio/estop", qos(1, 8, 16));
 /// buffer 8, no history (a replayed shove would push twice).
 pub const SIM_IMPULSE: Topic<Impulse> = Topic::per_blimp("hint/sim/impulse", qos(0, 8, 4));
 
+/// A filter's question ("the door or the window?"), lab-wide: one speaker
+/// says every blimp's questions, and the message names the blimp. Rare (at
+/// most one per blimp every `min_interval_s`); buffer 8. No history: a
+/// speaker (re)started later must not ask an old question again.
+/// Publishers: a filter per blimp (8 blimps), a replay, spares.
+pub const QUESTION: Topic<Question> = Topic::new("hint/filter/question", qos(0, 8, 12));
+
+/// A goal named by a person (an answer, or unprompted), lab-wide, addressed
+/// to a blimp or not. Evidence: no history. Publishers as for hints.
+pub const NAMED_GOAL: Topic<NamedGoal> = Topic::new("hint/cue/goal", qos(0, 16, 8));
+
+/// What `hint-speak` said. History 1 so a monitor that starts shows the
+/// last question.
+pub const SPOKEN: Topic<Spoken> = Topic::new("hint/speak/said", qos(1, 8, 4));
+
 /// Every topic's name, for tools that list or record them all.
-pub const ALL_NAMES: [&str; 11] = [
+pub const ALL_NAMES: [&str; 14] = [
     POSE.name,
     PUSH_INCREMENT.name,
     PUSH_STATE.name,
@@ -118,6 +133,9 @@ pub const ALL_NAMES: [&str; 11] = [
     SETPOINT.name,
     ESTOP.name,
     SIM_IMPULSE.name,
+    QUESTION.name,
+    NAMED_GOAL.name,
+    SPOKEN.name,
 ];
 
 /// One action per topic, whatever its message type: a tool that records,
@@ -141,6 +159,9 @@ pub fn visit_all<V: TopicVisitor>(visitor: &mut V) {
     visitor.visit(&SETPOINT);
     visitor.visit(&ESTOP);
     visitor.visit(&SIM_IMPULSE);
+    visitor.visit(&QUESTION);
+    visitor.visit(&NAMED_GOAL);
+    visitor.visit(&SPOKEN);
 }
 
 #[cfg(test)]
@@ -173,6 +194,9 @@ mod tests {
         check(&SETPOINT);
         check(&ESTOP);
         check(&SIM_IMPULSE);
+        check(&QUESTION);
+        check(&NAMED_GOAL);
+        check(&SPOKEN);
         let mut names = ALL_NAMES.to_vec();
         names.sort();
         names.dedup();
@@ -203,6 +227,9 @@ mod tests {
         assert_eq!(DIRECTIONAL_HINT.qos.history, 0);
         assert_eq!(ROUTED_HINT.qos.history, 0);
         assert_eq!(ATTENTION.qos.history, 1);
+        assert_eq!(SPOKEN.qos.history, 1);
+        assert_eq!(QUESTION.qos.history, 0);
+        assert_eq!(NAMED_GOAL.qos.history, 0);
     }
 
     #[test]

@@ -7,8 +7,8 @@
 //! (and a test fails, see below), never a wrong encoding.
 
 use hint_msgs::{
-    Attention, DirectionalHint, EStop, Estimate, Impulse, Message, Pose, PushIncrement, PushState,
-    Setpoint, Transcript,
+    Attention, DirectionalHint, EStop, Estimate, Impulse, Message, NamedGoal, Pose, PushIncrement,
+    PushState, Question, Setpoint, Spoken, Transcript,
 };
 use serde_json::Value;
 use std::any::{Any, TypeId};
@@ -38,6 +38,9 @@ macro_rules! for_each_known_type {
         $action!(EStop);
         $action!(Impulse);
         $action!(Attention);
+        $action!(Question);
+        $action!(NamedGoal);
+        $action!(Spoken);
     };
 }
 
