@@ -64,7 +64,13 @@ pub struct Endpointer {
     at: u64,
     start: u64,
     last_voiced_end: u64,
+    /// The utterance as it will be closed if no speech comes back, made
+    /// once the quiet after it is as long as the tail a closed one keeps.
+    early: Option<Segment>,
 }
+
+/// The quiet a closed utterance keeps after its last voiced frame.
+const TAIL_MS: u32 = 150;
 
 fn frames(ms: u32) -> u32 {
     (ms / 10).max(1)
@@ -83,7 +89,17 @@ impl Endpointer {
             at: 0,
             start: 0,
             last_voiced_end: 0,
+            early: None,
         }
+    }
+
+    /// The open utterance exactly as it will be closed unless speech comes
+    /// back before the hangover ends (then [`Endpointer::push`] returns a
+    /// longer one): a listener may decode it while the hangover runs. Once
+    /// per stretch of quiet; `None` when the hangover is no longer than
+    /// the tail (the utterance closes at once).
+    pub fn take_early(&mut self) -> Option<Segment> {
+        self.early.take()
     }
 
     /// True while inside an utterance (a swap waits for this to clear).
@@ -114,7 +130,8 @@ impl Endpointer {
 
     fn close(&mut self, mut samples: Vec<i16>) -> Segment {
         // Keep a little of the quiet after the last voiced frame, not all of the hangover.
-        let tail = (self.at - self.last_voiced_end).min(u64::from(frames(150)) * FRAME as u64);
+        self.early = None;
+        let tail = (self.at - self.last_voiced_end).min(u64::from(frames(TAIL_MS)) * FRAME as u64);
         let drop = (self.at - self.last_voiced_end - tail) as usize;
         samples.truncate(samples.len().saturating_sub(drop));
         self.voiced_run = 0;
@@ -159,8 +176,16 @@ impl Endpointer {
                 if voiced {
                     self.quiet_run = 0;
                     self.last_voiced_end = self.at;
+                    self.early = None;
                 } else {
                     self.quiet_run += 1;
+                    if self.quiet_run == frames(TAIL_MS) && frames(self.cfg.hangover_ms) > self.quiet_run {
+                        self.early = Some(Segment {
+                            samples: cur.clone(),
+                            speech_start: self.start,
+                            speech_end: self.last_voiced_end,
+                        });
+                    }
                 }
                 let too_long = cur.len() >= frames(self.cfg.max_utterance_ms) as usize * FRAME;
                 if self.quiet_run >= frames(self.cfg.hangover_ms) || too_long {
@@ -201,6 +226,37 @@ mod tests {
         assert!((ms(segs[0].speech_end) as i64 - 900).abs() <= 20);
         assert!((ms(segs[1].speech_start) as i64 - 1500).abs() <= 20);
         assert!(!e.in_speech());
+    }
+
+    #[test]
+    fn the_early_cut_is_the_utterance_that_closes_unless_speech_comes_back() {
+        let mut e = Endpointer::new(EndpointConfig::default());
+        let mut audio = burst(500, 20.0);
+        audio.extend(burst(400, 8000.0));
+        audio.extend(burst(200, 20.0));
+        let mut segs = Vec::new();
+        let mut early = Vec::new();
+        for c in audio.chunks(320) {
+            segs.extend(e.push(c));
+            early.extend(e.take_early());
+        }
+        // 200 ms of quiet: past the 150 ms tail, short of the 300 ms hangover.
+        assert!(segs.is_empty());
+        assert_eq!(early.len(), 1);
+        // Speech again: the early cut is void, and the next is a longer one.
+        for c in burst(300, 8000.0).chunks(320) {
+            segs.extend(e.push(c));
+            assert!(e.take_early().is_none());
+        }
+        for c in burst(600, 20.0).chunks(320) {
+            segs.extend(e.push(c));
+            early.extend(e.take_early());
+        }
+        assert_eq!(segs.len(), 1, "{segs:?}");
+        assert_eq!(early.len(), 2);
+        assert_eq!(early[1].samples, segs[0].samples);
+        assert_eq!(early[1].speech_end, segs[0].speech_end);
+        assert!(early[0].samples.len() < segs[0].samples.len());
     }
 
     #[test]

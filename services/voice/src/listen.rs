@@ -33,6 +33,9 @@ pub struct Listener {
     clock: Box<dyn Clock>,
     /// Samples fed to the end-pointer so far.
     fed: u64,
+    /// The open utterance decoded while the end-pointer's hangover runs
+    /// (its early cut), kept until the utterance closes as that cut.
+    guess: Option<(Segment, Option<crate::decoder::Heard>)>,
     max_utterance_ns: u64,
 }
 
@@ -49,6 +52,7 @@ impl Listener {
             out,
             clock,
             fed: 0,
+            guess: None,
             max_utterance_ns: cfg.endpoint.max_utterance_ms as u64 * 1_000_000 + STOP_SLACK_NS,
         }
     }
@@ -65,6 +69,11 @@ impl Listener {
                 self.fed += c.len() as u64;
                 for seg in self.endpointer.push(&c) {
                     self.on_segment(seg, at_ns)?;
+                }
+                // Decoded now, the hint is out as soon as the hangover ends.
+                if let Some(early) = self.endpointer.take_early() {
+                    let heard = self.decoder.decode(&Utterance::Audio(early.samples.clone()))?;
+                    self.guess = Some((early, heard));
                 }
             }
             Event::Line(line) => {
@@ -96,8 +105,17 @@ impl Listener {
             speech_end_ns: arrival_ns.saturating_sub(back_ns),
         };
         let pose = self.out.pose_now(self.now_ns())?;
-        let heard = self.decoder.decode(&Utterance::Audio(seg.samples))?;
+        let heard = match self.guess.take() {
+            Some((early, heard))
+                if early.speech_end == seg.speech_end && early.samples == seg.samples =>
+            {
+                heard
+            }
+            _ => self.decoder.decode(&Utterance::Audio(seg.samples))?,
+        };
         self.out.heard(heard, times, pose, self.now_ns())?;
+        // The next utterance's set-up, now that this hint is out.
+        self.decoder.prepare()?;
         Ok(())
     }
 
