@@ -33,6 +33,21 @@ pub fn bin(name: &str) -> PathBuf {
     path
 }
 
+/// Runs `command` to its end and returns what it printed; panics, with its
+/// stderr, when it cannot start or fails. `what` names it in the message.
+pub fn output_ok(command: &mut Command, what: &str) -> std::process::Output {
+    let out = command
+        .output()
+        .unwrap_or_else(|e| panic!("{what} does not start: {e}"));
+    assert!(
+        out.status.success(),
+        "{what} failed ({}): {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 /// The repository root (for deploy/ and ../shared/fixtures).
 pub fn repo_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

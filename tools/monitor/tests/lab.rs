@@ -14,18 +14,13 @@ use std::time::Duration;
 
 fn monitor(lab: &Lab, args: &[&str]) -> String {
     let scene = repo_root().join("deploy/scenes/sim_lab.toml");
-    let out = Command::new(env!("CARGO_BIN_EXE_hint-monitor"))
+    let mut command = Command::new(env!("CARGO_BIN_EXE_hint-monitor"));
+    command
         .args(["--domain", lab.domain.name(), "--scene"])
         .arg(&scene)
         .args(args)
-        .env_remove("RUST_LOG")
-        .output()
-        .expect("running hint-monitor");
-    assert!(
-        out.status.success(),
-        "hint-monitor {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+        .env_remove("RUST_LOG");
+    let out = hint_system_tests::output_ok(&mut command, &format!("hint-monitor {args:?}"));
     String::from_utf8(out.stdout).unwrap()
 }
 

@@ -98,16 +98,12 @@ fn payloads(r: &Recording) -> BTreeMap<String, Vec<Value>> {
 }
 
 fn python_read(path: &Path) -> Value {
-    let out = Command::new(hint_system_tests::python::python())
+    let mut command = Command::new(hint_system_tests::python::python());
+    command
         .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/clients/read_mcap.py"))
-        .arg(path)
-        .output()
-        .expect("the venv's python3 with PyPI mcap (tools/setup.d/70-record.sh)");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+        .arg(path);
+    let what = "read_mcap.py (the venv's python3 with PyPI mcap, tools/setup.d/70-record.sh)";
+    let out = hint_system_tests::output_ok(&mut command, what);
     serde_json::from_slice(&out.stdout).expect("the script prints JSON")
 }
 

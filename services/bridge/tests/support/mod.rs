@@ -189,13 +189,8 @@ impl Drop for Net {
 }
 
 fn ip(args: &[&str]) {
-    let out = Command::new("ip").args(args).output().expect("running ip");
-    assert!(
-        out.status.success(),
-        "ip {}: {}",
-        args.join(" "),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let what = format!("ip {}", args.join(" "));
+    hint_system_tests::output_ok(Command::new("ip").args(args), &what);
 }
 
 fn namespaces_work(tag: &str) -> bool {
@@ -220,12 +215,7 @@ pub fn make_pki(dir: &Path, hosts: &[(&str, Vec<String>)]) {
     for (name, addrs) in hosts {
         c.arg(format!("{name}={}", addrs.join(",")));
     }
-    let out = c.output().expect("running make-lab-pki.sh");
-    assert!(
-        out.status.success(),
-        "make-lab-pki.sh: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    hint_system_tests::output_ok(&mut c, "make-lab-pki.sh");
 }
 
 /// A fresh run folder under the system temp dir.
