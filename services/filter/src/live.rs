@@ -4,13 +4,14 @@
 
 use crate::checkpoint::CheckpointFile;
 use crate::evidence::{EvidenceGate, Verdict};
+use crate::questions::{AnswerVerdict, QuestionDesk};
 use crate::settings::{FilterSettings, Resolved};
 use crate::task::{ArrivalWatch, TaskConfig, TaskState};
 use anyhow::Result;
 use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
 use hint_bus::{Bus, BusError, Ipc, TopicPublisher, TopicSubscriber};
 use hint_intent::wire::PushSamples;
-use hint_intent::{DirectionalHint, IntentFilter};
+use hint_intent::{DirectionalHint, IntentFilter, NamedGoal};
 use hint_msgs::{topics, Estimate, EvidenceKind, Pose};
 use hint_service::{Clock, Service, ServiceArgs, SystemClock};
 use std::path::PathBuf;
@@ -58,6 +59,8 @@ pub struct Live {
     task_config: TaskConfig,
     task: TaskState,
     arrival: ArrivalWatch,
+    questions: QuestionDesk,
+    question_out: TopicPublisher<hint_msgs::Question>,
 }
 
 impl Live {
@@ -123,7 +126,11 @@ impl Live {
                     EvidenceKind::Push,
                     m.header.stamp_ns,
                     m.header.source_stamp_ns,
-                )
+                )?;
+                if out.committed {
+                    self.maybe_ask(now_ns);
+                }
+                Ok(())
             }
             Err(e) => {
                 warn!(push = m.push_id, error = %e, "push increment refused");
@@ -154,12 +161,65 @@ impl Live {
                     EvidenceKind::Hint,
                     m.header.stamp_ns,
                     m.header.source_stamp_ns,
-                )
+                )?;
+                self.maybe_ask(now_ns);
+                Ok(())
             }
             Err(e) => {
                 warn!(hint = m.hint_id, error = %e, "hint refused");
                 Ok(())
             }
+        }
+    }
+
+    /// A goal named (an answer, or unprompted to this blimp): evidence
+    /// through the named-goal likelihood; an estimate of kind Hint (it is
+    /// a spoken or typed cue).
+    fn on_named(&mut self, m: &hint_msgs::NamedGoal, now_ns: u64) -> Result<()> {
+        let name = m.name.as_str().unwrap_or("?");
+        let goal = match self.questions.answer(m, now_ns, &self.filter) {
+            AnswerVerdict::Apply { goal, .. } => goal,
+            AnswerVerdict::Drop(why) => {
+                info!(name, answer = m.answer_id, why, "named goal not taken");
+                return Ok(());
+            }
+        };
+        let Ok(source) = m.source() else {
+            warn!(answer = m.answer_id, "named goal dropped: unknown source");
+            return Ok(());
+        };
+        let named = NamedGoal {
+            goal,
+            confusion: self.questions.config().name_confusion,
+            source: source.into(),
+        };
+        match self.filter.named_goal(&named) {
+            Ok(_) => {
+                info!(name, answer = m.answer_id, question = m.question_id,
+                    decoder = m.decoder.as_str().unwrap_or("?"), goal = self.goal_name(),
+                    posterior = ?self.filter.posterior(), "named goal committed");
+                self.stepped(now_ns, EvidenceKind::Hint, m.header.stamp_ns, 0)?;
+                self.maybe_ask(now_ns);
+            }
+            Err(e) => warn!(name, error = %e, "named goal refused"),
+        }
+        Ok(())
+    }
+
+    /// After a committed cue: ask if the two leading goals are close.
+    fn maybe_ask(&mut self, now_ns: u64) {
+        let Some((_, msg)) = self.questions.after_cue(now_ns, &self.filter) else {
+            return;
+        };
+        info!(
+            question = msg.question_id,
+            text = msg.text(),
+            p_first = msg.p_first,
+            p_second = msg.p_second,
+            "question asked"
+        );
+        if let Err(e) = self.question_out.publish(msg) {
+            warn!(error = %e, "could not publish the question");
         }
     }
 
@@ -226,6 +286,8 @@ pub struct FilterPorts {
     increments: TopicSubscriber<hint_msgs::PushIncrement>,
     /// Cues routed to this blimp by hint-attention, with its pose.
     hints: TopicSubscriber<hint_msgs::DirectionalHint>,
+    /// Goals named by people (answers), lab-wide.
+    named: TopicSubscriber<hint_msgs::NamedGoal>,
     poses: TopicSubscriber<Pose>,
 }
 
@@ -237,6 +299,7 @@ impl hint_service::Ports for FilterPorts {
         Ok(vec![
             self.increments.attach_to(waitset)?,
             self.hints.attach_to(waitset)?,
+            self.named.attach_to(waitset)?,
         ])
     }
 }
@@ -253,6 +316,7 @@ impl Service for Live {
     fn take_events(&mut self, ports: &FilterPorts) -> Result<(), BusError> {
         ports.increments.take_events()?;
         ports.hints.take_events()?;
+        ports.named.take_events()?;
         Ok(())
     }
 
@@ -262,6 +326,9 @@ impl Service for Live {
         }
         while let Some(m) = ports.hints.receive()? {
             self.on_hint(&m, now_ns)?;
+        }
+        while let Some(m) = ports.named.receive()? {
+            self.on_named(&m, now_ns)?;
         }
         self.abandon_stale_push(now_ns)?;
         if let Some(p) = ports.poses.latest()? {
@@ -323,10 +390,12 @@ impl Live {
         );
         let checkpoint = CheckpointFile::new(args.checkpoint.clone())?;
         let task_config = resolved.task;
+        let questions = QuestionDesk::new(resolved.questions, bus.blimp().clone());
         let (filter, task) = start_filter(args, resolved, &checkpoint)?;
         let ports = FilterPorts {
             increments: bus.subscriber(&topics::PUSH_INCREMENT)?,
             hints: bus.subscriber(&topics::ROUTED_HINT)?,
+            named: bus.subscriber(&topics::NAMED_GOAL)?,
             poses: bus.subscriber(&topics::POSE)?,
         };
         let mut live = Live {
@@ -342,6 +411,8 @@ impl Live {
             arrival: ArrivalWatch::new(&task_config),
             task_config,
             task,
+            questions,
+            question_out: bus.publisher(&topics::QUESTION)?,
         };
         live.publish(now_ns, EvidenceKind::None, 0, 0)?;
         info!(
@@ -360,7 +431,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         resolved.task.new_after_arrival = false;
     }
     info!(scene = %args.filter.scene.display(), goals = resolved.scene.len(), seed = args.filter.seed,
-        config = ?resolved.config, task = ?resolved.task, checkpoint = %args.checkpoint.display(), "hint-filter run: configured");
+        config = ?resolved.config, task = ?resolved.task, questions = ?resolved.questions, checkpoint = %args.checkpoint.display(), "hint-filter run: configured");
     let bus = args.service.open_bus("hint-filter")?;
     let (mut live, ports) = Live::open(&bus, &args, resolved, SystemClock.now_ns())?;
     hint_service::serve(&bus, &ports, &mut live, &SystemClock)

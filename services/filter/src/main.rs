@@ -3,6 +3,7 @@
 mod checkpoint;
 mod evidence;
 mod live;
+mod questions;
 mod replay;
 mod settings;
 mod task;

@@ -1,5 +1,6 @@
 //! Scene and filter parameters from files and `--set` flags.
 
+use crate::questions::QuestionsConfig;
 use crate::task::TaskConfig;
 use anyhow::{Context, Result};
 use hint_intent::{FilterConfig, FilterParams, Scene, SceneFile};
@@ -26,6 +27,7 @@ pub struct Resolved {
     pub config: FilterConfig,
     pub params: FilterParams,
     pub task: TaskConfig,
+    pub questions: QuestionsConfig,
 }
 
 impl FilterSettings {
@@ -34,9 +36,9 @@ impl FilterSettings {
     /// `--set` overrides, all checked.
     pub fn resolve(&self, config: Option<&Path>) -> Result<Resolved> {
         let scene = load_scene(&self.scene)?;
-        let (mut config, task) = match config {
+        let (mut config, task, questions) = match config {
             Some(path) => load_config(path)?,
-            None => (FilterConfig::default(), TaskConfig::default()),
+            None => Default::default(),
         };
         for kv in &self.overrides {
             let (key, value) = kv
@@ -48,35 +50,47 @@ impl FilterSettings {
         }
         let params = config.validate()?;
         task.validate()?;
+        questions.validate()?;
         Ok(Resolved {
             scene,
             config,
             params,
             task,
+            questions,
         })
     }
 }
 
-/// The filter's parameters and its `[task]` table from one file; each part
-/// refuses keys it does not know, and the error names the file and the key.
-fn load_config(path: &Path) -> Result<(FilterConfig, TaskConfig)> {
+/// The filter's parameters and its `[task]` and `[questions]` tables from
+/// one file; each part refuses keys it does not know, and the error names
+/// the file and the key.
+fn load_config(path: &Path) -> Result<(FilterConfig, TaskConfig, QuestionsConfig)> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     parse_config(&text).with_context(|| format!("in {}", path.display()))
 }
 
-fn parse_config(text: &str) -> Result<(FilterConfig, TaskConfig)> {
+fn parse_config(text: &str) -> Result<(FilterConfig, TaskConfig, QuestionsConfig)> {
     let mut table: toml::Table = hint_runtime::parse_toml(text).map_err(anyhow::Error::msg)?;
-    let task = match table.remove("task") {
-        Some(t) => t
-            .try_into()
-            .map_err(|e: toml::de::Error| anyhow::anyhow!("[task]: {}", e.message()))?,
-        None => TaskConfig::default(),
-    };
+    let task = sub_table(&mut table, "task")?;
+    let questions = sub_table(&mut table, "questions")?;
     let config = toml::Value::Table(table)
         .try_into()
         .map_err(|e: toml::de::Error| anyhow::anyhow!("{}", e.message()))?;
-    Ok((config, task))
+    Ok((config, task, questions))
+}
+
+/// The table `[name]` taken out of `table`, or its defaults.
+fn sub_table<T: serde::de::DeserializeOwned + Default>(
+    table: &mut toml::Table,
+    name: &str,
+) -> Result<T> {
+    match table.remove(name) {
+        Some(t) => t
+            .try_into()
+            .map_err(|e: toml::de::Error| anyhow::anyhow!("[{name}]: {}", e.message())),
+        None => Ok(T::default()),
+    }
 }
 
 #[cfg(test)]
@@ -85,11 +99,21 @@ mod tests {
 
     #[test]
     fn the_task_table_sits_beside_the_filters_parameters() {
-        let (c, t) = parse_config("kappa_d = 20.0\n[task]\ndwell_s = 2.5\n").unwrap();
+        let (c, t, q) =
+            parse_config("kappa_d = 20.0\n[task]\ndwell_s = 2.5\n[questions]\nask = true\n")
+                .unwrap();
         assert_eq!(c.kappa_d, 20.0);
         assert_eq!(t.dwell_s, 2.5);
-        let (c, t) = parse_config("").unwrap();
-        assert_eq!((c, t), (FilterConfig::default(), TaskConfig::default()));
+        assert!(q.ask);
+        let (c, t, q) = parse_config("").unwrap();
+        assert_eq!(
+            (c, t, q),
+            (
+                FilterConfig::default(),
+                TaskConfig::default(),
+                QuestionsConfig::default()
+            )
+        );
     }
 
     #[test]
@@ -98,6 +122,11 @@ mod tests {
         assert!(e.contains("kapa_d"), "{e}");
         let e = format!("{:#}", parse_config("[task]\nradius = 1.0").unwrap_err());
         assert!(e.contains("[task]") && e.contains("radius"), "{e}");
+        let e = format!(
+            "{:#}",
+            parse_config("[questions]\nratio_x = 1.0").unwrap_err()
+        );
+        assert!(e.contains("[questions]") && e.contains("ratio_x"), "{e}");
     }
 }
 

@@ -3,6 +3,7 @@
 //! test's clock, not of waiting.
 
 use super::*;
+use crate::questions::QuestionsConfig;
 use crate::settings::{FilterSettings, Resolved};
 use crate::task::TaskConfig;
 use hint_intent::{FilterConfig, Goal, Scene};
@@ -14,6 +15,9 @@ use std::time::Duration;
 
 struct World {
     increments: TopicPublisher<hint_msgs::PushIncrement>,
+    hints: TopicPublisher<hint_msgs::DirectionalHint>,
+    named: TopicPublisher<hint_msgs::NamedGoal>,
+    questions: TopicSubscriber<hint_msgs::Question>,
     estimates: TopicSubscriber<Estimate>,
     dir: std::path::PathBuf,
     /// Last: the ports above close before the domain is swept.
@@ -27,6 +31,10 @@ impl Drop for World {
 }
 
 fn filter(name: &str) -> (Harness<Live>, World) {
+    filter_asking(name, QuestionsConfig::default())
+}
+
+fn filter_asking(name: &str, questions: QuestionsConfig) -> (Harness<Live>, World) {
     let bus = TestDomain::new("hint-filter", &format!("filter-{name}"));
     let dir = std::env::temp_dir().join(bus.domain().name());
     std::fs::create_dir_all(&dir).unwrap();
@@ -44,6 +52,7 @@ fn filter(name: &str) -> (Harness<Live>, World) {
         params: config.validate().unwrap(),
         config,
         task: TaskConfig::default(),
+        questions,
     };
     let args = RunArgs {
         filter: FilterSettings {
@@ -61,6 +70,9 @@ fn filter(name: &str) -> (Harness<Live>, World) {
     let (live, ports) = Live::open(bus.service(), &args, resolved, clock.now_ns()).unwrap();
     let world = World {
         increments: bus.test().publisher(&topics::PUSH_INCREMENT).unwrap(),
+        hints: bus.test().publisher(&topics::ROUTED_HINT).unwrap(),
+        named: bus.test().publisher(&topics::NAMED_GOAL).unwrap(),
+        questions: bus.test().subscriber(&topics::QUESTION).unwrap(),
         estimates: bus.test().subscriber(&topics::ESTIMATE).unwrap(),
         dir,
         _bus: bus,
@@ -124,4 +136,94 @@ fn a_push_whose_increments_stop_for_a_second_is_committed_on_what_arrived() {
     let last = estimates(&w).pop().expect("the commitment was published");
     assert_eq!(last.commitments, 1);
     assert_eq!(last.committed.goal, 0, "the door");
+}
+
+/// "Forward-left" from the origin facing +x: the door (straight ahead) and
+/// the window (on the left) equally far off it.
+fn between_door_and_window(id: u64) -> hint_msgs::DirectionalHint {
+    let decoder = hint_msgs::Label::new("decoder", "typed").unwrap();
+    hint_msgs::DirectionalHint::new(
+        hint_msgs::HintSource::Typed,
+        decoder,
+        id,
+        [1.0, -1.0],
+        [0.0, 0.0],
+        0.0,
+        1.0,
+    )
+}
+
+fn questions(w: &World) -> Vec<hint_msgs::Question> {
+    std::iter::from_fn(|| w.questions.receive().unwrap()).collect()
+}
+
+fn asking() -> QuestionsConfig {
+    QuestionsConfig {
+        ask: true,
+        ..QuestionsConfig::default()
+    }
+}
+
+#[test]
+fn a_cue_that_leaves_two_goals_close_makes_the_filter_ask_by_their_names() {
+    let (mut h, w) = filter_asking("asks", asking());
+    w.hints
+        .publish_stamped(between_door_and_window(1), h.clock.now_ns())
+        .unwrap();
+    h.step(MS).unwrap();
+    let asked = questions(&w);
+    assert_eq!(asked.len(), 1, "{:?}", h.service.filter.posterior());
+    let q = asked[0];
+    assert_eq!((q.question_id, q.blimp.as_str().unwrap()), (1, "one"));
+    let mut names = [
+        q.first_name.as_str().unwrap(),
+        q.second_name.as_str().unwrap(),
+    ];
+    names.sort();
+    assert_eq!(names, ["door", "window"]);
+    // A second such cue within 10 s asks nothing.
+    w.hints
+        .publish_stamped(between_door_and_window(2), h.clock.now_ns())
+        .unwrap();
+    h.step(MS).unwrap();
+    assert!(questions(&w).is_empty());
+}
+
+#[test]
+fn without_ask_in_the_config_the_filter_never_asks() {
+    let (mut h, w) = filter("silent");
+    w.hints
+        .publish_stamped(between_door_and_window(1), h.clock.now_ns())
+        .unwrap();
+    h.step(MS).unwrap();
+    assert!(questions(&w).is_empty());
+}
+
+#[test]
+fn the_answer_is_evidence_for_the_goal_named_and_commits_to_it() {
+    let (mut h, w) = filter_asking("answer", asking());
+    w.hints
+        .publish_stamped(between_door_and_window(1), h.clock.now_ns())
+        .unwrap();
+    h.step(MS).unwrap();
+    let q = questions(&w).pop().expect("asked");
+    estimates(&w);
+    // The answer names the goal that was second, so it must move the belief.
+    let second = q.second_name.as_str().unwrap().to_string();
+    let decoder = hint_msgs::Label::new("decoder", "participant").unwrap();
+    let answer = hint_msgs::NamedGoal::new(hint_msgs::HintSource::Voice, decoder, 1, &second, 0.9)
+        .unwrap()
+        .answering(&q);
+    h.clock.advance(3000 * MS);
+    w.named.publish_stamped(answer, h.clock.now_ns()).unwrap();
+    h.step(MS).unwrap();
+    let e = estimates(&w).pop().expect("the answer's estimate");
+    assert_eq!(e.commitments, 2);
+    assert_eq!(e.evidence_kind().unwrap(), EvidenceKind::Hint);
+    assert_eq!(e.committed.goal, q.second, "{:?}", e.posterior);
+    assert!(e.posterior[q.second as usize] > 0.8, "{:?}", e.posterior);
+    // The same answer again is not counted twice.
+    w.named.publish_stamped(answer, h.clock.now_ns()).unwrap();
+    h.step(MS).unwrap();
+    assert!(estimates(&w).iter().all(|e| e.commitments == 2));
 }
