@@ -9,9 +9,7 @@ use support::*;
 
 #[test]
 fn a_topic_created_with_a_smaller_qos_elsewhere_fails_at_once_with_the_reason() {
-    let domain = private_domain("qos");
-    {
-        let bus = bus(&domain, "another-build");
+    with_bus("qos", "another-build", |bus| {
         // A tool that did not go through hint-bus created the pose service
         // with iceoryx2's defaults (fewer slots, smaller buffer).
         let service = topics::POSE.service_name(&hint_msgs::BlimpId::default_blimp());
@@ -41,15 +39,12 @@ fn a_topic_created_with_a_smaller_qos_elsewhere_fails_at_once_with_the_reason() 
             }
             other => panic!("unexpected error {other}"),
         }
-    }
-    assert_no_leftovers(&domain);
+    });
 }
 
 #[test]
 fn a_topic_created_with_another_payload_type_is_refused() {
-    let domain = private_domain("type");
-    {
-        let bus = bus(&domain, "another-build");
+    with_bus("type", "another-build", |bus| {
         let service = topics::ESTIMATE.service_name(&hint_msgs::BlimpId::default_blimp());
         let name: ServiceName = service.as_str().try_into().unwrap();
         let _foreign = bus
@@ -62,8 +57,7 @@ fn a_topic_created_with_another_payload_type_is_refused() {
             bus.publisher(&topics::ESTIMATE),
             Err(BusError::OpenService { attempts: 1, .. })
         ));
-    }
-    assert_no_leftovers(&domain);
+    });
 }
 
 #[test]

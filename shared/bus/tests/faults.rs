@@ -10,10 +10,9 @@ use support::*;
 
 #[test]
 fn a_sigkilled_subscriber_does_not_block_its_publisher() {
-    let domain = private_domain("deadsub");
-    {
-        let mut stuck = Fixture::start(&domain, "hang-subscriber");
-        let bus = bus(&domain, "radio");
+    in_private_domain("deadsub", |domain| {
+        let mut stuck = Fixture::start(domain, "hang-subscriber");
+        let bus = bus(domain, "radio");
         let live = bus.subscriber(&topics::SETPOINT).unwrap();
         stuck.sigkill();
         // Far more than the dead subscriber's buffer: without safe overflow
@@ -40,22 +39,19 @@ fn a_sigkilled_subscriber_does_not_block_its_publisher() {
         let newest = live.latest().unwrap().expect("live subscriber got nothing");
         assert_eq!(newest.header.seq, last_seq);
         publisher.join().unwrap();
-    }
-    assert_no_leftovers(&domain);
+    });
 }
 
 #[test]
 fn a_publisher_restarted_after_sigkill_opens_its_topic_again() {
-    let domain = private_domain("restart");
-    {
-        let bus = bus(&domain, "push-detector");
+    with_bus("restart", "push-detector", |bus| {
         let poses = bus.subscriber(&topics::POSE).unwrap();
         // More restarts than the topic has publisher slots: each dead
         // predecessor's slot must be reclaimed for the next to open.
         let rounds = topics::POSE.qos.max_publishers + 2;
         let mut publisher_ids = Vec::new();
         for round in 0..rounds {
-            let mut mocap = Fixture::start(&domain, "publish-poses");
+            let mut mocap = Fixture::start(bus.domain(), "publish-poses");
             let first = loop {
                 poses.wait(Duration::from_secs(5)).unwrap();
                 if let Some(p) = poses.latest().unwrap() {
@@ -90,15 +86,12 @@ fn a_publisher_restarted_after_sigkill_opens_its_topic_again() {
             "a restart reused a publisher id"
         );
         assert!(bus.list_nodes().iter().all(|n| n.alive));
-    }
-    assert_no_leftovers(&domain);
+    });
 }
 
 #[test]
 fn an_invalid_message_is_refused_on_publish_and_dropped_on_receive() {
-    let domain = private_domain("invalid");
-    {
-        let bus = bus(&domain, "mocap");
+    with_bus("invalid", "mocap", |bus| {
         let poses = bus.publisher(&topics::POSE).unwrap();
         let radio = bus.subscriber(&topics::POSE).unwrap();
         let mut nan = testing::pose();
@@ -112,8 +105,7 @@ fn an_invalid_message_is_refused_on_publish_and_dropped_on_receive() {
         let good = poses.publish(testing::pose()).unwrap();
         assert_eq!(radio.receive().unwrap(), Some(good));
         assert_eq!(radio.invalid_dropped(), 1);
-    }
-    assert_no_leftovers(&domain);
+    });
 }
 
 #[test]
@@ -144,13 +136,12 @@ fn a_service_stopped_with_sigterm_leaves_nothing_in_shared_memory() {
 
 #[test]
 fn publishers_starting_together_after_their_predecessors_were_killed_all_open() {
-    let domain = private_domain("stampede");
-    {
+    in_private_domain("stampede", |domain| {
         let slots = topics::POSE.qos.max_publishers;
         // Fill every publisher slot, then kill them all: the slots are now
         // held by dead nodes nobody has cleaned up yet.
         let mut dead: Vec<Fixture> = (0..slots)
-            .map(|_| Fixture::start(&domain, "publish-poses"))
+            .map(|_| Fixture::start(domain, "publish-poses"))
             .collect();
         for f in &mut dead {
             f.sigkill();
@@ -158,12 +149,12 @@ fn publishers_starting_together_after_their_predecessors_were_killed_all_open() 
         // A full set of successors at the same instant: each must clean up
         // (or wait for another's cleanup) and open, none may give up.
         let successors: Vec<Fixture> = (0..slots)
-            .map(|_| Fixture::spawn(&domain, "publish-poses"))
+            .map(|_| Fixture::spawn(domain, "publish-poses"))
             .collect();
         for f in &successors {
             f.expect_ready("successor publisher");
         }
-        let bus = bus(&domain, "observer");
+        let bus = bus(domain, "observer");
         let poses = bus.subscriber(&topics::POSE).unwrap();
         let mut from = std::collections::BTreeSet::new();
         for _ in 0..500 {
@@ -176,15 +167,12 @@ fn publishers_starting_together_after_their_predecessors_were_killed_all_open() 
             }
         }
         assert_eq!(from.len(), slots, "not every successor is publishing");
-    }
-    assert_no_leftovers(&domain);
+    });
 }
 
 #[test]
 fn a_subscriber_that_falls_behind_loses_the_oldest_and_counts_them() {
-    let domain = private_domain("overflow");
-    {
-        let bus = bus(&domain, "slow-reader");
+    with_bus("overflow", "slow-reader", |bus| {
         let poses = bus.publisher(&topics::POSE).unwrap();
         let slow = bus.subscriber(&topics::POSE).unwrap();
         let mut unstamped = testing::pose();
@@ -218,6 +206,5 @@ fn a_subscriber_that_falls_behind_loses_the_oldest_and_counts_them() {
         );
         assert_eq!(seqs[0], 1 + extra, "the oldest were not the ones dropped");
         assert_eq!(slow.lost(), extra);
-    }
-    assert_no_leftovers(&domain);
+    });
 }

@@ -10,10 +10,9 @@ use support::*;
 
 #[test]
 fn every_message_type_crosses_from_this_process_to_another() {
-    let domain = private_domain("exchange");
-    {
-        let mut receiver = Fixture::start(&domain, "receive-all");
-        let bus = bus(&domain, "exchange-sender");
+    in_private_domain("exchange", |domain| {
+        let mut receiver = Fixture::start(domain, "receive-all");
+        let bus = bus(domain, "exchange-sender");
         let mut sent: HashMap<&str, String> = HashMap::new();
         // Publishers stay alive until the receiver is done (their samples live in them).
         let mut publishers: Vec<Box<dyn std::any::Any>> = Vec::new();
@@ -67,22 +66,19 @@ fn every_message_type_crosses_from_this_process_to_another() {
                 "{kind} changed in transit"
             );
         }
-    }
-    assert_no_leftovers(&domain);
+    });
 }
 
 #[test]
 fn a_late_joiner_gets_the_last_estimate_from_history() {
-    let domain = private_domain("late");
-    {
-        let bus = bus(&domain, "late-filter");
+    with_bus("late", "late-filter", |bus| {
         let estimates = bus.publisher(&topics::ESTIMATE).unwrap();
         estimates.publish(testing::estimate()).unwrap();
         let mut last = testing::estimate();
         last.step = 10;
         let last = estimates.publish(last).unwrap();
 
-        let mut joiner = Fixture::start(&domain, "late-estimate");
+        let mut joiner = Fixture::start(bus.domain(), "late-estimate");
         // The filter is idle (no new evidence): only its periodic tick serves history.
         let mut line = None;
         for _ in 0..200 {
@@ -101,15 +97,12 @@ fn a_late_joiner_gets_the_last_estimate_from_history() {
             "not the last estimate"
         );
         assert_eq!(joiner.wait_exit_code(), Some(0));
-    }
-    assert_no_leftovers(&domain);
+    });
 }
 
 #[test]
 fn a_late_joiner_of_a_topic_without_history_gets_nothing_old() {
-    let domain = private_domain("nohist");
-    {
-        let bus = bus(&domain, "nohist");
+    with_bus("nohist", "nohist", |bus| {
         let poses = bus.publisher(&topics::POSE).unwrap();
         poses.publish(testing::pose()).unwrap();
         let late = bus.subscriber(&topics::POSE).unwrap();
@@ -117,8 +110,7 @@ fn a_late_joiner_of_a_topic_without_history_gets_nothing_old() {
         assert_eq!(late.receive().unwrap(), None);
         let fresh = poses.publish(testing::pose()).unwrap();
         assert_eq!(late.receive().unwrap(), Some(fresh));
-    }
-    assert_no_leftovers(&domain);
+    });
 }
 
 #[test]
@@ -151,18 +143,17 @@ fn two_domains_do_not_see_each_other() {
 
 #[test]
 fn two_blimps_poses_stay_apart_and_the_lab_wide_topics_are_shared() {
-    let domain = private_domain("blimps");
-    {
+    in_private_domain("blimps", |domain| {
         let (one, two) = (
             hint_msgs::BlimpId::new("one").unwrap(),
             hint_msgs::BlimpId::new("two").unwrap(),
         );
-        let world = bus(&domain, "world");
+        let world = bus(domain, "world");
         let to_one = world.publisher_for(&topics::POSE, &one).unwrap();
         let to_two = world.publisher_for(&topics::POSE, &two).unwrap();
         // A service of blimp two opens its own topics with plain `subscriber`.
         let of_two = hint_bus::Bus::open(
-            &hint_bus::BusConfig::with_fixed_domain("svc-two", &domain).for_blimp(Some("two")),
+            &hint_bus::BusConfig::with_fixed_domain("svc-two", domain).for_blimp(Some("two")),
         )
         .unwrap();
         assert_eq!(of_two.blimp(), &two);
@@ -182,9 +173,8 @@ fn two_blimps_poses_stay_apart_and_the_lab_wide_topics_are_shared() {
         let sent = e.publish(testing::estop()).unwrap();
         assert_eq!(estops.receive().unwrap(), Some(sent));
         assert!(hint_bus::Bus::open(
-            &hint_bus::BusConfig::with_fixed_domain("bad", &domain).for_blimp(Some("Two/3"))
+            &hint_bus::BusConfig::with_fixed_domain("bad", domain).for_blimp(Some("Two/3"))
         )
         .is_err());
-    }
-    assert_no_leftovers(&domain);
+    });
 }

@@ -19,6 +19,20 @@ pub fn bus(domain: &Domain, name: &str) -> Bus {
     Bus::open(&BusConfig::with_fixed_domain(name, domain)).unwrap()
 }
 
+/// Runs `body` in a fresh private domain, then asserts that what it opened
+/// (all dropped by the time it returns) left nothing in shared memory.
+pub fn in_private_domain(test: &str, body: impl FnOnce(&Domain)) {
+    let domain = private_domain(test);
+    body(&domain);
+    assert_no_leftovers(&domain);
+}
+
+/// [`in_private_domain`] with a bus opened there as node `node`
+/// (`bus.domain()` is the domain, for fixtures).
+pub fn with_bus(test: &str, node: &str, body: impl FnOnce(&Bus)) {
+    in_private_domain(test, |domain| body(&bus(domain, node)));
+}
+
 /// A running `hint-bus-fixture`, with its stdout as lines.
 pub struct Fixture {
     pub child: Child,
