@@ -288,7 +288,7 @@ impl MonitorState {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use hint_msgs::{Intent, Label, Message};
+    use hint_msgs::{topics, Intent, Label, Message};
 
     pub fn scene() -> SceneInfo {
         SceneInfo {
@@ -325,6 +325,19 @@ pub(crate) mod tests {
         });
     }
 
+    /// A valid `msg` stamped `stamp_ns` with sequence number `seq`,
+    /// received at `received_ns`: [`feed`] of [`stamped`].
+    pub fn arrive<T: Message>(
+        s: &mut MonitorState,
+        topic: &'static str,
+        received_ns: u64,
+        msg: T,
+        seq: u64,
+        stamp_ns: u64,
+    ) {
+        feed(s, topic, received_ns, true, &stamped(msg, seq, stamp_ns));
+    }
+
     pub fn committed_to_window() -> Estimate {
         let i = Intent::new(1, [0.0, 2.5], [-1.0, 0.0, 0.0, -0.5], 0.3, 1.8, 0.5);
         let e = Estimate::new(7, i, i, 0.4, &[0.1, 0.7, 0.1, 0.1], EvidenceKind::Hint, 5).unwrap();
@@ -332,9 +345,9 @@ pub(crate) mod tests {
     }
 
     pub fn state_with_traffic() -> MonitorState {
-        let mut s = MonitorState::new("demo", scene(), hint_msgs::topics::ALL_NAMES);
+        let mut s = MonitorState::new("demo", scene(), topics::ALL_NAMES);
         let e = committed_to_window();
-        feed(&mut s, hint_msgs::topics::ESTIMATE.name, 20, true, &e);
+        feed(&mut s, topics::ESTIMATE.name, 20, true, &e);
         let hint = DirectionalHint::new(
             HintSource::Voice,
             Label::new("decoder", "pocketsphinx-en").unwrap(),
@@ -344,29 +357,18 @@ pub(crate) mod tests {
             0.0,
             0.9,
         );
-        feed(
-            &mut s,
-            hint_msgs::topics::DIRECTIONAL_HINT.name,
-            30,
-            true,
-            &stamped(hint, 0, 25),
-        );
+        arrive(&mut s, topics::DIRECTIONAL_HINT.name, 30, hint, 0, 25);
         let sp = Setpoint::new(SetpointMode::Yielding, [0.0; 3], 0.0, 0);
-        feed(
-            &mut s,
-            hint_msgs::topics::SETPOINT.name,
-            1_000,
-            true,
-            &stamped(sp, 0, 900),
-        );
+        arrive(&mut s, topics::SETPOINT.name, 1_000, sp, 0, 900);
         for (i, x) in [0.0, 0.005, 0.05, 0.1].into_iter().enumerate() {
             let p = Pose::tracked([x, 0.0, 1.0], [0.1, 0.0, 0.0], 0.0);
-            feed(
+            arrive(
                 &mut s,
-                hint_msgs::topics::POSE.name,
+                topics::POSE.name,
                 40 + i as u64,
-                true,
-                &stamped(p, i as u64, 35 + i as u64),
+                p,
+                i as u64,
+                35 + i as u64,
             );
         }
         s.set_nodes(
@@ -416,24 +418,18 @@ pub(crate) mod tests {
 
     #[test]
     fn an_invalid_message_is_counted_but_never_shown() {
-        let mut s = MonitorState::new("demo", scene(), hint_msgs::topics::ALL_NAMES);
+        let mut s = MonitorState::new("demo", scene(), topics::ALL_NAMES);
         let mut e = committed_to_window();
         e.posterior[0] = f64::NAN;
-        feed(&mut s, hint_msgs::topics::ESTIMATE.name, 20, false, &e);
+        feed(&mut s, topics::ESTIMATE.name, 20, false, &e);
         assert!(s.estimate.is_none());
         assert_eq!(s.watch.invalid, 1);
-        assert_eq!(
-            s.watch
-                .traffic(hint_msgs::topics::ESTIMATE.name)
-                .unwrap()
-                .received,
-            1
-        );
+        assert_eq!(s.watch.traffic(topics::ESTIMATE.name).unwrap().received, 1);
     }
 
     #[test]
     fn only_the_newest_hints_are_kept_newest_first() {
-        let mut s = MonitorState::new("demo", scene(), hint_msgs::topics::ALL_NAMES);
+        let mut s = MonitorState::new("demo", scene(), topics::ALL_NAMES);
         for id in 0..10 {
             let h = DirectionalHint::new(
                 HintSource::Typed,
@@ -444,13 +440,7 @@ pub(crate) mod tests {
                 0.0,
                 1.0,
             );
-            feed(
-                &mut s,
-                hint_msgs::topics::DIRECTIONAL_HINT.name,
-                id,
-                true,
-                &stamped(h, id, id + 1),
-            );
+            arrive(&mut s, topics::DIRECTIONAL_HINT.name, id, h, id, id + 1);
         }
         let ids: Vec<u64> = s.hints.iter().map(|h| h.hint_id).collect();
         assert_eq!(ids, [9, 8, 7, 6, 5, 4]);

@@ -46,6 +46,18 @@ fn boxed(title: &str) -> Block<'_> {
     Block::default().borders(Borders::ALL).title(title)
 }
 
+/// A boxed table under `title`, each column its bold heading and its width.
+fn boxed_table<'a, const N: usize>(
+    title: &'a str,
+    columns: [(&'a str, Constraint); N],
+    rows: impl IntoIterator<Item = Row<'a>>,
+) -> Table<'a> {
+    let (headings, widths): (Vec<_>, Vec<_>) = columns.into_iter().unzip();
+    Table::new(rows, widths)
+        .header(Row::new(headings).style(Style::default().add_modifier(Modifier::BOLD)))
+        .block(boxed(title))
+}
+
 fn mode_style(mode: RadioMode) -> Style {
     let c = match mode {
         RadioMode::Streaming => Color::Green,
@@ -95,16 +107,15 @@ fn services(frame: &mut Frame, area: Rect, s: &MonitorState) {
             Cell::from(state).style(style),
         ])
     });
-    let table = Table::new(
-        rows,
+    let table = boxed_table(
+        "services (iceoryx2 nodes)",
         [
-            Constraint::Min(18),
-            Constraint::Length(8),
-            Constraint::Length(6),
+            ("node", Constraint::Min(18)),
+            ("pid", Constraint::Length(8)),
+            ("state", Constraint::Length(6)),
         ],
-    )
-    .header(Row::new(["node", "pid", "state"]).style(Style::default().add_modifier(Modifier::BOLD)))
-    .block(boxed("services (iceoryx2 nodes)"));
+        rows,
+    );
     frame.render_widget(table, area);
 }
 
@@ -118,19 +129,16 @@ fn topics(frame: &mut Frame, area: Rect, s: &MonitorState) {
             Cell::from(t.map_or(0, |t| t.lost()).to_string()),
         ])
     });
-    let table = Table::new(
-        rows,
+    let table = boxed_table(
+        "topics",
         [
-            Constraint::Min(22),
-            Constraint::Length(8),
-            Constraint::Length(8),
-            Constraint::Length(6),
+            ("topic", Constraint::Min(22)),
+            ("Hz", Constraint::Length(8)),
+            ("n", Constraint::Length(8)),
+            ("lost", Constraint::Length(6)),
         ],
-    )
-    .header(
-        Row::new(["topic", "Hz", "n", "lost"]).style(Style::default().add_modifier(Modifier::BOLD)),
-    )
-    .block(boxed("topics"));
+        rows,
+    );
     frame.render_widget(table, area);
 }
 
@@ -266,22 +274,18 @@ fn hints(frame: &mut Frame, area: Rect, s: &MonitorState, now_ns: u64) {
     if let Some(t) = &s.transcript {
         title = format!("{title} · heard \"{}\"", t.text.as_str().unwrap_or("?"));
     }
-    let table = Table::new(
-        rows,
+    let table = boxed_table(
+        &title,
         [
-            Constraint::Length(8),
-            Constraint::Length(8),
-            Constraint::Min(12),
+            ("ago", Constraint::Length(8)),
+            ("source", Constraint::Length(8)),
+            ("decoder", Constraint::Min(12)),
             // "three, forward"
-            Constraint::Length(14),
-            Constraint::Length(5),
+            ("word", Constraint::Length(14)),
+            ("conf", Constraint::Length(5)),
         ],
-    )
-    .header(
-        Row::new(["ago", "source", "decoder", "word", "conf"])
-            .style(Style::default().add_modifier(Modifier::BOLD)),
-    )
-    .block(Block::default().borders(Borders::ALL).title(title));
+        rows,
+    );
     frame.render_widget(table, area);
 }
 
@@ -359,21 +363,16 @@ pub fn render_text(s: &MonitorState, now_ns: u64, width: u16, height: u16) -> St
 mod tests {
     use super::*;
     use crate::state::tests::state_with_traffic;
+    use hint_msgs::topics;
 
     #[test]
     fn the_hint_list_says_who_cues_go_to_and_whom_a_hint_named() {
-        use crate::state::tests::{feed, stamped};
+        use crate::state::tests::arrive;
         use hint_msgs::{Attention, AttentionReason, BlimpId, DirectionalHint, HintSource, Label};
         let mut s = state_with_traffic();
         let two = BlimpId::new("two").unwrap();
         let a = Attention::new(Some(&two), AttentionReason::Named, 5);
-        feed(
-            &mut s,
-            hint_msgs::topics::ATTENTION.name,
-            40,
-            true,
-            &stamped(a, 0, 35),
-        );
+        arrive(&mut s, topics::ATTENTION.name, 40, a, 0, 35);
         let named = DirectionalHint::new(
             HintSource::Voice,
             Label::new("d", "pocketsphinx-en").unwrap(),
@@ -384,21 +383,9 @@ mod tests {
             0.8,
         )
         .addressed_to(&two);
-        feed(
-            &mut s,
-            hint_msgs::topics::DIRECTIONAL_HINT.name,
-            50,
-            true,
-            &stamped(named, 1, 45),
-        );
+        arrive(&mut s, topics::DIRECTIONAL_HINT.name, 50, named, 1, 45);
         // The routed copy of the same cue is not listed a second time.
-        feed(
-            &mut s,
-            hint_msgs::topics::ROUTED_HINT.name,
-            60,
-            true,
-            &stamped(named, 0, 55),
-        );
+        arrive(&mut s, topics::ROUTED_HINT.name, 60, named, 0, 55);
         let text = render_text(&s, 1_100, 120, 40);
         assert!(text.contains("cues go to two (named last)"), "{text}");
         assert!(text.contains("two, right"), "{text}");
@@ -437,8 +424,8 @@ mod tests {
 
     #[test]
     fn the_screen_shows_a_task_boundary_and_what_happened_to_each_push() {
-        use crate::state::tests::{committed_to_window, feed, stamped, state_with_traffic};
-        use hint_msgs::{topics, PushPhase, PushState};
+        use crate::state::tests::{arrive, committed_to_window, state_with_traffic};
+        use hint_msgs::{PushPhase, PushState};
         let mut s = state_with_traffic();
         let push = |phase, id, seen, weak| {
             PushState::new(phase, id, 600, seen).with_weak_shoves(weak, 0.07, 0.12)
@@ -453,22 +440,17 @@ mod tests {
         .enumerate()
         {
             let at = 2_000_000_000 + i as u64 * 1_000_000_000;
-            feed(
-                &mut s,
-                topics::PUSH_STATE.name,
-                at,
-                true,
-                &stamped(*p, i as u64, at),
-            );
+            arrive(&mut s, topics::PUSH_STATE.name, at, *p, i as u64, at);
         }
         let mut next = committed_to_window();
         next.task = 1;
-        feed(
+        arrive(
             &mut s,
             topics::ESTIMATE.name,
             4_000_000_000,
-            true,
-            &stamped(next, 2, 4_000_000_000),
+            next,
+            2,
+            4_000_000_000,
         );
         let text = render_text(&s, 6_500_000_000, 120, 40);
         for want in [
@@ -484,7 +466,7 @@ mod tests {
 
     #[test]
     fn a_lab_with_nothing_yet_says_so() {
-        let s = MonitorState::new("empty", Default::default(), hint_msgs::topics::ALL_NAMES);
+        let s = MonitorState::new("empty", Default::default(), topics::ALL_NAMES);
         let text = render_text(&s, 0, 100, 36);
         assert!(text.contains("no estimate yet"), "{text}");
         assert!(text.contains("no setpoints"), "{text}");
