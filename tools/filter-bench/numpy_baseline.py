@@ -1,5 +1,12 @@
-"""NumPy baseline of one intent-filter step, written the way the paper's
+"""NumPy baselines of one intent-filter step, written the way the paper's
 NumPy implementation works: whole-array operations over the particles.
+
+Two of them: `Filter` builds A the way a NumPy filter is naturally written
+(V diag(-1, -1/r) V^-1 with a batched `np.linalg.inv`, the prediction by
+`einsum`); `ClosedFormFilter` is the fastest NumPy a person would write: A's
+four entries in closed form from cos/sin of the angles (no `inv`, no 2x2
+arrays) and the prediction as plain broadcast arithmetic. Both give the same
+log-likelihoods (checked at start-up); the rest of the step is shared.
 
 It implements the same steps as the Rust filter (shared/intent):
 process model (random walk of the shape, min-separation check), push
@@ -7,8 +14,8 @@ likelihood over one increment or a directional likelihood, normalised
 weights and goal posterior, systematic resampling, and the per-goal floor.
 
 Run as a bench server: reads `N K SAMPLES REPEATS` lines on stdin and prints
-one JSON line of timings per request, so the Rust bench can time both
-implementations side by side in one run.
+one JSON line of timings per request (both baselines), so the Rust bench can
+time every implementation side by side in one run.
 """
 
 import json
@@ -123,18 +130,67 @@ class Filter:
         return self.finish(self.direction_log_likelihood(d_cmd, pos, heading))
 
 
+class ClosedFormFilter(Filter):
+    """The same filter with A in closed form and no batched 2x2 algebra."""
+
+    def matrix_entries(self):
+        """A's entries (a11, a12, a21, a22), each of shape (N,)."""
+        c1, s1 = np.cos(self.theta1), np.sin(self.theta1)
+        c2, s2 = np.cos(self.theta2), np.sin(self.theta2)
+        inv_r = 1.0 / self.r
+        inv_det = 1.0 / (c1 * s2 - s1 * c2)
+        return (
+            (c2 * s1 * inv_r - c1 * s2) * inv_det,
+            c1 * c2 * (1.0 - inv_r) * inv_det,
+            s1 * s2 * (inv_r - 1.0) * inv_det,
+            (s1 * c2 - s2 * c1 * inv_r) * inv_det,
+        )
+
+    def push_log_likelihood(self, x, v):
+        a11, a12, a21, a22 = (a[:, None] for a in self.matrix_entries())
+        g = self.goals[self.goal]
+        dx = x[None, :, 0] - g[:, 0, None]  # (N, T)
+        dy = x[None, :, 1] - g[:, 1, None]
+        px = a11 * dx + a12 * dy
+        py = a21 * dx + a22 * dy
+        pn = np.sqrt(px * px + py * py)
+        vn = np.sqrt(v[:, 0] ** 2 + v[:, 1] ** 2)
+        vok = vn >= 1e-6
+        ux = np.where(vok, v[:, 0] / np.where(vok, vn, 1.0), 0.0)[None, :]
+        uy = np.where(vok, v[:, 1] / np.where(vok, vn, 1.0), 0.0)[None, :]
+        ok = pn >= 1e-6
+        cos = np.where(ok, (px * ux + py * uy) / np.where(ok, pn, 1.0), 0.0)
+        return KAPPA_P / N_TAU * cos.sum(axis=1)
+
+
 def goals_on_circle(k):
     a = 2 * np.pi * np.arange(k) / k
     return np.stack([3 * np.cos(a), 3 * np.sin(a)], axis=1)
 
 
-def time_request(n, k, samples, repeats):
-    rng = np.random.default_rng(7)
-    f = Filter(n, goals_on_circle(k), rng)
+def push_samples(samples):
     t = np.arange(samples) / 120.0
     v = np.tile([0.3, -0.1], (samples, 1))
     x = np.stack([0.3 * t, -0.1 * t], axis=1)
+    return x, v
+
+
+def check_closed_form(k, samples):
+    """Both baselines give the same push log-likelihood on the same particles."""
+    x, v = push_samples(samples)
+    f = Filter(1000, goals_on_circle(k), np.random.default_rng(3))
+    c = ClosedFormFilter(1000, goals_on_circle(k), np.random.default_rng(3))
+    a, b = f.push_log_likelihood(x, v), c.push_log_likelihood(x, v)
+    if not np.allclose(a, b, rtol=1e-9, atol=1e-12):
+        raise SystemExit(f"closed-form baseline disagrees: {np.abs(a - b).max()}")
+
+
+def time_request(n, k, samples, repeats):
+    check_closed_form(k, samples)
+    x, v = push_samples(samples)
     d_cmd, pos = np.array([0.0, 1.0]), np.zeros(2)
+    f = Filter(n, goals_on_circle(k), np.random.default_rng(7))
+    c = ClosedFormFilter(n, goals_on_circle(k), np.random.default_rng(7))
 
     def best_of(fn):
         fn()  # warm-up
@@ -149,6 +205,8 @@ def time_request(n, k, samples, repeats):
         "n": n,
         "push_s": best_of(lambda: f.push_step(x, v)),
         "direction_s": best_of(lambda: f.direction_step(d_cmd, pos, 0.0)),
+        "closed_push_s": best_of(lambda: c.push_step(x, v)),
+        "closed_direction_s": best_of(lambda: c.direction_step(d_cmd, pos, 0.0)),
         "numpy": np.__version__,
     }
 

@@ -98,21 +98,22 @@ pub fn exp_nonpositive(x: f64) -> f64 {
     const SHIFTER: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52
     const LN2_HI: f64 = 0.693_147_180_369_123_816_49;
     const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-    const EXP_SERIES: [f64; 14] = {
-        let mut c = [0.0; 14];
-        let mut i = 0;
-        while i < 14 {
-            c[i] = INV_FACT[i];
-            i += 1;
-        }
-        c
-    };
+
     let xc = x.max(-708.0);
     let t = xc * LOG2_E + SHIFTER;
     let k = t - SHIFTER;
     let r = (xc - k * LN2_HI) - k * LN2_LO; // |r| ≤ ln2/2
     debug_assert!(r.abs() <= LN_2 * 0.5 + 1e-9);
-    let p = horner(r, EXP_SERIES);
+    // The series to r¹¹ (the next term is below 7e-15 for |r| ≤ ln2/2), by
+    // Estrin's scheme: a shallow dependency chain instead of Horner's eleven steps.
+    let c = &INV_FACT;
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let p = (c[0] + c[1] * r)
+        + r2 * (c[2] + c[3] * r)
+        + r4 * ((c[4] + c[5] * r) + r2 * (c[6] + c[7] * r))
+        + r8 * ((c[8] + c[9] * r) + r2 * (c[10] + c[11] * r));
     let bits = t.to_bits().wrapping_add(1023) << 52;
     let y = p * f64::from_bits(bits);
     if x < -708.0 {

@@ -45,6 +45,26 @@ impl Estimate {
     }
 }
 
+/// The phases of an evidence step, in the order they run; `push_phased` and
+/// `direction_phased` name each as it ends (a directional step has no
+/// `Matrices` or `Agreement`).
+#[doc(hidden)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepPhase {
+    /// The random walk of the shapes (and its normal draws).
+    ProcessModel,
+    /// A rebuilt from the shapes.
+    Matrices,
+    /// The evidence's log-likelihood of every particle.
+    Likelihood,
+    /// Normalised weights, the goal posterior and the argmax.
+    Weights,
+    /// Systematic resampling and the floor.
+    Resampling,
+    /// ς at the estimate the step left.
+    Agreement,
+}
+
 /// What one evidence step did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOutcome {
@@ -151,7 +171,7 @@ impl IntentFilter {
             scene,
         };
         // Before any evidence the belief is the prior: uniform weights.
-        f.weigh_and_estimate();
+        f.weigh_and_estimate(0.0);
         f.committed = f.provisional;
         Ok(f)
     }
@@ -232,6 +252,13 @@ impl IntentFilter {
         })
     }
 
+    /// Split each step's particle loops over `threads` of rayon's pool
+    /// (1, the default: this thread only). The same bits for any count;
+    /// without the `parallel` feature every count runs on this thread.
+    pub fn set_threads(&mut self, threads: usize) {
+        self.particles.set_threads(threads);
+    }
+
     pub fn params(&self) -> &FilterParams {
         &self.params
     }
@@ -279,6 +306,17 @@ impl IntentFilter {
 
     /// One increment of a push (the mocap samples since the previous step).
     pub fn push(&mut self, inc: &PushIncrement) -> Result<StepOutcome, EvidenceError> {
+        self.push_phased(inc, &mut |_| {})
+    }
+
+    /// `push`, calling `mark` as each phase of the step ends (for the bench's
+    /// per-phase clock: the filter itself reads no clock).
+    #[doc(hidden)]
+    pub fn push_phased(
+        &mut self,
+        inc: &PushIncrement,
+        mark: &mut dyn FnMut(StepPhase),
+    ) -> Result<StepOutcome, EvidenceError> {
         inc.validate()?;
         if !self.push.active {
             self.push.active = true;
@@ -297,27 +335,30 @@ impl IntentFilter {
                 }
             }));
         self.diffuse();
+        mark(StepPhase::ProcessModel);
         self.particles.update_matrices();
-        self.log_w.fill(0.0);
-        for goal in 0..self.scene.len() {
-            let range = self.particles.group(goal);
-            let g = self.scene.position(goal);
-            kernels::add_push_cosines(
-                &self.particles.matrices(range.clone()),
-                [g.x, g.y],
-                &self.samples,
-                &mut self.log_w[range],
-            );
-        }
+        mark(StepPhase::Matrices);
         let scale = self.params.kappa_p / self.params.window_samples;
-        self.log_w.iter_mut().for_each(|l| *l *= scale);
+        let mut goals = [[0.0; 2]; crate::scene::MAX_GOALS];
+        for (goal, slot) in goals.iter_mut().enumerate().take(self.scene.len()) {
+            let g = self.scene.position(goal);
+            *slot = [g.x, g.y];
+        }
+        let max = self.particles.push_log_likelihood(
+            &goals[..self.scene.len()],
+            &self.samples,
+            scale,
+            &mut self.log_w,
+        );
+        mark(StepPhase::Likelihood);
 
         self.push
             .samples
             .extend(self.samples.iter().map(|s| [s.x, s.y, s.vx, s.vy]));
         let last = inc.last;
-        let outcome = self.finish_step(last);
+        let outcome = self.finish_step(last, Some(max), mark);
         self.varsigma = self.push_agreement();
+        mark(StepPhase::Agreement);
         if last {
             self.push.active = false;
         }
@@ -332,7 +373,7 @@ impl IntentFilter {
             return None;
         }
         self.log_w.fill(0.0);
-        let outcome = self.finish_step(true);
+        let outcome = self.finish_step(true, None, &mut |_| {});
         self.varsigma = self.push_agreement();
         self.push.active = false;
         Some(outcome)
@@ -357,8 +398,19 @@ impl IntentFilter {
 
     /// A directional hint (voice or gesture); commits at its own step.
     pub fn direction(&mut self, hint: &DirectionalHint) -> Result<StepOutcome, EvidenceError> {
+        self.direction_phased(hint, &mut |_| {})
+    }
+
+    /// `direction`, calling `mark` as each phase of the step ends.
+    #[doc(hidden)]
+    pub fn direction_phased(
+        &mut self,
+        hint: &DirectionalHint,
+        mark: &mut dyn FnMut(StepPhase),
+    ) -> Result<StepOutcome, EvidenceError> {
         hint.validate()?;
         self.diffuse();
+        mark(StepPhase::ProcessModel);
         let alpha_cmd = command_bearing(hint.direction);
         let ln_kappa = self.params.kappa_d.ln();
         let two_var = 2.0 * self.params.sigma_d * self.params.sigma_d;
@@ -368,7 +420,8 @@ impl IntentFilter {
             let gamma = (-d * d / two_var).exp().max(self.params.eps_d);
             self.log_w[self.particles.group(goal)].fill(gamma * ln_kappa);
         }
-        Ok(self.finish_step(true))
+        mark(StepPhase::Likelihood);
+        Ok(self.finish_step(true, None, mark))
     }
 
     /// A goal named (an answer to a question); commits at its own step.
@@ -382,7 +435,7 @@ impl IntentFilter {
             let l = named_goal_log_likelihood(goal, named.goal, k, named.confusion);
             self.log_w[self.particles.group(goal)].fill(l);
         }
-        Ok(self.finish_step(true))
+        Ok(self.finish_step(true, None, &mut |_| {}))
     }
 
     fn diffuse(&mut self) {
@@ -391,15 +444,24 @@ impl IntentFilter {
         self.particles.diffuse(&mut self.rng, st, sr, &self.params);
     }
 
-    /// Weights from `log_w`, posterior, commitment, resampling.
-    fn finish_step(&mut self, commit: bool) -> StepOutcome {
-        let total = self.weigh_and_estimate();
+    /// Weights from `log_w` (whose maximum the caller may know), posterior,
+    /// commitment, resampling.
+    fn finish_step(
+        &mut self,
+        commit: bool,
+        max: Option<f64>,
+        mark: &mut dyn FnMut(StepPhase),
+    ) -> StepOutcome {
+        let max = max.unwrap_or_else(|| kernels::max(&self.log_w));
+        let total = self.weigh_and_estimate(max);
         if commit {
             self.committed = self.provisional;
             self.commitments += 1;
         }
+        mark(StepPhase::Weights);
         self.particles
             .resample(&mut self.rng, &self.weights, total, &self.params);
+        mark(StepPhase::Resampling);
         self.step += 1;
         StepOutcome {
             step: self.step,
@@ -407,14 +469,11 @@ impl IntentFilter {
         }
     }
 
-    /// Normalised weights into `posterior` and the argmax into `provisional`;
-    /// returns the unnormalised weight total.
-    fn weigh_and_estimate(&mut self) -> f64 {
-        let max = kernels::max(&self.log_w);
-        kernels::exp_shifted(&self.log_w, max, &mut self.weights);
-        for goal in 0..self.scene.len() {
-            self.posterior[goal] = kernels::sum(&self.weights[self.particles.group(goal)]);
-        }
+    /// Normalised weights into `posterior` and the argmax into `provisional`
+    /// (`max` is the largest log-weight); returns the unnormalised weight total.
+    fn weigh_and_estimate(&mut self, max: f64) -> f64 {
+        self.particles
+            .exp_weights(&self.log_w, max, &mut self.weights, &mut self.posterior);
         let total: f64 = self.posterior.iter().sum();
         let mut best_goal = 0;
         for goal in 0..self.scene.len() {
@@ -424,12 +483,7 @@ impl IntentFilter {
             }
         }
         let range = self.particles.group(best_goal);
-        let mut best = range.start;
-        for i in range {
-            if self.log_w[i] > self.log_w[best] {
-                best = i;
-            }
-        }
+        let best = range.start + kernels::first_argmax(&self.log_w[range]);
         self.provisional = Estimate {
             goal: best_goal,
             shape: self.particles.shape(best),

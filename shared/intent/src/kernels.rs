@@ -49,38 +49,50 @@ pub struct Matrices<'a> {
 ///
 /// The cosines are computed in f32, eight lanes per AVX2 instruction instead
 /// of four: three times faster on the Zen-class CPUs HINT runs on, where f64
-/// square roots and divisions are slow. Each cosine is then good to ~1e-6
+/// square roots and divisions are slow (a Newton reciprocal square root,
+/// multiplications only, measured 1.7× slower than f32 sqrt and division here). Each cosine is then good to ~1e-6
 /// (a few 1e-6 for the stiffest shapes, r = r_min with eigenvectors at
 /// min_sep), so an increment's log-likelihood ((κ_p/N_τ)·Σ cos, ~0.2 for 12
 /// samples) is good to ~1e-6 — far below anything a push can tell apart. The sums over
 /// samples and everything downstream stay f64; ς uses the exact f64 path.
 /// IEEE f32 arithmetic, square root and division are correctly rounded and no
 /// fused multiply-add is used, so every CPU gives the same bits.
-pub fn add_push_cosines(m: &Matrices, goal: [f64; 2], samples: &[PushSample], cos_sum: &mut [f64]) {
+///
+/// Writes log_w[n] = scale · Σₜ cos (the increment's log-likelihood) and
+/// returns the largest of them (−∞ for no particles).
+pub fn push_log_likelihood(
+    m: &Matrices,
+    goal: [f64; 2],
+    samples: &[PushSample],
+    scale: f64,
+    log_w: &mut [f64],
+) -> f64 {
     dispatch!(
-        add_push_cosines_generic,
-        add_push_cosines_avx2(m, goal, samples, cos_sum)
+        push_log_likelihood_generic,
+        push_log_likelihood_avx2(m, goal, samples, scale, log_w)
     )
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn add_push_cosines_avx2(
+unsafe fn push_log_likelihood_avx2(
     m: &Matrices,
     goal: [f64; 2],
     samples: &[PushSample],
-    cos_sum: &mut [f64],
-) {
-    add_push_cosines_generic(m, goal, samples, cos_sum)
+    scale: f64,
+    log_w: &mut [f64],
+) -> f64 {
+    push_log_likelihood_generic(m, goal, samples, scale, log_w)
 }
 
 #[inline(always)]
-fn add_push_cosines_generic(
+fn push_log_likelihood_generic(
     m: &Matrices,
     goal: [f64; 2],
     samples: &[PushSample],
+    scale: f64,
     cos_sum: &mut [f64],
-) {
+) -> f64 {
     // Blocks of particles small enough to stay in L1 while every sample visits
     // them: one pass over the particle arrays instead of one per sample.
     const BLOCK: usize = 256;
@@ -88,6 +100,7 @@ fn add_push_cosines_generic(
     let n = cos_sum.len();
     let (a11, a12, a21, a22) = (&m.a11[..n], &m.a12[..n], &m.a21[..n], &m.a22[..n]);
     let mut acc = [0.0f32; BLOCK];
+    let mut top = [f64::NEG_INFINITY; LANES];
     let mut start = 0;
     while start < n {
         let end = (start + BLOCK).min(n);
@@ -117,11 +130,14 @@ fn add_push_cosines_generic(
                 acc[i] += if pp >= MIN_SPEED_SQ { cos } else { 0.0 };
             }
         }
-        for (out, &a) in cos_sum[start..end].iter_mut().zip(acc.iter()) {
-            *out += a as f64;
+        for (i, (out, &a)) in cos_sum[start..end].iter_mut().zip(acc.iter()).enumerate() {
+            *out = a as f64 * scale;
+            let t = &mut top[i % LANES];
+            *t = if *out > *t { *out } else { *t };
         }
         start = end;
     }
+    max(&top)
 }
 
 /// Σₜ cos(ẋₜ, A(xₜ − g)) for a single matrix (the estimate ς is taken at), in
@@ -145,22 +161,28 @@ pub fn push_cosine_at(a: [f64; 4], goal: [f64; 2], samples: &[[f64; 4]]) -> f64 
         .sum()
 }
 
-/// weights[i] = exp(log_w[i] − max).
-pub fn exp_shifted(log_w: &[f64], max: f64, weights: &mut [f64]) {
-    dispatch!(exp_shifted_generic, exp_shifted_avx2(log_w, max, weights))
+/// weights[i] = exp(log_w[i] − max); returns their sum (as `sum` adds).
+pub fn exp_shifted_sum(log_w: &[f64], max: f64, weights: &mut [f64]) -> f64 {
+    dispatch!(
+        exp_shifted_sum_generic,
+        exp_shifted_sum_avx2(log_w, max, weights)
+    )
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn exp_shifted_avx2(log_w: &[f64], max: f64, weights: &mut [f64]) {
-    exp_shifted_generic(log_w, max, weights)
+unsafe fn exp_shifted_sum_avx2(log_w: &[f64], max: f64, weights: &mut [f64]) -> f64 {
+    exp_shifted_sum_generic(log_w, max, weights)
 }
 
 #[inline(always)]
-fn exp_shifted_generic(log_w: &[f64], max: f64, weights: &mut [f64]) {
+fn exp_shifted_sum_generic(log_w: &[f64], max: f64, weights: &mut [f64]) -> f64 {
+    let n = log_w.len();
+    let weights = &mut weights[..n];
     for (w, &l) in weights.iter_mut().zip(log_w) {
         *w = exp_nonpositive(l - max);
     }
+    sum(weights)
 }
 
 /// Lanes of the reductions below: independent accumulators in a fixed order,
@@ -196,6 +218,13 @@ pub fn max(xs: &[f64]) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
+/// The index of the first largest element (0 for an empty slice): the
+/// maximum by lanes, then a search for its first occurrence.
+pub fn first_argmax(xs: &[f64]) -> usize {
+    let top = max(xs);
+    xs.iter().position(|&x| x == top).unwrap_or(0)
+}
+
 /// Recompute A for every particle from its shape.
 pub fn lds_matrices(theta1: &[f64], theta2: &[f64], r: &[f64], a: [&mut [f32]; 4]) {
     dispatch!(
@@ -213,19 +242,52 @@ unsafe fn lds_matrices_avx2(theta1: &[f64], theta2: &[f64], r: &[f64], a: [&mut 
 #[inline(always)]
 fn lds_matrices_generic(theta1: &[f64], theta2: &[f64], r: &[f64], a: [&mut [f32]; 4]) {
     // In f32 throughout: the matrices are stored in f32 for the push loop.
+    // The shapes are narrowed a block at a time first, so the main loop is
+    // f32 only and runs eight lanes wide (mixed with f64 loads it ran four).
+    const BLOCK: usize = 256;
     let n = theta1.len();
     let [a11, a12, a21, a22] = a;
-    let (a11, a12, a21, a22) = (&mut a11[..n], &mut a12[..n], &mut a21[..n], &mut a22[..n]);
-    let (theta2, r) = (&theta2[..n], &r[..n]);
-    for i in 0..n {
-        let (s1, c1) = crate::fastmath::sin_cos_half_turn_f32(theta1[i] as f32);
-        let (s2, c2) = crate::fastmath::sin_cos_half_turn_f32(theta2[i] as f32);
-        let inv_r = 1.0 / r[i] as f32;
-        let inv_det = 1.0 / (c1 * s2 - s1 * c2);
-        a11[i] = (c2 * s1 * inv_r - c1 * s2) * inv_det;
-        a12[i] = c1 * c2 * (1.0 - inv_r) * inv_det;
-        a21[i] = s1 * s2 * (inv_r - 1.0) * inv_det;
-        a22[i] = (s1 * c2 - s2 * c1 * inv_r) * inv_det;
+    let mut narrow = [[0.0f32; BLOCK]; 3];
+    let mut start = 0;
+    while start < n {
+        let end = (start + BLOCK).min(n);
+        let len = end - start;
+        for (dst, src) in narrow.iter_mut().zip([theta1, theta2, r]) {
+            for (d, &s) in dst[..len].iter_mut().zip(&src[start..end]) {
+                *d = s as f32;
+            }
+        }
+        let [t1, t2, r] = &narrow;
+        let (t1, t2, r) = (&t1[..len], &t2[..len], &r[..len]);
+        let (a11, a12, a21, a22) = (
+            &mut a11[start..end],
+            &mut a12[start..end],
+            &mut a21[start..end],
+            &mut a22[start..end],
+        );
+        for i in 0..len {
+            let (s1, c1) = crate::fastmath::sin_cos_half_turn_f32(t1[i]);
+            let (s2, c2) = crate::fastmath::sin_cos_half_turn_f32(t2[i]);
+            // A = V diag(−1, −1/r) V⁻¹ with one division: q = 1/(r·det V).
+            let r = r[i];
+            let q = 1.0 / (r * (c1 * s2 - s1 * c2));
+            a11[i] = (c2 * s1 - c1 * s2 * r) * q;
+            a12[i] = c1 * c2 * (r - 1.0) * q;
+            a21[i] = s1 * s2 * (1.0 - r) * q;
+            a22[i] = (s1 * c2 * r - s2 * c1) * q;
+        }
+        start = end;
+    }
+}
+
+/// Random-walk steps of π or more folded to (−π, π) (a whole half-turn is
+/// no move at all), so one wrap in `random_walk_shapes` suffices.
+pub fn fold_steps(steps: &mut [f64]) {
+    use std::f64::consts::PI;
+    for d in steps {
+        if d.abs() >= PI {
+            *d %= PI;
+        }
     }
 }
 
@@ -305,9 +367,18 @@ mod tests {
             .collect();
         let mut dispatched = vec![0.5; n];
         let mut baseline = vec![0.5; n];
-        add_push_cosines(&m, [1.0, 2.0], &samples, &mut dispatched);
-        add_push_cosines_generic(&m, [1.0, 2.0], &samples, &mut baseline);
+        let top = push_log_likelihood(&m, [1.0, 2.0], &samples, 0.02, &mut dispatched);
+        let top_baseline =
+            push_log_likelihood_generic(&m, [1.0, 2.0], &samples, 0.02, &mut baseline);
         assert_eq!(dispatched, baseline);
+        assert_eq!(top, top_baseline);
+        assert_eq!(top, max(&dispatched));
+        let mut w = vec![0.0; n];
+        let mut w_baseline = vec![0.0; n];
+        let total = exp_shifted_sum(&dispatched, top, &mut w);
+        let total_baseline = exp_shifted_sum_generic(&dispatched, top, &mut w_baseline);
+        assert_eq!((w.clone(), total), (w_baseline, total_baseline));
+        assert_eq!(total, sum(&w));
         let mut a = vec![0.0f32; n];
         let mut b = vec![0.0f32; n];
         let (mut c, mut d, mut e) = (a.clone(), a.clone(), a.clone());

@@ -14,6 +14,7 @@ pub mod filter;
 pub mod frames;
 mod kernels;
 pub mod likelihood;
+mod normals;
 pub mod params;
 pub mod particles;
 pub mod question;
@@ -27,7 +28,7 @@ pub use evidence::{
 };
 pub use filter::{
     fingerprint, Estimate, FilterCheckpoint, FilterError, FilterRng, IntentFilter, StepOutcome,
-    TaskShapes,
+    StepPhase, TaskShapes,
 };
 pub use params::{FilterConfig, FilterParams, ParamError, CONFIG_KEYS};
 pub use particles::ParticleSet;

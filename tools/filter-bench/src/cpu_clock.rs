@@ -24,4 +24,9 @@ impl ThreadTime {
     pub fn elapsed_s(&self) -> f64 {
         (thread_cpu_time() - self.0).as_secs_f64()
     }
+
+    /// Seconds from `earlier` to this reading.
+    pub fn since(&self, earlier: &Self) -> f64 {
+        (self.0 - earlier.0).as_secs_f64()
+    }
 }

@@ -4,7 +4,11 @@
 //!
 //! Both sides are timed by the CPU time of their own thread, not the wall
 //! clock, so other work on the machine (a build, a second benchmark) does
-//! not count against either; the median of many repeats is reported.
+//! not count against either; the median of many repeats is reported. Then
+//! where the Rust step's time goes, phase by phase (the filter names each
+//! phase as it ends, the bench reads the thread's clock there), and the
+//! same step on one thread and on two (wall clock: the work of both
+//! threads is what is being bought).
 
 mod alloc_count;
 mod cpu_clock;
@@ -13,11 +17,13 @@ use anyhow::{bail, Context, Result};
 use clap::Parser;
 use hint_intent::{
     DirectionalHint, FilterConfig, Goal, HintSource, IntentFilter, PushIncrement, Scene,
+    StepPhase,
 };
 use nalgebra::Vector2;
 use std::io::{BufRead, BufReader, Write};
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
+use std::time::Instant;
 
 #[derive(Parser)]
 #[command(version, about)]
@@ -37,9 +43,15 @@ struct Args {
     python: String,
     #[arg(long)]
     no_numpy: bool,
-    /// Print the table as JSON lines instead of Markdown.
+    /// Print the tables as JSON lines instead of Markdown.
     #[arg(long)]
     json: bool,
+    /// Particle counts for the one-thread/two-thread comparison (empty: skip).
+    #[arg(long, value_delimiter = ',', default_values_t = [1_000usize, 3_000, 10_000, 30_000, 100_000])]
+    scaling: Vec<usize>,
+    /// Threads of the scaled-out step.
+    #[arg(long, default_value_t = 2)]
+    threads: usize,
 }
 
 const SAMPLES: usize = 12;
@@ -55,6 +67,16 @@ fn venv_python() -> String {
     format!("{venv}/bin/python3")
 }
 
+/// The phases a step names, in order (`StepPhase as usize` indexes these).
+const PHASES: [(StepPhase, &str); 6] = [
+    (StepPhase::ProcessModel, "process model"),
+    (StepPhase::Matrices, "A rebuild"),
+    (StepPhase::Likelihood, "likelihood"),
+    (StepPhase::Weights, "weights/posterior"),
+    (StepPhase::Resampling, "resampling+floor"),
+    (StepPhase::Agreement, "ς"),
+];
+
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 struct Timing {
     n: usize,
@@ -63,6 +85,36 @@ struct Timing {
     first_push_s: f64,
     direction_s: f64,
     allocations_per_step: f64,
+    /// Median CPU time of each phase (PHASES' order) of a mid-push step.
+    push_phases_s: [f64; 6],
+    /// The same for a directional step (no A rebuild, no ς).
+    direction_phases_s: [f64; 6],
+}
+
+/// Per-phase CPU times of one step, filled by the filter's phase marks.
+struct PhaseClock {
+    last: cpu_clock::ThreadTime,
+    spent: [f64; 6],
+}
+
+impl PhaseClock {
+    fn start() -> Self {
+        Self {
+            last: cpu_clock::ThreadTime::now(),
+            spent: [0.0; 6],
+        }
+    }
+
+    fn mark(&mut self, phase: StepPhase) {
+        let now = cpu_clock::ThreadTime::now();
+        self.spent[phase as usize] += now.since(&self.last);
+        self.last = now;
+    }
+}
+
+/// Median of each phase over the steps.
+fn phase_medians(steps: &[[f64; 6]]) -> [f64; 6] {
+    std::array::from_fn(|p| median(steps.iter().map(|s| s[p]).collect()))
 }
 
 fn scene(k: usize) -> Result<Scene> {
@@ -83,28 +135,52 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn time_rust(n: usize, k: usize, repeats: usize) -> Result<Timing> {
+/// The bench's evidence: a straight push at 0.3 m/s, 12 samples per increment.
+struct Workload {
+    xs: Vec<Vector2<f64>>,
+    vs: Vec<Vector2<f64>>,
+    hint: DirectionalHint,
+}
+
+impl Workload {
+    fn new() -> Self {
+        Self {
+            xs: (0..SAMPLES)
+                .map(|t| Vector2::new(0.3, -0.1) * (t as f64 / 120.0))
+                .collect(),
+            vs: vec![Vector2::new(0.3, -0.1); SAMPLES],
+            hint: DirectionalHint {
+                direction: Vector2::new(0.0, 1.0),
+                position: Vector2::zeros(),
+                heading: 0.0,
+                source: HintSource::Voice,
+            },
+        }
+    }
+
+    fn increment(&self, last: bool) -> PushIncrement<'_> {
+        PushIncrement {
+            positions: &self.xs,
+            velocities: &self.vs,
+            last,
+        }
+    }
+}
+
+fn filter(n: usize, k: usize) -> Result<IntentFilter> {
     let params = FilterConfig {
         particles: n,
         ..FilterConfig::default()
     }
     .validate()?;
-    let mut filter = IntentFilter::new(scene(k)?, params, 7)?;
-    let xs: Vec<_> = (0..SAMPLES)
-        .map(|t| Vector2::new(0.3, -0.1) * (t as f64 / 120.0))
-        .collect();
-    let vs = vec![Vector2::new(0.3, -0.1); SAMPLES];
-    let inc = PushIncrement {
-        positions: &xs,
-        velocities: &vs,
-        last: false,
-    };
-    let hint = DirectionalHint {
-        direction: Vector2::new(0.0, 1.0),
-        position: Vector2::zeros(),
-        heading: 0.0,
-        source: HintSource::Voice,
-    };
+    Ok(IntentFilter::new(scene(k)?, params, 7)?)
+}
+
+fn time_rust(n: usize, k: usize, repeats: usize) -> Result<Timing> {
+    let mut filter = filter(n, k)?;
+    let work = Workload::new();
+    let inc = work.increment(false);
+    let hint = work.hint;
     // Before the first push ς = 1: shapes are frozen, no process model.
     let mut frozen = filter.clone();
     let mut push_frozen = Vec::with_capacity(repeats);
@@ -126,6 +202,7 @@ fn time_rust(n: usize, k: usize, repeats: usize) -> Result<Timing> {
     // so an endless push would time a longer push than the lab ever sends.
     let last_inc = PushIncrement { last: true, ..inc };
     let mut allocations = 0;
+    let (mut push_phases, mut dir_phases) = (Vec::new(), Vec::new());
     for i in 0..repeats {
         let a = alloc_count::allocations();
         let t = cpu_clock::ThreadTime::now();
@@ -138,12 +215,70 @@ fn time_rust(n: usize, k: usize, repeats: usize) -> Result<Timing> {
         dir.push(t.elapsed_s());
         allocations += (b - a) + (alloc_count::allocations() - b);
     }
+    // The phases in a run of their own, so the marks' clock reads do not
+    // count in the totals above.
+    for i in 0..repeats {
+        let mut clock = PhaseClock::start();
+        let this = if (i + 2) % 50 == 0 { &last_inc } else { &inc };
+        filter.push_phased(this, &mut |p| clock.mark(p))?;
+        push_phases.push(clock.spent);
+        let mut clock = PhaseClock::start();
+        filter.direction_phased(&hint, &mut |p| clock.mark(p))?;
+        dir_phases.push(clock.spent);
+    }
     Ok(Timing {
         n,
         push_s: median(push),
         first_push_s: median(push_frozen),
         direction_s: median(dir),
         allocations_per_step: allocations as f64 / (2 * repeats) as f64,
+        push_phases_s: phase_medians(&push_phases),
+        direction_phases_s: phase_medians(&dir_phases),
+    })
+}
+
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+struct Scaling {
+    n: usize,
+    threads: usize,
+    /// Wall-clock medians on one thread and on `threads`.
+    push_1_s: f64,
+    push_n_s: f64,
+    direction_1_s: f64,
+    direction_n_s: f64,
+}
+
+/// The same mid-push and directional steps on one thread and on `threads`,
+/// by the wall clock, the two interleaved so load on the machine hits both.
+fn time_scaling(n: usize, k: usize, threads: usize, repeats: usize) -> Result<Scaling> {
+    let work = Workload::new();
+    let mut one = filter(n, k)?;
+    one.push(&work.increment(false))?;
+    let mut many = one.clone();
+    many.set_threads(threads);
+    let mut times = [vec![], vec![], vec![], vec![]];
+    for i in 0..repeats {
+        let inc = work.increment((i + 2) % 50 == 0);
+        for (f, slot) in [(&mut one, 0), (&mut many, 1)] {
+            let t = Instant::now();
+            f.push(&inc)?;
+            times[slot].push(t.elapsed().as_secs_f64());
+            let t = Instant::now();
+            f.direction(&work.hint)?;
+            times[slot + 2].push(t.elapsed().as_secs_f64());
+        }
+    }
+    if one != many {
+        bail!("{threads} threads changed the filter's result at N = {n}");
+    }
+    let [p1, pn, d1, dn] = times.map(median);
+    Ok(Scaling {
+        n,
+        threads,
+        push_1_s: p1,
+        push_n_s: pn,
+        direction_1_s: d1,
+        direction_n_s: dn,
     })
 }
 
@@ -185,38 +320,87 @@ fn main() -> Result<()> {
     } else {
         numpy_timings(&args)?
     };
-    let us = |s: f64| s * 1e6;
-    if !args.json {
-        println!("| N | Rust first push (µs) | Rust push (µs) | NumPy push (µs) | push ratio | Rust dir (µs) | NumPy dir (µs) | dir ratio | Rust allocs/step |");
-        println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
-    }
-    for (i, r) in rust.iter().enumerate() {
-        let np = numpy.get(i);
-        let np_push = np.and_then(|v| v["push_s"].as_f64());
-        let np_dir = np.and_then(|v| v["direction_s"].as_f64());
-        if args.json {
+    let scaling: Vec<Scaling> = args
+        .scaling
+        .iter()
+        .map(|&n| time_scaling(n, args.goals, args.threads, args.repeats))
+        .collect::<Result<_>>()?;
+    if args.json {
+        for (i, r) in rust.iter().enumerate() {
+            let np = numpy.get(i);
+            let ratio = |key: &str, rust: f64| np.and_then(|v| v[key].as_f64()).map(|v| v / rust);
             println!(
                 "{}",
-                serde_json::json!({"rust": r, "numpy": np, "push_ratio": np_push.map(|p| p / r.push_s), "direction_ratio": np_dir.map(|d| d / r.direction_s)})
+                serde_json::json!({
+                    "rust": r,
+                    "numpy": np,
+                    "push_ratio": ratio("push_s", r.push_s),
+                    "closed_push_ratio": ratio("closed_push_s", r.push_s),
+                    "direction_ratio": ratio("direction_s", r.direction_s),
+                    "closed_direction_ratio": ratio("closed_direction_s", r.direction_s),
+                })
             );
-            continue;
         }
-        let cell = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{:.1}", us(v)));
-        let ratio = |v: Option<f64>, rust: f64| {
-            v.map_or("–".to_string(), |v| format!("{:.0}×", v / rust))
-        };
+        for s in &scaling {
+            println!("{}", serde_json::json!({ "scaling": s }));
+        }
+        return Ok(());
+    }
+    print_tables(&rust, &numpy, &scaling);
+    Ok(())
+}
+
+fn print_tables(rust: &[Timing], numpy: &[serde_json::Value], scaling: &[Scaling]) {
+    let us = |s: f64| format!("{:.1}", s * 1e6);
+    let cell = |v: Option<f64>| v.map_or("–".to_string(), us);
+    let ratio = |v: Option<f64>, rust: f64| v.map_or("–".to_string(), |v| format!("{:.0}×", v / rust));
+    println!("Against NumPy (CPU time of each side's thread; inv: A by np.linalg.inv, closed: A in closed form):\n");
+    println!("| N | Rust first push (µs) | Rust push (µs) | NumPy inv push (µs) | ratio | NumPy closed push (µs) | ratio | Rust dir (µs) | NumPy dir (µs) | ratio | Rust allocs/step |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for (i, r) in rust.iter().enumerate() {
+        let np = |key: &str| numpy.get(i).and_then(|v| v[key].as_f64());
         println!(
-            "| {} | {:.1} | {:.1} | {} | {} | {:.1} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.n,
             us(r.first_push_s),
             us(r.push_s),
-            cell(np_push),
-            ratio(np_push, r.push_s),
+            cell(np("push_s")),
+            ratio(np("push_s"), r.push_s),
+            cell(np("closed_push_s")),
+            ratio(np("closed_push_s"), r.push_s),
             us(r.direction_s),
-            cell(np_dir),
-            ratio(np_dir, r.direction_s),
+            cell(np("closed_direction_s")),
+            ratio(np("closed_direction_s"), r.direction_s),
             r.allocations_per_step
         );
     }
-    Ok(())
+    println!("\nWhere the Rust step's time goes (median CPU µs per phase; a run of its own):\n");
+    let names: Vec<&str> = PHASES.iter().map(|(_, name)| *name).collect();
+    println!("| N | step | {} |", names.join(" | "));
+    println!("|---:|---|{}", "---:|".repeat(names.len()));
+    for r in rust {
+        for (step, phases) in [("push", r.push_phases_s), ("dir", r.direction_phases_s)] {
+            let cells: Vec<String> = phases.iter().map(|&p| us(p)).collect();
+            println!("| {} | {step} | {} |", r.n, cells.join(" | "));
+        }
+    }
+    if scaling.is_empty() {
+        return;
+    }
+    println!("\nOne thread against several (wall-clock medians, µs):\n");
+    println!("| N | threads | push 1 | push n | speed-up | dir 1 | dir n | speed-up |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for s in scaling {
+        println!(
+            "| {} | {} | {} | {} | {:.2}× | {} | {} | {:.2}× |",
+            s.n,
+            s.threads,
+            us(s.push_1_s),
+            us(s.push_n_s),
+            s.push_1_s / s.push_n_s,
+            us(s.direction_1_s),
+            us(s.direction_n_s),
+            s.direction_1_s / s.direction_n_s
+        );
+    }
 }

@@ -71,7 +71,7 @@ impl IntentFilter {
         // As a filter just built: uniform weights over the prior's particles.
         self.varsigma = 1.0;
         self.log_w.fill(0.0);
-        self.weigh_and_estimate();
+        self.weigh_and_estimate(0.0);
         true
     }
 }

@@ -120,7 +120,7 @@ fn push_kernel_matches_the_reference_likelihood() {
     for i in 0..before.particles().len() {
         let g = before.scene().position(before.particles().goal(i));
         let reference = push_log_likelihood(&p, &before.particles().shape(i), g, &xs, &vs);
-        // The push loop works in f32 (see kernels::add_push_cosines): a few
+        // The push loop works in f32 (see kernels::push_log_likelihood): a few
         // 1e-6 per cosine for the stiffest shapes, so ~1e-6 on an increment
         // worth ~0.2; the f64 reference is the exact value.
         assert!(
