@@ -4,8 +4,8 @@
 //! - **Inbound** (Zenoh → local): Zenoh's callbacks put each envelope in a
 //!   bounded queue (full: dropped and counted, never waited on); the inbound
 //!   thread decodes, validates and publishes it locally.
-//! - **Outbound** (local → Zenoh, this thread): a WaitSet over the local
-//!   subscribers; every message is wrapped and put on Zenoh, unless this
+//! - **Outbound** (local → Zenoh, this thread): `outbound::Outbound` on the
+//!   `hint-service` runtime, woken by the local subscribers; every message is wrapped and put on Zenoh, unless this
 //!   bridge published it on that stream (it came from Zenoh: no echo), or
 //!   no remote peer subscribes its key (link down: dropped and counted).
 //!
@@ -20,10 +20,11 @@
 
 use crate::config::Route;
 use crate::counters::{BridgeCounters, StreamCounters};
+use crate::outbound::{Outbound, Outlet, Sources, TICK};
 use crate::ports::{open_ports, Side};
 use anyhow::{anyhow, Context, Result};
-use hint_bus::iceoryx2::prelude::CallbackProgression;
 use hint_bus::{Bus, BusConfig};
+use hint_service::{Clock, SystemClock};
 use std::collections::BTreeSet;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError};
@@ -35,11 +36,6 @@ use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::qos::CongestionControl;
 use zenoh::sample::Locality;
 use zenoh::Wait;
-
-/// How often the loops look after housekeeping (stop, dead nodes, late
-/// joiners, peers): the bound on how late a state topic's history reaches a
-/// local late joiner.
-const TICK: Duration = Duration::from_millis(50);
 
 pub struct BridgeOptions {
     pub routes: Vec<Route>,
@@ -138,18 +134,21 @@ pub fn run(opts: BridgeOptions) -> Result<()> {
             None
         });
     }
-    let outbound = Outbound {
-        routes: &routes,
-        domain: domain.as_deref(),
-        summary_every,
+    let outlet = ZenohOutlet {
         session: &session,
         keys: &keys,
-        own: &own,
-        origin,
-        counters: &counters,
-        stop: &stop,
     };
-    let outcome = outbound.run();
+    let outbound = Outbound::new(
+        &routes,
+        outlet,
+        &own,
+        origin,
+        &counters,
+        &stop,
+        summary_every,
+        SystemClock.now_ns(),
+    );
+    let outcome = run_outbound(outbound, domain.as_deref());
     stop.store(true, Ordering::Relaxed);
     let inbound_outcome = inbound
         .join()
@@ -158,7 +157,8 @@ pub fn run(opts: BridgeOptions) -> Result<()> {
     drop(zenoh_subscribers);
     let _ = session.close().wait();
     info!("hint-bridge: stopped");
-    outcome.and(inbound_outcome)
+    // The inbound side's error first: it is why the outbound side stopped.
+    inbound_outcome.and(outcome)
 }
 
 fn declare_key(session: &zenoh::Session, route: &Route) -> Result<KeyOut> {
@@ -190,76 +190,30 @@ fn declare_key(session: &zenoh::Session, route: &Route) -> Result<KeyOut> {
     })
 }
 
-/// What the outbound loop works with.
-struct Outbound<'a> {
-    routes: &'a [Route],
-    domain: Option<&'a str>,
-    summary_every: Duration,
+/// The Zenoh side of the outbound loop: one key per stream that goes out.
+struct ZenohOutlet<'a> {
     session: &'a zenoh::Session,
     keys: &'a [Option<KeyOut>],
-    /// Per stream, this bridge's own inbound publisher on it.
-    own: &'a [Option<u64>],
-    origin: u64,
-    counters: &'a BridgeCounters,
-    stop: &'a AtomicBool,
 }
 
-impl Outbound<'_> {
-    fn run(&self) -> Result<()> {
-        let Self {
-            keys,
-            own,
-            origin,
-            counters,
-            stop,
-            session,
-            ..
-        } = *self;
-        let bus = Bus::open(&BusConfig::new("hint-bridge-out", self.domain))
-            .context("opening the bus (outbound)")?;
-        let ports = open_ports(&bus, self.routes, Side::Sources)?;
-        let waitset = bus.waitset()?;
-        let mut guards = Vec::new();
-        for (_, source) in &ports.sources {
-            guards.push(source.attach(&waitset)?);
-        }
-        let tick = waitset
-            .attach_interval(TICK)
-            .map_err(|e| anyhow!("{e:?}"))?;
-        let mut peer_set = BTreeSet::new();
-        let mut last_peer_check = Instant::now() - Duration::from_secs(1);
-        let mut last_summary = Instant::now();
-        for r in self.routes {
-            info!(stream = %r.stream, key = %r.key, direction = ?r.direction, "hint-bridge: forwarding");
-        }
-        waitset
-            .wait_and_process(|woke| {
-                for (index, source) in &ports.sources {
-                    let key = keys[*index].as_ref().expect("a source has a key");
-                    let (counts, stream) = (counters.stream(*index), &self.routes[*index].stream);
-                    source.drain(own[*index], origin, counts, &mut |bytes| {
-                        send(key, stream, bytes, counts)
-                    });
-                }
-                if woke.has_event_from(&tick) {
-                    bus.maintain();
-                    if last_peer_check.elapsed() >= Duration::from_secs(1) {
-                        last_peer_check = Instant::now();
-                        log_peer_changes(&mut peer_set, peers(session));
-                    }
-                    if last_summary.elapsed() >= self.summary_every {
-                        last_summary = Instant::now();
-                        counters.log_summary(peer_set.len());
-                    }
-                    if stop.load(Ordering::Relaxed) {
-                        return CallbackProgression::Stop;
-                    }
-                }
-                CallbackProgression::Continue
-            })
-            .map_err(|e| anyhow!("waiting for local messages: {e:?}"))?;
-        Ok(())
+impl Outlet for ZenohOutlet<'_> {
+    fn put(&self, index: usize, stream: &str, bytes: Vec<u8>, counters: &StreamCounters) {
+        let key = self.keys[index].as_ref().expect("a source has a key");
+        send(key, stream, bytes, counters);
     }
+
+    fn peers(&self) -> BTreeSet<String> {
+        peers(self.session)
+    }
+}
+
+/// The outbound side on the runtime, on a node of its own (this thread's).
+fn run_outbound(outbound: Outbound<'_, ZenohOutlet<'_>>, domain: Option<&str>) -> Result<()> {
+    let bus = Bus::open(&BusConfig::new("hint-bridge-out", domain))
+        .context("opening the bus (outbound)")?;
+    let ports = Sources(open_ports(&bus, outbound.routes, Side::Sources)?);
+    let mut outbound = outbound;
+    hint_service::serve(&bus, &ports, &mut outbound, &SystemClock)
 }
 
 fn send(key: &KeyOut, stream: &str, bytes: Vec<u8>, counters: &StreamCounters) {
@@ -338,16 +292,6 @@ fn peers(session: &zenoh::Session) -> BTreeSet<String> {
         .wait()
         .map(|z| z.to_string())
         .collect()
-}
-
-fn log_peer_changes(known: &mut BTreeSet<String>, now: BTreeSet<String>) {
-    for joined in now.difference(known) {
-        info!(peer = %joined, "peer connected");
-    }
-    for left in known.difference(&now) {
-        warn!(peer = %left, "peer lost");
-    }
-    *known = now;
 }
 
 /// A 64-bit id of this bridge for envelopes, from its Zenoh id (unique per

@@ -9,5 +9,6 @@ pub mod cli;
 pub mod config;
 pub mod counters;
 pub mod envelope;
+pub mod outbound;
 pub mod ports;
 pub mod routes;

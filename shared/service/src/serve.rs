@@ -66,12 +66,18 @@ pub fn serve<S: Service>(
     clock: &dyn Clock,
 ) -> anyhow::Result<()> {
     let waitset = bus.waitset()?;
-    let _guards = ports.attach(&waitset)?;
+    let guards = ports.attach(&waitset)?;
     loop {
-        let wait = service.deadline_ns().saturating_sub(clock.now_ns());
-        let go_on = hint_bus::serve_once(&waitset, Duration::from_nanos(wait), || {
-            service.take_events(ports)
-        })?;
+        let wait = Duration::from_nanos(service.deadline_ns().saturating_sub(clock.now_ns()));
+        let go_on = if guards.is_empty() {
+            // Nothing to wake on (a bridge whose every stream comes in): a
+            // WaitSet without attachments refuses to wait, so sleep to the
+            // deadline; the node's wait still ends on SIGTERM.
+            let slept = bus.node().wait(wait).is_ok();
+            slept && service.take_events(ports).map(|()| true)?
+        } else {
+            hint_bus::serve_once(&waitset, wait, || service.take_events(ports))?
+        };
         if !go_on || bus.stop_requested() {
             break;
         }
