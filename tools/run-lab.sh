@@ -52,7 +52,7 @@ say "building the lab's binaries"
 # a release build would compile every dependency a second time, and the
 # simulated lab runs in real time either way.
 cargo build --bins -p hint-sim-world -p hint-filter -p hint-push \
-  -p hint-radio -p hint-attention -p hint-participant -p hint-bus
+  -p hint-radio -p hint-attention -p hint-participant -p hint-bus -p hint-speak
 target_dir=$(cargo metadata --format-version 1 --no-deps |
   "$hint_python" -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
 bin_dir="$target_dir/debug"
@@ -82,7 +82,8 @@ stop_lab() {
 trap 'stop_lab; "$bin_dir/hint-bus" sweep "$domain" >/dev/null 2>&1 || true' EXIT
 trap 'say "interrupted"; exit 130' INT TERM
 
-# The participant runs its trials and exits; print each outcome as it comes.
+# The participant runs its trials and exits; print each outcome as it comes,
+# and each question the blimp asked with the participant's answer.
 n_targets=$(tr ',' '\n' <<<"$targets" | grep -c .)
 deadline=$(( $(date +%s) + 100 * n_targets + 30 ))
 printed=0
@@ -90,7 +91,7 @@ log=$run_dir/log/participant.log
 print_new_outcomes() {
   [ -f "$log" ] || return 0
   local lines
-  lines=$(grep -E '^(trial [0-9]+:|[0-9]+ of [0-9]+ trials|blimp [a-z0-9_-]+:|[0-9]+ blimps )' "$log" || true)
+  lines=$(grep -E '^(trial [0-9]+:|[0-9]+ of [0-9]+ trials|blimp [a-z0-9_-]+:|[0-9]+ blimps |  asked )' "$log" || true)
   local n
   n=$(printf '%s' "$lines" | grep -c . || true)
   if [ "$n" -gt "$printed" ]; then

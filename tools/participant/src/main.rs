@@ -17,6 +17,7 @@
 //! cue draws nothing), `trial` (one trial as logic, no bus), `session` (the
 //! bus).
 
+mod answer;
 mod cli;
 mod drive;
 mod person;

@@ -172,6 +172,19 @@ impl Person {
         (r.min_shove_mps * r.harder_factor.powi(self.unanswered_pushes as i32)).min(r.max_shove_mps)
     }
 
+    /// The robot asked "first or second?": the goal this person names, if
+    /// it answers (`Participant::answer`). An answer is a spoken cue: the
+    /// word's patience applies to it.
+    pub fn answer(&mut self, obs: &Observation) -> Option<usize> {
+        let said = self.inner.answer(obs)?;
+        self.doubting_since = None;
+        self.last_cue = Some(LastCue {
+            kind: CueKind::Word,
+            at: obs.t,
+        });
+        Some(said)
+    }
+
     /// Observe the world at `obs.t`; maybe act.
     pub fn step(&mut self, obs: &Observation) -> Option<Action> {
         let before = self.inner.phase();

@@ -1,10 +1,14 @@
 //! One participant session on the bus: trials one after another.
 
+use crate::answer::{Answering, Reply};
 use crate::person::{Person, PersonRules};
 use crate::trial::{Deed, RestWatch, TrialRun};
 use anyhow::Result;
 use hint_bus::{Bus, TopicPublisher, TopicSubscriber};
-use hint_msgs::{topics, BlimpId, DirectionalHint, Estimate, HintSource, Impulse, Label, Pose};
+use hint_msgs::{
+    topics, BlimpId, DirectionalHint, Estimate, HintSource, Impulse, Label, NamedGoal, Pose,
+    Question,
+};
 use hint_sim::participant::ParticipantTask;
 use hint_sim::{LabScene, Observation, Participant, Recognizer, SimConfig, Strategy, Word};
 use nalgebra::Vector2;
@@ -90,6 +94,10 @@ pub struct Session {
     /// The blimp spoken to last: later cues to it need no name, as
     /// `hint-attention` keeps the named blimp.
     spoken_to: Option<usize>,
+    /// Every blimp's questions (lab-wide), and the answers.
+    questions: TopicSubscriber<Question>,
+    answers: TopicPublisher<NamedGoal>,
+    next_answer_id: u64,
     hints: TopicPublisher<DirectionalHint>,
     next_hint_id: u64,
     clock: Instant,
@@ -126,6 +134,9 @@ impl Session {
         }
         Ok(Self {
             hints: bus.publisher(&topics::DIRECTIONAL_HINT)?,
+            questions: bus.subscriber(&topics::QUESTION)?,
+            answers: bus.publisher(&topics::NAMED_GOAL)?,
+            next_answer_id: 1,
             several: lanes.len() > 1,
             spoken_to: None,
             lanes,
@@ -223,6 +234,59 @@ impl Session {
         Ok(())
     }
 
+    /// The newest question for blimp `lane` asked since the last look, if
+    /// any (another blimp's, or one older than a few seconds, is not this
+    /// trial's).
+    fn question_for(&mut self, lane: usize) -> Result<Option<Question>> {
+        let mut newest = None;
+        while let Some(q) = self.questions.receive()? {
+            let age_s = hint_msgs::monotonic_ns().saturating_sub(q.header.stamp_ns) as f64 * 1e-9;
+            if q.blimp.as_str().ok() == Some(self.lanes[lane].id.as_str()) && age_s < 5.0 {
+                newest = Some(q);
+            }
+        }
+        Ok(newest)
+    }
+
+    /// Publish the answer, named by its scene name, addressed to the blimp
+    /// that asked; one line for the run's output.
+    fn reply(&mut self, reply: Reply) -> Result<()> {
+        let goals = &self.lab.scene.goals;
+        match reply {
+            Reply::NoAnswer(q) => {
+                println!(
+                    "  asked {:?} · no answer (busy with a cue of its own)",
+                    q.text()
+                );
+            }
+            Reply::Answer(a) => {
+                let heard = goals[a.heard].name.as_str();
+                let msg = NamedGoal::new(
+                    HintSource::Voice,
+                    Label::new("decoder", "sim-voice")?,
+                    self.next_answer_id,
+                    heard,
+                    1.0,
+                )?
+                .answering(&a.question);
+                self.next_answer_id += 1;
+                self.answers.publish(msg)?;
+                let said = goals[a.said].name.as_str();
+                let misheard = if a.heard == a.said {
+                    String::new()
+                } else {
+                    format!(" (heard {heard})")
+                };
+                info!(question = a.question.question_id, said, heard, "answered");
+                println!(
+                    "  asked {:?} · answered {said}{misheard}",
+                    a.question.text()
+                );
+            }
+        }
+        Ok(())
+    }
+
     /// One trial: cue until satisfied (cueing again when a cue draws nothing
     /// or the blimp heads elsewhere, up to the limit), then watch the blimp
     /// arrive. None if asked to stop.
@@ -267,6 +331,8 @@ impl Session {
             t0,
         );
         let mut deeds = Vec::new();
+        let mut answering = Answering::new(self.sim.participant.reaction_s, goals.len());
+        self.question_for(lane)?; // asked before this trial began: not for it
         info!(trial = trial + 1, blimp = %self.lanes[lane].id,
             target = %self.lab.scene.goals[target].name, "trial started");
         loop {
@@ -276,6 +342,12 @@ impl Session {
             let Some(obs) = self.observation(lane) else {
                 continue;
             };
+            if let Some(q) = self.question_for(lane)? {
+                answering.asked(obs.t, q);
+            }
+            if let Some(reply) = run.answer(&obs, &mut answering) {
+                self.reply(reply)?;
+            }
             let end = run.tick(&obs, &mut deeds);
             for deed in deeds.drain(..) {
                 match deed {

@@ -140,6 +140,17 @@ impl TrialRun {
     }
 }
 
+impl TrialRun {
+    /// The person's answer to a question, if one is due now (`answer`).
+    pub fn answer(
+        &mut self,
+        obs: &Observation,
+        answering: &mut crate::answer::Answering,
+    ) -> Option<crate::answer::Reply> {
+        answering.tick(obs, &mut self.person, &mut self.recognizer)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
