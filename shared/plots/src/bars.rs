@@ -1,6 +1,6 @@
 //! Grouped bar charts, with the paper's value as a black bar where it has one.
 
-use crate::{category_label, de, Figure, Result, FONT, PALETTE};
+use crate::{category_label, de, draw_legend, Figure, Result, FONT, PALETTE};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -133,14 +133,6 @@ impl Figure for BarChart {
                     .map_err(de)?;
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.4))
-            .label_font((FONT, 14))
-            .draw()
-            .map_err(de)?;
-        Ok(())
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 14)
     }
 }

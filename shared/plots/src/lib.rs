@@ -91,6 +91,23 @@ pub fn de<E: std::fmt::Debug>(e: E) -> PlotError {
     PlotError::Draw(format!("{e:?}"))
 }
 
+/// The legend every figure draws: the series' labels in a white box at
+/// `position`, `font_size` px.
+pub fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+    font_size: u32,
+) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .label_font((FONT, font_size))
+        .draw()
+        .map_err(de)
+}
+
 /// Write `stem`.png and `stem`.svg.
 pub fn save(fig: &impl Figure, stem: &Path, size: (u32, u32)) -> Result<()> {
     let png = stem.with_extension("png");

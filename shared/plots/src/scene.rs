@@ -3,8 +3,9 @@
 //! is now), and the goal posterior as bars. Experiment 2's figure and the
 //! monitor's snapshot.
 
-use crate::{de, BarChart, Figure, Result, FONT, PALETTE};
+use crate::{de, draw_legend, BarChart, Figure, Result, FONT, PALETTE};
 use nalgebra::Vector2;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -132,20 +133,7 @@ impl SceneFigure {
             } else {
                 PALETTE[0]
             };
-            chart
-                .draw_series(std::iter::once(Circle::new(
-                    (p[0], p[1]),
-                    7,
-                    color.filled(),
-                )))
-                .map_err(de)?;
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    name.clone(),
-                    (p[0] + 0.12, p[1] + 0.32),
-                    (FONT, 15).into_font(),
-                )))
-                .map_err(de)?;
+            labelled_dot(&mut chart, *p, (7, color), name, [0.12, 0.32], 15)?;
         }
         chart
             .draw_series(std::iter::once(TriangleMarker::new(
@@ -181,31 +169,36 @@ impl SceneFigure {
                 .map_err(de)?;
         }
         for (label, p) in &self.cue_marks {
-            chart
-                .draw_series(std::iter::once(Circle::new(
-                    (p[0], p[1]),
-                    5,
-                    BLACK.filled(),
-                )))
-                .map_err(de)?;
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    label.clone(),
-                    (p[0] + 0.1, p[1] - 0.1),
-                    (FONT, 14).into_font(),
-                )))
-                .map_err(de)?;
+            labelled_dot(&mut chart, *p, (5, BLACK), label, [0.1, -0.1], 14)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.4))
-            .label_font((FONT, 13))
-            .draw()
-            .map_err(de)?;
-        Ok(())
+        draw_legend(&mut chart, SeriesLabelPosition::LowerLeft, 13)
     }
+}
+
+/// A dot of `radius` px at `p` and `text` beside it, `offset` metres away.
+fn labelled_dot<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    p: [f64; 2],
+    (radius, color): (u32, RGBColor),
+    text: &str,
+    offset: [f64; 2],
+    font_size: u32,
+) -> Result<()> {
+    chart
+        .draw_series(std::iter::once(Circle::new(
+            (p[0], p[1]),
+            radius,
+            color.filled(),
+        )))
+        .map_err(de)?;
+    chart
+        .draw_series(std::iter::once(Text::new(
+            text.to_string(),
+            (p[0] + offset[0], p[1] + offset[1]),
+            (FONT, font_size).into_font(),
+        )))
+        .map_err(de)?;
+    Ok(())
 }
 
 /// A shaft from `p` along `d` with a two-stroke head.
