@@ -228,6 +228,16 @@ pub const PROCESSES: &[Process] = &[
         needed_by: &[LabKind::Real],
     },
     Process {
+        // A goal's name typed at a workstation: an answer to a question.
+        name: "hint-answer",
+        role: Role::Tool,
+        publishes: &[topics::NAMED_GOAL.name],
+        subscribes: &[],
+        per_blimp: false,
+        launch_flags: &[],
+        needed_by: &[],
+    },
+    Process {
         name: "hint-bridge",
         role: Role::Service,
         // Whatever its `[[forward]]` tables name, in either direction.
@@ -442,8 +452,9 @@ mod tests {
                     if *topic == topics::ESTOP.name {
                         continue;
                     }
-                    // A goal's name is optional evidence: a real lab whose
-                    // voice decoders hear no goal names runs without it.
+                    // A goal's name is optional evidence, typed by a person
+                    // (hint-answer, a tool) where the voice decoders hear
+                    // no goal names.
                     if kind == LabKind::Real && *topic == topics::NAMED_GOAL.name {
                         continue;
                     }
