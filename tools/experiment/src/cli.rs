@@ -35,6 +35,10 @@ pub enum Command {
     /// Experiment 1 and 3 figures (compass search on --seed, 101 by default),
     /// then report it on fresh seeds with 95% intervals.
     Calibrate(CalibrateArgs),
+    /// Uncertainty-aware flight (not in the paper): Experiment 1's conditions
+    /// and Experiment 2 flown on to the target at full speed and with the
+    /// speed scaled by the committed goal's posterior.
+    Flight(Common),
     /// Long sessions (not in the paper): many targets in a row from one
     /// belief, with and without a new task after each arrival (--trials is
     /// the number of sessions, 20 by default).

@@ -9,6 +9,7 @@ mod conditions;
 mod exp1;
 mod exp2;
 mod exp3;
+mod flight;
 mod lab;
 mod metrics;
 mod output;
@@ -32,5 +33,6 @@ fn main() -> Result<()> {
         cli::Command::Sweep(args) => sweep::run(&args),
         cli::Command::Calibrate(args) => calibrate::run(&args),
         cli::Command::Session(args) => session::run(&args),
+        cli::Command::Flight(args) => flight::run(&args),
     }
 }
