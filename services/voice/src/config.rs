@@ -150,6 +150,17 @@ pub struct PocketsphinxConfig {
     /// [`Rejection::Garbage`]: the probability of the garbage path against
     /// the phrases' (fitted on the corpus's development half).
     pub garbage_prior: f64,
+    /// [`Rejection::Garbage`]: how many times a stop phrase's share of a
+    /// step is an other phrase's (the safety word: a false stop is
+    /// better than a missed one). 1: no preference.
+    pub stop_boost: f64,
+    /// Words of the transcript quieter than the loudest by more than this
+    /// (dB) are dropped before the phrase table sees it: background speech
+    /// and noise decoded as words. 0: keep every word.
+    pub quiet_word_db: f64,
+    /// A high-pass filter's corner (Hz) before decoding: a fan's hum and
+    /// rumble out. 0: none.
+    pub highpass_hz: f64,
     /// More decoder options, e.g. `{ "-wip" = "1e-4" }`.
     pub args: std::collections::BTreeMap<String, String>,
 }
@@ -164,6 +175,9 @@ impl Default for PocketsphinxConfig {
             rejection: Rejection::Garbage,
             garbage_words: 300,
             garbage_prior: 1e-3,
+            stop_boost: 1.0,
+            quiet_word_db: 0.0,
+            highpass_hz: 0.0,
             args: Default::default(),
         }
     }

@@ -179,7 +179,9 @@ impl Endpointer {
                     self.early = None;
                 } else {
                     self.quiet_run += 1;
-                    if self.quiet_run == frames(TAIL_MS) && frames(self.cfg.hangover_ms) > self.quiet_run {
+                    if self.quiet_run == frames(TAIL_MS)
+                        && frames(self.cfg.hangover_ms) > self.quiet_run
+                    {
                         self.early = Some(Segment {
                             samples: cur.clone(),
                             speech_start: self.start,

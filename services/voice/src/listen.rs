@@ -72,7 +72,9 @@ impl Listener {
                 }
                 // Decoded now, the hint is out as soon as the hangover ends.
                 if let Some(early) = self.endpointer.take_early() {
-                    let heard = self.decoder.decode(&Utterance::Audio(early.samples.clone()))?;
+                    let heard = self
+                        .decoder
+                        .decode(&Utterance::Audio(early.samples.clone()))?;
                     self.guess = Some((early, heard));
                 }
             }

@@ -144,15 +144,26 @@ pub fn ordinary_words(
 /// the phrase table judges its place. States: 0 start, 1 final, 2 after a
 /// word, then one per word inside a phrase. Every path holds a word (an
 /// empty path lets silence win).
-pub fn fsg(vocabulary: &Vocabulary, garbage: &[String], garbage_prior: f64) -> String {
+pub fn fsg(
+    vocabulary: &Vocabulary,
+    garbage: &[String],
+    garbage_prior: f64,
+    stop_boost: f64,
+) -> String {
     // After a word: end, or go on.
     const END: f64 = 0.3;
-    let mut alts: Vec<Vec<String>> = vocabulary
+    // Each alternative: its words and its weight.
+    let mut alts: Vec<(Vec<String>, f64)> = vocabulary
         .phrases()
         .iter()
-        .map(|p| p.split_whitespace().map(str::to_string).collect())
+        .map(|p| {
+            let stop = vocabulary.classify(p) == Ok(crate::vocab::Command::Stop);
+            let w = if stop { stop_boost } else { 1.0 };
+            (p.split_whitespace().map(str::to_string).collect(), w)
+        })
         .collect();
-    alts.extend(vocabulary.fillers.iter().map(|f| vec![normalise(f)]));
+    alts.extend(vocabulary.fillers.iter().map(|f| (vec![normalise(f)], 1.0)));
+    let total: f64 = alts.iter().map(|a| a.1).sum();
     let prior = if garbage.is_empty() {
         0.0
     } else {
@@ -161,7 +172,7 @@ pub fn fsg(vocabulary: &Vocabulary, garbage: &[String], garbage_prior: f64) -> S
     let mut states = 3usize;
     let mut lines = Vec::new();
     for (from, mass) in [(0usize, 1.0), (2, 1.0 - END)] {
-        for words in &alts {
+        for (words, weight) in &alts {
             let mut at = from;
             for (i, w) in words.iter().enumerate() {
                 let to = if i + 1 == words.len() {
@@ -171,7 +182,7 @@ pub fn fsg(vocabulary: &Vocabulary, garbage: &[String], garbage_prior: f64) -> S
                     states - 1
                 };
                 let p = if i == 0 {
-                    (1.0 - prior) * mass / alts.len() as f64
+                    (1.0 - prior) * mass * weight / total
                 } else {
                     1.0
                 };
@@ -198,7 +209,7 @@ mod tests {
     #[test]
     fn every_phrase_is_a_path_and_ordinary_words_share_the_prior() {
         let v = Vocabulary::english();
-        let g = fsg(&v, &["hello".into(), "water".into()], 1e-3);
+        let g = fsg(&v, &["hello".into(), "water".into()], 1e-3, 1.0);
         assert!(g.starts_with("FSG_BEGIN hint\nNUM_STATES "), "{g}");
         // A one-word phrase goes straight to the after-a-word state.
         assert!(
@@ -222,6 +233,23 @@ mod tests {
             .max()
             .unwrap();
         assert_eq!(highest + 1, states);
+    }
+
+    #[test]
+    fn the_stop_boost_multiplies_a_stop_phrase_s_share() {
+        let v = Vocabulary::english();
+        let g = fsg(&v, &["hello".into()], 1e-3, 20.0);
+        let first = |word: &str| -> f64 {
+            g.lines()
+                .find_map(|l| {
+                    l.strip_prefix("TRANSITION 0 2 ")?
+                        .strip_suffix(&format!(" {word}"))
+                })
+                .unwrap()
+                .parse()
+                .unwrap()
+        };
+        assert!((first("stop") / first("left") - 20.0).abs() < 1e-9, "{g}");
     }
 
     #[test]

@@ -69,6 +69,14 @@ mod ffi {
         pub fn ps_get_prob(ps: *mut ps_decoder_t) -> i32;
         pub fn ps_get_logmath(ps: *mut ps_decoder_t) -> *mut logmath_t;
         pub fn logmath_exp(lmath: *mut logmath_t, logb_p: c_int) -> f64;
+        pub fn ps_seg_iter(ps: *mut ps_decoder_t) -> *mut ps_seg_t;
+        pub fn ps_seg_next(seg: *mut ps_seg_t) -> *mut ps_seg_t;
+        pub fn ps_seg_word(seg: *mut ps_seg_t) -> *const c_char;
+        pub fn ps_seg_frames(seg: *mut ps_seg_t, out_sf: *mut c_int, out_ef: *mut c_int);
+    }
+    #[repr(C)]
+    pub struct ps_seg_t {
+        _p: [u8; 0],
     }
 }
 
@@ -82,6 +90,8 @@ fn engine_err(why: impl Into<String>) -> DecodeError {
 struct PsResult {
     text: String,
     posterior: f64,
+    /// The best path's words with their first and last 10 ms frame.
+    words: Vec<(String, usize, usize)>,
 }
 
 /// One ps_decoder_t and the config it owns.
@@ -161,7 +171,28 @@ impl Ps {
             };
             let prob = ffi::ps_get_prob(self.ps);
             let posterior = ffi::logmath_exp(ffi::ps_get_logmath(self.ps), prob);
-            Ok(PsResult { text, posterior })
+            let mut words = Vec::new();
+            // ps_seg_next frees the iterator after the last segment.
+            let mut seg = if hyp.is_null() {
+                std::ptr::null_mut()
+            } else {
+                ffi::ps_seg_iter(self.ps)
+            };
+            while !seg.is_null() {
+                let (mut sf, mut ef) = (0, 0);
+                ffi::ps_seg_frames(seg, &mut sf, &mut ef);
+                let w = ffi::ps_seg_word(seg);
+                if !w.is_null() {
+                    let w = CStr::from_ptr(w).to_string_lossy().into_owned();
+                    words.push((w, sf.max(0) as usize, ef.max(sf).max(0) as usize));
+                }
+                seg = ffi::ps_seg_next(seg);
+            }
+            Ok(PsResult {
+                text,
+                posterior,
+                words,
+            })
         }
     }
 }
@@ -195,6 +226,8 @@ pub struct PocketsphinxDecoder {
     free: Option<Ps>,
     rejection: Rejection,
     extra_args: Vec<String>,
+    quiet_word_db: f64,
+    highpass_hz: f64,
 }
 
 fn path_str(p: &Path) -> Result<String, DecodeError> {
@@ -233,7 +266,7 @@ impl PocketsphinxDecoder {
                 ));
                 std::fs::write(
                     &path,
-                    super::garbage::fsg(vocabulary, &words, cfg.garbage_prior),
+                    super::garbage::fsg(vocabulary, &words, cfg.garbage_prior, cfg.stop_boost),
                 )
                 .map_err(|e| engine_err(format!("writing {}: {e}", path.display())))?;
                 Search::Fsg(path)
@@ -248,6 +281,8 @@ impl PocketsphinxDecoder {
             next: None,
             free,
             rejection: cfg.rejection,
+            quiet_word_db: cfg.quiet_word_db,
+            highpass_hz: cfg.highpass_hz,
             extra_args: cfg
                 .args
                 .iter()
@@ -292,6 +327,71 @@ impl Drop for PocketsphinxDecoder {
             let _ = std::fs::remove_file(p);
         }
     }
+}
+
+fn normalise_spaces(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// The words of the best path whose level is within `within_db` of the
+/// loudest word's: speech behind the speaker (babble, another person, a
+/// fan's hum decoded as a word) is quieter than the command said to the
+/// blimp. Silence and filler entries (`<sil>`, `[NOISE]`) are skipped and
+/// alternative pronunciations ("right(2)") folded.
+fn loud_words(words: &[(String, usize, usize)], samples: &[i16], within_db: f64) -> String {
+    const FRAME: usize = 160;
+    let level = |sf: usize, ef: usize| {
+        let a = (sf * FRAME).min(samples.len());
+        let b = ((ef + 1) * FRAME).min(samples.len());
+        let n = (b - a).max(1) as f64;
+        let power = samples[a..b]
+            .iter()
+            .map(|&x| f64::from(x).powi(2))
+            .sum::<f64>()
+            / n;
+        10.0 * (power + 1.0).log10()
+    };
+    let spoken: Vec<(&str, f64)> = words
+        .iter()
+        .filter(|(w, _, _)| !w.is_empty() && !w.starts_with('<') && !w.starts_with('['))
+        .map(|(w, sf, ef)| (w.split('(').next().unwrap_or(w), level(*sf, *ef)))
+        .collect();
+    let loudest = spoken.iter().map(|w| w.1).fold(f64::MIN, f64::max);
+    spoken
+        .iter()
+        .filter(|w| w.1 >= loudest - within_db)
+        .map(|w| w.0)
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// A fourth-order Butterworth high-pass (two biquads) at `hz`: a fan's
+/// hum and rumble lie below speech's formants; the decoder's batch
+/// cepstral mean takes the filter's tilt out again.
+fn highpassed(samples: &[i16], hz: f64) -> Vec<i16> {
+    let w = 2.0 * std::f64::consts::PI * hz / 16_000.0;
+    let mut x: Vec<f64> = samples.iter().map(|&s| f64::from(s)).collect();
+    // Q of the two sections of a fourth-order Butterworth.
+    for q in [0.541_196_1, 1.306_563] {
+        let alpha = w.sin() / (2.0 * q);
+        let a0 = 1.0 + alpha;
+        let b = [
+            (1.0 + w.cos()) / 2.0,
+            -(1.0 + w.cos()),
+            (1.0 + w.cos()) / 2.0,
+        ]
+        .map(|v| v / a0);
+        let a = [-2.0 * w.cos() / a0, (1.0 - alpha) / a0];
+        let (mut x1, mut x2, mut y1, mut y2) = (0.0, 0.0, 0.0, 0.0);
+        for v in x.iter_mut() {
+            let y = b[0] * *v + b[1] * x1 + b[2] * x2 - a[0] * y1 - a[1] * y2;
+            (x2, x1, y2, y1) = (x1, *v, y1, y);
+            *v = y;
+        }
+    }
+    x.iter()
+        .map(|v| v.round().clamp(-32768.0, 32767.0) as i16)
+        .collect()
 }
 
 /// A WAV's exact digital silence (a synthesizer's padding) makes the
@@ -353,8 +453,23 @@ impl Decoder for PocketsphinxDecoder {
             Some(ps) => ps,
             None => self.fresh()?,
         };
+        let filtered;
+        let samples = if self.highpass_hz > 0.0 {
+            filtered = highpassed(samples, self.highpass_hz);
+            &filtered
+        } else {
+            samples
+        };
         let samples = &dithered(samples);
-        let g = ps.decode(samples)?;
+        let mut g = ps.decode(samples)?;
+        let mut note = None;
+        if self.quiet_word_db > 0.0 {
+            let kept = loud_words(&g.words, samples, self.quiet_word_db);
+            if kept != normalise_spaces(&g.text) {
+                note = Some(format!("heard {:?}, quiet words dropped", g.text));
+                g.text = kept;
+            }
+        }
         if g.text.trim().is_empty() && matches!(self.search, Search::Fsg(_)) {
             return self.stop_or_nothing(ps, samples);
         }
@@ -362,7 +477,6 @@ impl Decoder for PocketsphinxDecoder {
         let result = if g.text.trim().is_empty() {
             None
         } else {
-            let mut note = None;
             let rejected = match (self.rejection, self.free.as_mut()) {
                 (Rejection::FreeVocabulary, Some(free)) => {
                     let f = free.decode(samples)?;
@@ -379,5 +493,46 @@ impl Decoder for PocketsphinxDecoder {
             })
         };
         Ok(result)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tone(hz: f64, amp: f64, ms: usize) -> Vec<i16> {
+        (0..ms * 16)
+            .map(|i| (amp * (2.0 * std::f64::consts::PI * hz * i as f64 / 16_000.0).sin()) as i16)
+            .collect()
+    }
+
+    fn rms(x: &[i16]) -> f64 {
+        (x.iter().map(|&s| f64::from(s).powi(2)).sum::<f64>() / x.len() as f64).sqrt()
+    }
+
+    #[test]
+    fn the_high_pass_takes_a_hum_out_and_leaves_speech_band_tones() {
+        let hum = highpassed(&tone(100.0, 8000.0, 500), 250.0);
+        let voice = highpassed(&tone(1000.0, 8000.0, 500), 250.0);
+        // After the filter's first 100 ms.
+        assert!(rms(&hum[1600..]) < 0.1 * rms(&tone(100.0, 8000.0, 400)));
+        let kept = rms(&voice[1600..]) / rms(&tone(1000.0, 8000.0, 400));
+        assert!((0.9..1.1).contains(&kept), "{kept}");
+    }
+
+    #[test]
+    fn words_far_quieter_than_the_loudest_are_dropped() {
+        // "go left" said to the blimp, then "stop" in the background 20 dB down.
+        let mut samples = tone(300.0, 8000.0, 600);
+        samples.extend(tone(300.0, 800.0, 400));
+        let words = vec![
+            ("<sil>".to_string(), 0, 9),
+            ("go".to_string(), 10, 29),
+            ("left(2)".to_string(), 30, 59),
+            ("stop".to_string(), 60, 99),
+            ("".to_string(), 100, 100),
+        ];
+        assert_eq!(loud_words(&words, &samples, 10.0), "go left");
+        assert_eq!(loud_words(&words, &samples, 25.0), "go left stop");
     }
 }
