@@ -11,31 +11,25 @@ use hint_mocap::natnet::{decode, DataDescription, DecodeError, Message, Version}
 #[derive(Default)]
 struct Bytes(Vec<u8>);
 
+/// `fn i32(self, v: i32) -> Self` and so on: `v` appended little-endian.
+macro_rules! little_endian {
+    ($($t:ident),*) => {
+        $(
+            fn $t(self, v: $t) -> Self {
+                self.raw(&v.to_le_bytes())
+            }
+        )*
+    };
+}
+
 impl Bytes {
-    fn i32(mut self, v: i32) -> Self {
-        self.0.extend(v.to_le_bytes());
-        self
-    }
-    fn i16(mut self, v: i16) -> Self {
-        self.0.extend(v.to_le_bytes());
-        self
-    }
-    fn u32(mut self, v: u32) -> Self {
-        self.0.extend(v.to_le_bytes());
-        self
-    }
-    fn u64(mut self, v: u64) -> Self {
-        self.0.extend(v.to_le_bytes());
-        self
+    little_endian! {
+        i16, i32, u32, u64, f64
     }
     fn f32s(mut self, v: &[f32]) -> Self {
         for x in v {
             self.0.extend(x.to_le_bytes());
         }
-        self
-    }
-    fn f64(mut self, v: f64) -> Self {
-        self.0.extend(v.to_le_bytes());
         self
     }
     fn cstr(mut self, s: &str) -> Self {

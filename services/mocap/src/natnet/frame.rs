@@ -161,9 +161,7 @@ impl FrameOfData {
         let marker_sets = section(&mut r, v, "marker sets", 5, |r| {
             let name = r.cstr("marker set name")?;
             let n = r.count("marker set marker count", 12)?;
-            let markers = (0..n)
-                .map(|_| r.vec3("marker set marker"))
-                .collect::<Result<_, _>>()?;
+            let markers = r.list(n, |r| r.vec3("marker set marker"))?;
             Ok(MarkerSet { name, markers })
         })?;
         let other_markers = section(&mut r, v, "other markers", 12, |r| r.vec3("other marker"))?;
@@ -172,7 +170,7 @@ impl FrameOfData {
             section(&mut r, v, "skeletons", 8, |r| {
                 let id = r.i32("skeleton id")?;
                 let n = r.count("skeleton rigid body count", 32)?;
-                let rigid_bodies = (0..n).map(|_| rigid_body(r, v)).collect::<Result<_, _>>()?;
+                let rigid_bodies = r.list(n, |r| rigid_body(r, v))?;
                 Ok(Skeleton { id, rigid_bodies })
             })?
         } else {
@@ -182,22 +180,18 @@ impl FrameOfData {
             section(&mut r, v, "assets", 12, |r| {
                 let id = r.i32("asset id")?;
                 let n = r.count("asset rigid body count", 38)?;
-                let rigid_bodies = (0..n)
-                    .map(|_| {
-                        Ok(RigidBody {
-                            id: r.i32("asset rigid body id")?,
-                            position: r.vec3("asset rigid body position")?,
-                            orientation: r.quat("asset rigid body orientation")?,
-                            markers: Vec::new(),
-                            mean_error: r.f32("asset rigid body error")?,
-                            params: r.i16("asset rigid body params")?,
-                        })
+                let rigid_bodies = r.list(n, |r| {
+                    Ok(RigidBody {
+                        id: r.i32("asset rigid body id")?,
+                        position: r.vec3("asset rigid body position")?,
+                        orientation: r.quat("asset rigid body orientation")?,
+                        markers: Vec::new(),
+                        mean_error: r.f32("asset rigid body error")?,
+                        params: r.i16("asset rigid body params")?,
                     })
-                    .collect::<Result<_, DecodeError>>()?;
+                })?;
                 let n = r.count("asset marker count", 26)?;
-                let markers = (0..n)
-                    .map(|_| labeled_marker(r, v))
-                    .collect::<Result<_, _>>()?;
+                let markers = r.list(n, |r| labeled_marker(r, v))?;
                 Ok(Asset {
                     id,
                     rigid_bodies,
@@ -298,9 +292,7 @@ fn section<T>(
             offset: r.position() - 4,
         })?;
         let mut sub = r.sub(size, name)?;
-        let out = (0..n)
-            .map(|_| entry(&mut sub))
-            .collect::<Result<Vec<_>, _>>()?;
+        let out = sub.list(n, &mut entry)?;
         if sub.remaining() != 0 {
             return Err(DecodeError::SectionSize {
                 section: name,
@@ -310,7 +302,7 @@ fn section<T>(
         }
         Ok(out)
     } else {
-        (0..n).map(|_| entry(r)).collect()
+        r.list(n, entry)
     }
 }
 
@@ -322,16 +314,10 @@ fn rigid_body(r: &mut Reader<'_>, v: Version) -> Result<RigidBody, DecodeError> 
     if v.major < 3 && v.major != 0 {
         let per_marker = if v.major >= 2 { 20 } else { 12 };
         let n = r.count("rigid body marker count", per_marker)?;
-        let positions = (0..n)
-            .map(|_| r.vec3("rigid body marker position"))
-            .collect::<Result<Vec<_>, _>>()?;
+        let positions = r.list(n, |r| r.vec3("rigid body marker position"))?;
         let (ids, sizes) = if v.major >= 2 {
-            let ids = (0..n)
-                .map(|_| r.i32("rigid body marker id"))
-                .collect::<Result<Vec<_>, _>>()?;
-            let sizes = (0..n)
-                .map(|_| r.f32("rigid body marker size"))
-                .collect::<Result<Vec<_>, _>>()?;
+            let ids = r.list(n, |r| r.i32("rigid body marker id"))?;
+            let sizes = r.list(n, |r| r.f32("rigid body marker size"))?;
             (ids, sizes)
         } else {
             (vec![0; n], vec![0.0; n])
@@ -384,11 +370,9 @@ fn labeled_marker(r: &mut Reader<'_>, v: Version) -> Result<LabeledMarker, Decod
 fn analog(r: &mut Reader<'_>) -> Result<AnalogDevice, DecodeError> {
     let id = r.i32("analog device id")?;
     let n = r.count("analog channel count", 4)?;
-    let channels = (0..n)
-        .map(|_| {
-            let frames = r.count("analog frame count", 4)?;
-            (0..frames).map(|_| r.f32("analog value")).collect()
-        })
-        .collect::<Result<_, DecodeError>>()?;
+    let channels = r.list(n, |r| {
+        let frames = r.count("analog frame count", 4)?;
+        r.list(frames, |r| r.f32("analog value"))
+    })?;
     Ok(AnalogDevice { id, channels })
 }

@@ -123,7 +123,7 @@ impl ModelDefinitions {
 fn names(r: &mut Reader<'_>, field: &'static str) -> Result<Vec<String>, DecodeError> {
     // Each name is at least its NUL.
     let n = r.count(field, 1)?;
-    (0..n).map(|_| r.cstr(field)).collect()
+    r.list(n, |r| r.cstr(field))
 }
 
 fn rigid_body(r: &mut Reader<'_>, version: Version) -> Result<RigidBodyDescription, DecodeError> {
@@ -139,16 +139,10 @@ fn rigid_body(r: &mut Reader<'_>, version: Version) -> Result<RigidBodyDescripti
     if version.major >= 3 {
         // 12 bytes of position + 4 of label per marker.
         let n = r.count("rigid body marker count", 16)?;
-        let offsets = (0..n)
-            .map(|_| r.vec3("rigid body marker position"))
-            .collect::<Result<Vec<_>, _>>()?;
-        let labels = (0..n)
-            .map(|_| r.i32("rigid body marker label"))
-            .collect::<Result<Vec<_>, _>>()?;
+        let offsets = r.list(n, |r| r.vec3("rigid body marker position"))?;
+        let labels = r.list(n, |r| r.i32("rigid body marker label"))?;
         let names = if version.major >= 4 {
-            (0..n)
-                .map(|_| r.cstr("rigid body marker name").map(Some))
-                .collect::<Result<Vec<_>, _>>()?
+            r.list(n, |r| r.cstr("rigid body marker name").map(Some))?
         } else {
             vec![None; n]
         };
@@ -189,9 +183,7 @@ fn read_description(
             let id = r.i32("skeleton id")?;
             // A rigid body description takes at least 1 + 4 + 4 + 12 bytes.
             let n = r.count("skeleton rigid body count", 21)?;
-            let rigid_bodies = (0..n)
-                .map(|_| rigid_body(r, version))
-                .collect::<Result<_, _>>()?;
+            let rigid_bodies = r.list(n, |r| rigid_body(r, version))?;
             DataDescription::Skeleton {
                 name,
                 id,

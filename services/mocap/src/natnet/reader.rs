@@ -6,6 +6,18 @@ use super::DecodeError;
 /// Longest name NatNet sends (the SDK's MAX_NAMELENGTH is 256).
 pub const MAX_NAME_LEN: usize = 256;
 
+/// `pub fn i16(&mut self, field) -> Result<i16, _>` and so on: one
+/// little-endian number of each type named.
+macro_rules! little_endian {
+    ($($t:ident),*) => {
+        $(
+            pub fn $t(&mut self, field: &'static str) -> Result<$t, DecodeError> {
+                Ok($t::from_le_bytes(self.array(field)?))
+            }
+        )*
+    };
+}
+
 pub struct Reader<'a> {
     buf: &'a [u8],
     pos: usize,
@@ -48,32 +60,8 @@ impl<'a> Reader<'a> {
         Ok(self.array::<1>(field)?[0])
     }
 
-    pub fn i16(&mut self, field: &'static str) -> Result<i16, DecodeError> {
-        Ok(i16::from_le_bytes(self.array(field)?))
-    }
-
-    pub fn u16(&mut self, field: &'static str) -> Result<u16, DecodeError> {
-        Ok(u16::from_le_bytes(self.array(field)?))
-    }
-
-    pub fn i32(&mut self, field: &'static str) -> Result<i32, DecodeError> {
-        Ok(i32::from_le_bytes(self.array(field)?))
-    }
-
-    pub fn u32(&mut self, field: &'static str) -> Result<u32, DecodeError> {
-        Ok(u32::from_le_bytes(self.array(field)?))
-    }
-
-    pub fn u64(&mut self, field: &'static str) -> Result<u64, DecodeError> {
-        Ok(u64::from_le_bytes(self.array(field)?))
-    }
-
-    pub fn f32(&mut self, field: &'static str) -> Result<f32, DecodeError> {
-        Ok(f32::from_le_bytes(self.array(field)?))
-    }
-
-    pub fn f64(&mut self, field: &'static str) -> Result<f64, DecodeError> {
-        Ok(f64::from_le_bytes(self.array(field)?))
+    little_endian! {
+        i16, u16, i32, u32, u64, f32, f64
     }
 
     pub fn vec3(&mut self, field: &'static str) -> Result<[f32; 3], DecodeError> {
@@ -109,6 +97,16 @@ impl<'a> Reader<'a> {
             });
         }
         Ok(count)
+    }
+
+    /// `n` entries, each read by `entry` (after [`Reader::count`] has
+    /// checked that the packet can hold them).
+    pub fn list<T>(
+        &mut self,
+        n: usize,
+        mut entry: impl FnMut(&mut Self) -> Result<T, DecodeError>,
+    ) -> Result<Vec<T>, DecodeError> {
+        (0..n).map(|_| entry(self)).collect()
     }
 
     /// A NUL-terminated string (lossy UTF-8), at most `MAX_NAME_LEN` bytes.
