@@ -118,9 +118,7 @@ impl Live {
         let inc = self.samples.load(m);
         match self.filter.push(&inc) {
             Ok(out) => {
-                if out.committed {
-                    info!(push = m.push_id, goal = self.goal_name(), posterior = ?self.filter.posterior(), "push committed");
-                }
+                // The estimate first, the log line after: it is not the radio's wait.
                 self.stepped(
                     now_ns,
                     EvidenceKind::Push,
@@ -128,6 +126,7 @@ impl Live {
                     m.header.source_stamp_ns,
                 )?;
                 if out.committed {
+                    info!(push = m.push_id, goal = self.goal_name(), posterior = ?self.filter.posterior(), "push committed");
                     self.maybe_ask(now_ns);
                 }
                 Ok(())
@@ -154,14 +153,14 @@ impl Live {
         let source = hint.source;
         match self.filter.direction(&hint) {
             Ok(_) => {
-                info!(hint = m.hint_id, decoder = m.decoder.as_str().unwrap_or("?"), ?source,
-                    direction = ?m.direction, goal = self.goal_name(), "hint committed");
                 self.stepped(
                     now_ns,
                     EvidenceKind::Hint,
                     m.header.stamp_ns,
                     m.header.source_stamp_ns,
                 )?;
+                info!(hint = m.hint_id, decoder = m.decoder.as_str().unwrap_or("?"), ?source,
+                    direction = ?m.direction, goal = self.goal_name(), "hint committed");
                 self.maybe_ask(now_ns);
                 Ok(())
             }
