@@ -4,7 +4,7 @@
 
 use hint_bus::testing;
 use hint_msgs::{monotonic_ns, topics, EvidenceKind, Pose, PushPhase, SetpointMode};
-use hint_system_tests::lab::{wait_until, Lab, LabOptions, Seen, SERVICES};
+use hint_system_tests::lab::{from_successor, wait_until, Lab, LabOptions, Seen, SERVICES};
 use std::time::Duration;
 
 const TRIAL_TIMEOUT: Duration = Duration::from_secs(150);
@@ -118,17 +118,8 @@ fn a_push_detector_killed_mid_push_is_restarted_and_the_trial_ends_at_the_target
         },
         |lab, killed_at| {
             // The successor's state, from a publisher id not seen before the kill.
-            lab.probe().with(|r| {
-                let old: Vec<u64> = r
-                    .push_states
-                    .iter()
-                    .filter(|s| s.at_ns < killed_at)
-                    .map(|s| s.msg.header.publisher_id)
-                    .collect();
-                r.push_states
-                    .iter()
-                    .any(|s| s.at_ns > killed_at && !old.contains(&s.msg.header.publisher_id))
-            })
+            lab.probe()
+                .with(|r| from_successor(&r.push_states, killed_at).next().is_some())
         },
     );
     lab.finish();
@@ -216,17 +207,8 @@ fn a_radio_killed_while_streaming_is_restarted_and_the_trial_ends_at_the_target(
         streaming_towards_a_goal,
         |lab, killed_at| {
             lab.probe().with(|r| {
-                let old: Vec<u64> = r
-                    .setpoints
-                    .iter()
-                    .filter(|s| s.at_ns < killed_at)
-                    .map(|s| s.msg.header.publisher_id)
-                    .collect();
-                r.setpoints.iter().any(|s| {
-                    s.at_ns > killed_at
-                        && !old.contains(&s.msg.header.publisher_id)
-                        && s.msg.mode() == Ok(SetpointMode::Streaming)
-                })
+                from_successor(&r.setpoints, killed_at)
+                    .any(|s| s.msg.mode() == Ok(SetpointMode::Streaming))
             })
         },
     );

@@ -46,32 +46,23 @@ fn three_blimps_sent_by_name_and_push_each_reach_their_own_target() {
         attention.contains("blimp=one named=true"),
         "no named cue routed to one:\n{attention}"
     );
-    let filter = |b: &str| lab.log(&format!("filter-{b}"));
-    assert!(
-        filter("one").contains("hint committed"),
-        "filter-one: no cue:\n{}",
-        filter("one")
-    );
-    assert!(
-        !filter("one").contains("push committed"),
-        "filter-one took a push:\n{}",
-        filter("one")
-    );
-    assert!(
-        filter("two").contains("push committed"),
-        "filter-two: no push:\n{}",
-        filter("two")
-    );
-    assert!(
-        !filter("two").contains("hint committed"),
-        "filter-two took a cue:\n{}",
-        filter("two")
-    );
-    assert!(
-        filter("three").contains("push committed"),
-        "filter-three: no push:\n{}",
-        filter("three")
-    );
+    // (blimp, evidence, whether its filter committed on that evidence): one
+    // was spoken to and never pushed, two pushed and never spoken to.
+    let committed = [
+        ("one", "hint", true),
+        ("one", "push", false),
+        ("two", "push", true),
+        ("two", "hint", false),
+        ("three", "push", true),
+    ];
+    for (blimp, evidence, expected) in committed {
+        let log = lab.log(&format!("filter-{blimp}"));
+        assert_eq!(
+            log.contains(&format!("{evidence} committed")),
+            expected,
+            "filter-{blimp}: a {evidence} committed should be {expected}:\n{log}"
+        );
+    }
     let routed_to = |b: &str| attention.matches(&format!("blimp={b} named=")).count();
     let said_to = |b: &str| {
         lab.log("participant")

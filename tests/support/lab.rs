@@ -7,7 +7,7 @@
 use crate::supervisor::{one_lab_at_a_time, Supervisorctl};
 use crate::{bin, repo_root};
 use hint_bus::{Bus, BusConfig, Domain};
-use hint_msgs::{monotonic_ns, topics, Estimate, Pose, PushState, Setpoint};
+use hint_msgs::{monotonic_ns, topics, Estimate, Message, Pose, PushState, Setpoint};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
@@ -61,6 +61,19 @@ impl Default for LabOptions {
 pub struct Seen<T> {
     pub at_ns: u64,
     pub msg: T,
+}
+
+/// What `seen` holds from publishers that had not published before `at_ns`:
+/// a restarted process's messages, told apart from its predecessor's.
+pub fn from_successor<T: Message>(seen: &[Seen<T>], at_ns: u64) -> impl Iterator<Item = &Seen<T>> {
+    let publisher = |s: &Seen<T>| s.msg.header().publisher_id;
+    let before: Vec<u64> = seen
+        .iter()
+        .filter(|s| s.at_ns < at_ns)
+        .map(publisher)
+        .collect();
+    seen.iter()
+        .filter(move |s| s.at_ns > at_ns && !before.contains(&publisher(s)))
 }
 
 /// Everything the probe received, in order.
