@@ -67,6 +67,16 @@ fn recorder(out: &Path, domain: &str, extra: &[&str]) -> Child {
 }
 
 /// Waits until `topic` has at least `n` subscribers in `domain` (a tool is up).
+/// `hint-replay FILE FLAGS..` onto `domain`, not yet run.
+fn replay(file: &Path, domain: &Domain, flags: &[&str]) -> Command {
+    let mut command = Command::new(bin("hint-replay"));
+    command
+        .arg(file)
+        .args(flags)
+        .env("HINT_DOMAIN", domain.name());
+    command
+}
+
 fn wait_for_subscribers(bus: &Bus, n: usize) {
     let probe = bus
         .publisher(&hint_msgs::topics::SIM_IMPULSE)
@@ -318,15 +328,7 @@ fn the_lab_recorded_killed_replayed_compared_and_served_live() {
         .unwrap();
         wait_for_subscribers(&bus2, 1);
     }
-    let status = Command::new(bin("hint-replay"))
-        .args([
-            a.to_str().unwrap(),
-            "--rate",
-            "3",
-            "--wait-subscribers",
-            "10",
-        ])
-        .env("HINT_DOMAIN", d2.name())
+    let status = replay(&a, &d2, &["--rate", "3", "--wait-subscribers", "10"])
         .status()
         .unwrap();
     assert!(status.success());
@@ -380,9 +382,10 @@ fn compare_with_live_filter(
         .stdin(Stdio::null())
         .spawn()
         .unwrap();
-    let out = Command::new(bin("hint-replay"))
-        .args([
-            file.to_str().unwrap(),
+    let out = replay(
+        file,
+        &domain,
+        &[
             "--compare",
             "--rate",
             "4",
@@ -390,10 +393,10 @@ fn compare_with_live_filter(
             "15",
             "--topics",
             "hint/push/increment,hint/cue/routed",
-        ])
-        .env("HINT_DOMAIN", domain.name())
-        .output()
-        .unwrap();
+        ],
+    )
+    .output()
+    .unwrap();
     signal(&filter, libc::SIGINT);
     let _ = filter.wait();
     let _ = Bus::sweep(&domain);

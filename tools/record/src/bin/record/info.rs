@@ -14,18 +14,9 @@ pub fn info_command(path: &std::path::Path, as_json: bool) -> Result<()> {
             .or_insert((0, m.schema_name.as_str()));
         e.0 += 1;
     }
-    let first = recording
-        .messages
-        .iter()
-        .map(|m| m.log_time)
-        .min()
-        .unwrap_or(0);
-    let last = recording
-        .messages
-        .iter()
-        .map(|m| m.log_time)
-        .max()
-        .unwrap_or(0);
+    let log_times = || recording.messages.iter().map(|m| m.log_time);
+    let first = log_times().min().unwrap_or(0);
+    let last = log_times().max().unwrap_or(0);
     if as_json {
         let value = serde_json::json!({
             "messages": recording.messages.len(),
