@@ -590,21 +590,20 @@ mod tests {
         assert!((d.push_peak() - 0.4).abs() < 1e-12);
     }
 
+    /// The field named when the default config, edited by `edit`, is refused.
+    fn refused_field(edit: fn(&mut DetectorConfig)) -> &'static str {
+        let mut cfg = DetectorConfig::default();
+        edit(&mut cfg);
+        PushDetector::new(cfg).unwrap_err().field
+    }
+
     #[test]
     fn a_weak_shove_band_at_or_above_the_threshold_is_refused() {
-        let cfg = DetectorConfig {
-            weak_shove_m_s: 0.12,
-            ..DetectorConfig::default()
-        };
-        assert_eq!(PushDetector::new(cfg).unwrap_err().field, "weak_shove_m_s");
+        assert_eq!(refused_field(|c| c.weak_shove_m_s = 0.12), "weak_shove_m_s");
     }
 
     #[test]
     fn a_bad_config_names_its_field() {
-        let cfg = DetectorConfig {
-            step_hz: 500.0,
-            ..DetectorConfig::default()
-        };
-        assert_eq!(PushDetector::new(cfg).unwrap_err().field, "step_hz");
+        assert_eq!(refused_field(|c| c.step_hz = 500.0), "step_hz");
     }
 }
