@@ -51,12 +51,9 @@ pub fn for_blimp(hint: &DirectionalHint, blimp: &BlimpId, pose: Option<&Pose>) -
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::id;
     use hint_msgs::{HintSource, Label};
     use std::f64::consts::FRAC_PI_2;
-
-    fn id(s: &str) -> BlimpId {
-        BlimpId::new(s).unwrap()
-    }
 
     /// "Right" ((0,1) in the command frame), said or pointed while blimp one
     /// faced +x.
@@ -80,15 +77,17 @@ mod tests {
         p
     }
 
+    /// `right_from_one(source)` given to blimp two, which must move it.
+    fn right_from_one_given_to_two(source: HintSource) -> DirectionalHint {
+        match for_blimp(&right_from_one(source), &id("two"), Some(&two_facing_y())) {
+            Restamped::Moved(h) => h,
+            other => panic!("expected a moved cue, got {other:?}"),
+        }
+    }
+
     #[test]
     fn a_spoken_right_stays_the_addressees_right_from_its_own_pose() {
-        let Restamped::Moved(h) = for_blimp(
-            &right_from_one(HintSource::Voice),
-            &id("two"),
-            Some(&two_facing_y()),
-        ) else {
-            panic!("expected a moved cue")
-        };
+        let h = right_from_one_given_to_two(HintSource::Voice);
         assert_eq!(h.direction, [0.0, 1.0]);
         assert_eq!((h.position, h.heading), ([3.0, 4.0], FRAC_PI_2));
         assert_eq!(h.pose_of(), Some(id("two")));
@@ -100,13 +99,7 @@ mod tests {
     fn a_pointed_way_stays_the_same_way_across_the_room() {
         // Pointed "right" of one (facing +x) is world −y. Two faces +y, so
         // world −y is straight behind it: command (−1, 0).
-        let Restamped::Moved(h) = for_blimp(
-            &right_from_one(HintSource::Gesture),
-            &id("two"),
-            Some(&two_facing_y()),
-        ) else {
-            panic!("expected a moved cue")
-        };
+        let h = right_from_one_given_to_two(HintSource::Gesture);
         assert!(
             (h.direction[0] + 1.0).abs() < 1e-12 && h.direction[1].abs() < 1e-12,
             "{h:?}"
