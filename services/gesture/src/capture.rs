@@ -1,6 +1,9 @@
-//! Frames from a camera, a video file or an image sequence (OpenCV's
-//! VideoCapture), behind one trait so tests and the service read alike.
-//! A camera that fails is reopened with backoff; a corrupt frame is dropped.
+//! Frames from a camera, a video file, an image sequence or an MJPEG stream
+//! in a FIFO (OpenCV's VideoCapture), behind one trait so tests and the
+//! service read alike. A camera that fails is reopened with backoff; a
+//! corrupt frame is dropped. A FIFO is read as a camera: live (timed when
+//! read), waited for while nobody writes into it, reopened when its writer
+//! goes.
 
 use hint_msgs::monotonic_ns;
 use opencv::core::Mat;
@@ -36,21 +39,71 @@ pub trait FrameSource {
     fn describe(&self) -> String;
 }
 
-/// Where frames come from: a camera index ("0") or a path OpenCV opens (a
-/// video file, or an image sequence as a printf pattern: `frames/%03d.jpg`).
+/// Where frames come from: a camera index ("0"), an MJPEG stream in a FIFO
+/// (`fifo:PATH`), or a path OpenCV opens (a video file, or an image
+/// sequence as a printf pattern: `frames/%03d.jpg`).
 #[derive(Debug, Clone, PartialEq)]
 pub enum SourceSpec {
     Camera(i32),
+    Fifo(String),
     Path(String),
 }
 
 impl SourceSpec {
     pub fn parse(s: &str) -> Self {
+        if let Some(path) = s.strip_prefix("fifo:") {
+            return Self::Fifo(path.to_string());
+        }
         match s.parse::<i32>() {
             Ok(i) if i >= 0 => Self::Camera(i),
             _ => Self::Path(s.to_string()),
         }
     }
+
+    /// A camera or a FIFO: frames as they come, no end.
+    pub fn is_live(&self) -> bool {
+        !matches!(self, Self::Path(_))
+    }
+}
+
+/// FFmpeg's options for a FIFO, unless the environment sets its own: read
+/// the stream as it comes. By default FFmpeg first probes 5 MB of it
+/// (seconds of a camera's MJPEG) and the frames then lag by as much.
+pub const FIFO_FFMPEG_OPTIONS: &str = "probesize;32|analyzeduration;0|fflags;nobuffer";
+
+/// Set [`FIFO_FFMPEG_OPTIONS`] for a FIFO source (once, at start, before
+/// any thread runs: OpenCV reads the variable when it opens a stream).
+pub fn prepare_fifo_options(spec: &SourceSpec) {
+    const VAR: &str = "OPENCV_FFMPEG_CAPTURE_OPTIONS";
+    if matches!(spec, SourceSpec::Fifo(_)) && std::env::var_os(VAR).is_none() {
+        std::env::set_var(VAR, FIFO_FFMPEG_OPTIONS);
+    }
+}
+
+/// A read end of the FIFO at `path` with a frame waiting in it (so a writer
+/// is there), or None: missing, not a FIFO, or nobody wrote within `wait`.
+/// The caller keeps it open until OpenCV has its own read end: the last
+/// reader closing would break the writer's pipe.
+fn fifo_with_a_writer(path: &str, wait: Duration) -> Option<std::fs::File> {
+    use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
+    use std::os::unix::io::AsRawFd;
+    if !std::fs::metadata(path).ok()?.file_type().is_fifo() {
+        return None;
+    }
+    // Non-blocking: a plain open waits for a writer, for ever.
+    let f = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)
+        .ok()?;
+    let mut pfd = libc::pollfd {
+        fd: f.as_raw_fd(),
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    // SAFETY: poll(2) on one pollfd we own, for at most `wait`.
+    let n = unsafe { libc::poll(&mut pfd, 1, wait.as_millis() as i32) };
+    (n > 0 && pfd.revents & libc::POLLIN != 0).then_some(f)
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -194,6 +247,14 @@ impl OpencvSource {
                 }
                 cap
             }
+            SourceSpec::Fifo(p) => {
+                // Opened by OpenCV only once a writer is there: its own open
+                // would wait for one, and the loop with it.
+                let Some(_probe) = fifo_with_a_writer(p, Duration::from_millis(200)) else {
+                    return Ok(None);
+                };
+                VideoCapture::from_file(p, videoio::CAP_FFMPEG)?
+            }
             SourceSpec::Path(p) => VideoCapture::from_file(p, videoio::CAP_ANY)?,
         };
         Ok(cap.is_opened()?.then_some(cap))
@@ -216,12 +277,14 @@ impl FrameSource for OpencvSource {
     fn describe(&self) -> String {
         match &self.spec {
             SourceSpec::Camera(i) => format!("camera {i}"),
+            SourceSpec::Fifo(p) => format!("fifo {p}"),
             SourceSpec::Path(p) => p.clone(),
         }
     }
 
     fn next(&mut self) -> Next {
-        let is_camera = matches!(self.spec, SourceSpec::Camera(_));
+        // A FIFO is read as a camera: missing or silent is waited for.
+        let is_camera = self.spec.is_live();
         if self.cap.is_none() {
             if self.backoff.waiting() {
                 return Next::Wait;
@@ -262,6 +325,10 @@ impl FrameSource for OpencvSource {
                     return Next::Corrupt(format!("frame {pos} of {count} could not be read"));
                 }
                 return Next::End;
+            }
+            Ok(_) if matches!(self.spec, SourceSpec::Fifo(_)) => {
+                // The writer went (the end of its stream): wait for the next.
+                return self.lost("the FIFO's writer closed it");
             }
             Ok(_) | Err(_) => {
                 self.failed_reads += 1;
@@ -386,6 +453,71 @@ mod tests {
         );
         assert!((1..=2).contains(&corrupt), "{corrupt} corrupt");
         assert!(frames >= 2, "{frames} frames");
+    }
+
+    #[test]
+    fn a_fifo_is_a_camera_waited_for_until_a_writer_streams_into_it_and_after_it_goes() {
+        use opencv::core::{Scalar, Vector, CV_8UC3};
+        use std::io::Write;
+        assert_eq!(
+            SourceSpec::parse("fifo:/run/cam.mjpeg"),
+            SourceSpec::Fifo("/run/cam.mjpeg".into())
+        );
+        prepare_fifo_options(&SourceSpec::Fifo(String::new()));
+        let dir = std::env::temp_dir().join(format!("hint-gesture-fifo-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("cam.mjpeg");
+        let camera = CameraConfig {
+            retry_initial_s: 0.01,
+            retry_max_s: 0.01,
+            ..CameraConfig::default()
+        };
+        let mut s = OpencvSource::new(SourceSpec::Fifo(path.display().to_string()), camera);
+        // Not there yet: waited for, not the end.
+        assert!(matches!(s.next(), Next::Wait));
+        let c = std::ffi::CString::new(path.display().to_string()).unwrap();
+        // SAFETY: mkfifo(3) on a NUL-terminated path of the test's own.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+        std::thread::sleep(Duration::from_millis(20));
+        // There, but nobody writes: still waited for (the open does not block).
+        assert!(matches!(s.next(), Next::Wait));
+        let img = Mat::new_rows_cols_with_default(48, 64, CV_8UC3, Scalar::all(90.0)).unwrap();
+        let mut jpeg = Vector::<u8>::new();
+        opencv::imgcodecs::imencode(".jpg", &img, &mut jpeg, &Vector::new()).unwrap();
+        let jpeg = jpeg.to_vec();
+        let writer = {
+            let path = path.clone();
+            std::thread::spawn(move || {
+                let mut f = std::fs::OpenOptions::new().write(true).open(&path).unwrap();
+                for _ in 0..8 {
+                    if f.write_all(&jpeg).is_err() {
+                        break;
+                    }
+                    std::thread::sleep(Duration::from_millis(30));
+                }
+            })
+        };
+        let (mut frames, mut waits) = (0, 0);
+        for _ in 0..400 {
+            std::thread::sleep(Duration::from_millis(5));
+            match s.next() {
+                Next::Frame(f) => {
+                    assert_eq!(f.image.cols(), 64);
+                    frames += 1;
+                }
+                Next::Wait if frames > 0 => {
+                    waits += 1;
+                    break;
+                }
+                Next::Wait => {}
+                Next::Corrupt(_) => {}
+                Next::End => panic!("a FIFO never ends"),
+            }
+        }
+        writer.join().unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        assert!(frames >= 4, "{frames} frames of 8");
+        assert_eq!(waits, 1, "the writer's end is waited out as a lost camera");
     }
 
     #[test]

@@ -18,8 +18,9 @@ pub struct Args {
     /// (over the config's `domain`; HINT_DOMAIN wins over both), `--blimp`.
     #[command(flatten)]
     pub service: ServiceArgs,
-    /// Overrides the config's source: a camera index, a video file or an
-    /// image-sequence pattern (`frames/%03d.jpg`).
+    /// Overrides the config's source: a camera index, a video file, an
+    /// image-sequence pattern (`frames/%03d.jpg`) or an MJPEG stream in a
+    /// FIFO (`fifo:PATH`, read as a camera).
     #[arg(long)]
     pub source: Option<String>,
     /// Overrides the config's inference backend.

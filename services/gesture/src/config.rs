@@ -103,7 +103,7 @@ mod tests {
     #[test]
     fn the_deploy_configs_load_and_pass_their_checks() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/lab");
-        for name in ["real/gesture.toml", "gesture-video.toml"] {
+        for name in ["real/gesture.toml", "gesture-video.toml", "gesture.toml"] {
             let c: GestureConfig = hint_runtime::load_toml(&root.join(name)).unwrap();
             c.check().unwrap_or_else(|e| panic!("{name}: {e}"));
         }

@@ -17,6 +17,10 @@ fn main() -> Result<()> {
         return hint_gesture::offline::detect(&cfg, &args.detect);
     }
     info!(config = %serde_json::to_string(&cfg)?, "hint-gesture starting");
+    // Before any thread starts (ONNX Runtime's, the bus's).
+    hint_gesture::capture::prepare_fifo_options(&hint_gesture::capture::SourceSpec::parse(
+        &cfg.source,
+    ));
     let bus = args.bus_args(&cfg).open_bus("hint-gesture")?;
     hint_gesture::service::run(&bus, cfg, args.run_options())
 }
