@@ -5,6 +5,7 @@ use crate::autopilot::AutopilotParams;
 use crate::blimp::{BlimpParams, RadioYield};
 use crate::mocap::MocapParams;
 use crate::participant::ParticipantParams;
+use crate::pointing::PointingParams;
 use crate::speech::SpeechParams;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -19,6 +20,8 @@ pub struct SimConfig {
     pub autopilot: AutopilotParams,
     pub participant: ParticipantParams,
     pub speech: SpeechParams,
+    /// How the camera and hint-gesture read a pointing hand.
+    pub pointing: PointingParams,
     /// What the radio does during a push window: `coast` (default) or `brake`.
     pub radio_yield: RadioYield,
 }
@@ -88,7 +91,7 @@ impl SimConfig {
 
     /// Reject values that would make the physics or the participant meaningless.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let checks: [(&'static str, f64, bool, &'static str); 12] = [
+        let checks: [(&'static str, f64, bool, &'static str); 14] = [
             (
                 "blimp.controller_tau_s",
                 self.blimp.controller_tau_s,
@@ -141,6 +144,18 @@ impl SimConfig {
                 "speech.decode_latency_s",
                 self.speech.decode_latency_s,
                 self.speech.decode_latency_s >= 0.0,
+                ">= 0",
+            ),
+            (
+                "pointing.direction_sd_deg",
+                self.pointing.direction_sd_deg,
+                self.pointing.direction_sd_deg >= 0.0,
+                ">= 0",
+            ),
+            (
+                "pointing.latency_s",
+                self.pointing.latency_s,
+                self.pointing.latency_s >= 0.0,
                 ">= 0",
             ),
             (

@@ -14,6 +14,7 @@ pub mod lab_scene;
 pub mod mocap;
 pub mod obstacles;
 pub mod participant;
+pub mod pointing;
 pub mod seeds;
 pub mod session;
 pub mod speech;
@@ -29,6 +30,7 @@ pub use participant::{
     Action, IntentPerception, Observation, Participant, ParticipantParams, ParticipantPhase,
     ParticipantTask, Strategy,
 };
+pub use pointing::{GestureReader, PointingParams};
 pub use session::{run_session, SessionSetup, SessionTask};
 pub use speech::{Recognizer, SpeechParams, Word};
 pub use trial::{run_trial, CueKind, CueRecord, TrialError, TrialRecord, TrialSetup};

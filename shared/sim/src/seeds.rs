@@ -21,6 +21,8 @@ pub mod stream {
     pub const MOCAP: u64 = 3;
     pub const SPEECH: u64 = 4;
     pub const TARGET: u64 = 5;
+    /// The camera's reading of a pointing hand.
+    pub const POINTING: u64 = 6;
 }
 
 #[cfg(test)]

@@ -16,6 +16,7 @@ use crate::obstacles::{Circle, ContactTracker};
 use crate::participant::{
     Action, Observation, Participant, ParticipantPhase, ParticipantTask, Strategy,
 };
+use crate::pointing::GestureReader;
 use crate::seeds::{derive, stream};
 use crate::speech::{Recognizer, Word};
 use hint_intent::{
@@ -84,6 +85,13 @@ struct PendingHint {
     word: Word,
 }
 
+/// A pointing hand, read by the camera as `read` (world frame) once held.
+struct PendingPoint {
+    cue: usize,
+    read_at: f64,
+    read: Vector2<f64>,
+}
+
 /// A question asked, waiting for the participant to answer at `answer_at`.
 struct PendingQuestion {
     answer_at: f64,
@@ -146,6 +154,7 @@ pub(crate) struct World {
     pub(crate) blimp: Blimp,
     mocap: Mocap,
     recognizer: Recognizer,
+    reader: GestureReader,
     tick: u64,
     pose: MocapSample,
     /// Commitments so far; a participant only counts those after its own cue.
@@ -168,6 +177,7 @@ impl World {
         let filter = IntentFilter::new(setup.scene.clone(), setup.filter, seed(stream::FILTER))?;
         let mut mocap = Mocap::new(setup.sim.mocap, seed(stream::MOCAP));
         let recognizer = Recognizer::new(setup.sim.speech, seed(stream::SPEECH));
+        let reader = GestureReader::new(setup.sim.pointing, seed(stream::POINTING));
         let blimp = Blimp::at_rest(setup.start_position, setup.start_heading);
         let pose = mocap.sample(0.0, &blimp);
         Ok(Self {
@@ -175,6 +185,7 @@ impl World {
             blimp,
             mocap,
             recognizer,
+            reader,
             tick: 0,
             pose,
             commitments: 0,
@@ -231,6 +242,7 @@ impl World {
             blimp,
             mocap,
             recognizer,
+            reader,
             tick,
             pose,
             commitments,
@@ -238,6 +250,7 @@ impl World {
         } = self;
         let mut window: Option<PushWindow> = None;
         let mut hint: Option<PendingHint> = None;
+        let mut point: Option<PendingPoint> = None;
         let mut cues: Vec<CueRecord> = Vec::new();
         let mut trajectory: Vec<[f64; 3]> = Vec::new();
         let mut since_recorded = 0usize;
@@ -281,6 +294,21 @@ impl World {
                         cue: cues.len() - 1,
                         decode_at: t + recognizer.latency(),
                         word,
+                    });
+                }
+                Some(Action::Point { direction }) => {
+                    let read = reader.read(direction);
+                    cues.push(CueRecord::given(
+                        t,
+                        CueKind::Point {
+                            pointed: [direction.x, direction.y],
+                            read: [read.x, read.y],
+                        },
+                    ));
+                    point = Some(PendingPoint {
+                        cue: cues.len() - 1,
+                        read_at: t + reader.latency(),
+                        read,
                     });
                 }
                 None => {}
@@ -342,6 +370,20 @@ impl World {
                 })?;
                 *commitments += 1;
                 cues[h.cue].commit(pose, filter);
+                questions.consider(t, filter);
+            }
+            if point.as_ref().is_some_and(|p| t >= p.read_at) {
+                // As hint-gesture sends it: in the command frame of the pose
+                // at the frame that ended the hold.
+                let p = point.take().expect("checked");
+                filter.direction(&DirectionalHint {
+                    direction: hint_intent::frames::world_to_command(p.read, pose.heading),
+                    position: pose.position,
+                    heading: pose.heading,
+                    source: HintSource::Gesture,
+                })?;
+                *commitments += 1;
+                cues[p.cue].commit(pose, filter);
                 questions.consider(t, filter);
             }
             if questions.pending.as_ref().is_some_and(|q| t >= q.answer_at) {

@@ -21,6 +21,9 @@ pub enum ConditionName {
     Exp1Combined,
     /// Combined, and the robot asks "shelf or lamp?" when two goals are close.
     Exp1CombinedQuestions,
+    /// A push, then pointing (not in the paper): the camera's reading
+    /// modelled by `hint_sim::pointing`.
+    Exp1PushPoint,
     Exp2,
     Exp3Uniform,
     Exp3Helpful,
@@ -54,9 +57,11 @@ impl PriorKind {
 impl ConditionName {
     pub fn builtin_scene(self) -> &'static str {
         match self {
-            Self::Exp1Push | Self::Exp1Voice | Self::Exp1Combined | Self::Exp1CombinedQuestions => {
-                EXP1_SCENE
-            }
+            Self::Exp1Push
+            | Self::Exp1Voice
+            | Self::Exp1Combined
+            | Self::Exp1CombinedQuestions
+            | Self::Exp1PushPoint => EXP1_SCENE,
             Self::Exp2 => EXP2_SCENE,
             _ => EXP3_SCENE,
         }
@@ -68,6 +73,7 @@ impl ConditionName {
             Self::Exp1Voice => "exp1-voice",
             Self::Exp1Combined => "exp1-combined",
             Self::Exp1CombinedQuestions => "exp1-combined-questions",
+            Self::Exp1PushPoint => "exp1-push-point",
             Self::Exp2 => "exp2",
             Self::Exp3Uniform => "exp3-uniform",
             Self::Exp3Helpful => "exp3-helpful",
@@ -87,6 +93,7 @@ impl ConditionName {
                 }
                 Ok(setups)
             }
+            Self::Exp1PushPoint => exp1(lab, Strategy::PushPoint, trials, seed),
             Self::Exp2 => exp2(lab, trials, seed),
             Self::Exp3Uniform => exp3(lab, PriorKind::Uniform, trials, seed),
             Self::Exp3Helpful => exp3(lab, PriorKind::Helpful, trials, seed),

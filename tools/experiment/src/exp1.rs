@@ -1,5 +1,7 @@
 //! Experiment 1: eight goals, the target drawn per trial; success is committing
-//! to it within five cues, for push only, voice only and combined.
+//! to it within five cues, for push only, voice only and combined; and (not
+//! in the paper) combined with questions, and a push then pointing beside
+//! the push then voice of "combined".
 
 use crate::cli::Common;
 use crate::conditions::{ConditionName, EXP1_MAX_CUES};
@@ -12,12 +14,14 @@ use crate::runner::run_all;
 use anyhow::Result;
 use serde_json::json;
 
-const CONDITIONS: [(&str, ConditionName); 4] = [
+const CONDITIONS: [(&str, ConditionName); 5] = [
     ("push", ConditionName::Exp1Push),
     ("voice", ConditionName::Exp1Voice),
     ("combined", ConditionName::Exp1Combined),
     // Not in the paper: the robot asks when two goals are close.
     ("combined+questions", ConditionName::Exp1CombinedQuestions),
+    // Not in the paper: push, then point (hint_sim::pointing's reading error).
+    ("push+point", ConditionName::Exp1PushPoint),
 ];
 
 pub fn run(args: &Common) -> Result<()> {
@@ -105,6 +109,13 @@ fn print_table(lab: &Lab, figures: &[(&str, SuccessFigures)], trials: usize, see
         println!(
             "paper: combined beats either modality alone — here: {}",
             if beats { "holds" } else { "does not hold" }
+        );
+    }
+    if let (Some(pp), Some(c)) = (rate("push+point"), c) {
+        println!(
+            "not in the paper: push+point {} beside push+voice (combined) {}",
+            pct(pp),
+            pct(c)
         );
     }
     if let Some((_, f)) = figures.iter().find(|(m, _)| *m == "combined") {

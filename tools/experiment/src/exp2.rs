@@ -150,6 +150,7 @@ fn plot(out: &std::path::Path, lab: &Lab, target: usize, records: &[TrialRecord]
             k + 1,
             goal_names.get(*heard).map(String::as_str).unwrap_or("?")
         ),
+        CueKind::Point { .. } => format!("{}: point", k + 1),
     };
     let posterior = BarChart {
         title: "goal posterior after each cue".into(),

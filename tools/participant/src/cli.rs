@@ -25,9 +25,26 @@ pub struct Args {
     #[arg(long, value_delimiter = ',', required = true)]
     pub targets: Vec<String>,
     /// How the person cues: one strategy for every trial, or one per trial
-    /// (e.g. `--strategy voice,push,combined` with three blimps).
+    /// (e.g. `--strategy voice,push,combined` with three blimps). `point`
+    /// and `push+point` point at the target through the camera FIFO
+    /// (`--camera`, `--gesture-config`, `--hand-photos`).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "combined")]
     pub strategy: Vec<StrategyArg>,
+    /// The camera: a FIFO hint-gesture reads as its source (created if
+    /// missing); MJPEG frames of the hand photos pointing at the target.
+    #[arg(long)]
+    pub camera: Option<PathBuf>,
+    /// hint-gesture's config: its `[calibration]` (image → world) and
+    /// `[camera] fps` are what the frames are drawn and sent with.
+    #[arg(long)]
+    pub gesture_config: Option<PathBuf>,
+    /// The folder of the hand photos (../shared/fixtures/images), read from there.
+    #[arg(long)]
+    pub hand_photos: Option<PathBuf>,
+    /// How long the person holds a pointing hand up (s): over hint-gesture's
+    /// 0.5-s hold, with time to spare for a late frame.
+    #[arg(long, default_value_t = 1.5)]
+    pub point_hold_s: f64,
     /// Cues allowed per trial.
     #[arg(long, default_value_t = 5)]
     pub max_cues: u32,
@@ -67,6 +84,11 @@ pub enum StrategyArg {
     Push,
     Voice,
     Combined,
+    /// Only pointing.
+    Point,
+    /// A push, then pointing.
+    #[value(name = "push+point")]
+    PushPoint,
 }
 
 impl From<StrategyArg> for Strategy {
@@ -75,6 +97,8 @@ impl From<StrategyArg> for Strategy {
             StrategyArg::Push => Strategy::Push,
             StrategyArg::Voice => Strategy::Voice,
             StrategyArg::Combined => Strategy::Combined,
+            StrategyArg::Point => Strategy::Point,
+            StrategyArg::PushPoint => Strategy::PushPoint,
         }
     }
 }
@@ -108,4 +132,27 @@ where
             .map_err(|e| anyhow::anyhow!("${var}={v}: {e}")),
         _ => Ok(None),
     }
+}
+
+/// The pointing hand, if any trial points: then `--camera`,
+/// `--gesture-config` and `--hand-photos` are needed.
+pub fn pointing_hand(args: &Args) -> Result<Option<crate::camera::PointingHand>> {
+    let points = args
+        .strategy
+        .iter()
+        .any(|s| matches!(s, StrategyArg::Point | StrategyArg::PushPoint));
+    if !points {
+        return Ok(None);
+    }
+    let need = |v: &Option<PathBuf>, flag: &str| {
+        v.clone()
+            .with_context(|| format!("--strategy point/push+point needs {flag}"))
+    };
+    let fifo = need(&args.camera, "--camera")?;
+    let config = need(&args.gesture_config, "--gesture-config")?;
+    let photos = need(&args.hand_photos, "--hand-photos")?;
+    if !(args.point_hold_s > 0.0) {
+        anyhow::bail!("--point-hold-s {} (> 0)", args.point_hold_s);
+    }
+    crate::camera::PointingHand::open(fifo, &config, &photos, args.point_hold_s).map(Some)
 }

@@ -12,12 +12,18 @@
 //! With `--draw N` (a soak) the targets are drawn at random from `--targets`,
 //! never the goal the blimp stands at nor the one just reached.
 //!
-//! Layout: `cli` (the flags), `drive` (the session's course: targets, trials,
+//! With `--strategy point` or `push+point` the person points: hand photos
+//! turned towards the target, streamed into the camera FIFO `hint-gesture`
+//! reads (`camera`).
+//!
+//! Layout: `cli` (the flags), `camera` (the pointing hand on the gesture
+//! camera), `drive` (the session's course: targets, trials,
 //! the summary), `person` (the participant plus what a person does when a
 //! cue draws nothing), `trial` (one trial as logic, no bus), `session` (the
 //! bus).
 
 mod answer;
+mod camera;
 mod cli;
 mod drive;
 mod person;
@@ -38,7 +44,8 @@ fn main() -> Result<()> {
         LabScene::from_file(&file).with_context(|| format!("scene {}", args.scene.display()))?;
     let cli::SimParams(sim) = args.service.config()?;
     let (course, plan) = drive::Course::new(&args, &lab)?;
+    let hand = cli::pointing_hand(&args)?;
     let bus = args.service.open_bus("hint-participant")?;
-    let mut session = Session::open(bus, lab, sim, plan, &course.blimps)?;
+    let mut session = Session::open(bus, lab, sim, plan, &course.blimps, hand)?;
     course.run(&mut session)
 }

@@ -29,6 +29,10 @@ pub struct PersonRules {
     /// latency and a step, plus a moment's hesitation.
     #[arg(long, default_value_t = 4.0)]
     pub word_patience_s: f64,
+    /// After a pointing hand with no visible effect (s): the 1.5 s it is
+    /// held, the gesture service's hold and the filter's step, a moment's doubt.
+    #[arg(long, default_value_t = 5.0)]
+    pub point_patience_s: f64,
     /// The gentlest shove a person gives on purpose, |Δv| (m/s): pushing a
     /// blimp that already drifts the right way still gives it a jolt.
     #[arg(long, default_value_t = 0.15)]
@@ -55,6 +59,7 @@ impl Default for PersonRules {
         Self {
             push_patience_s: 8.0,
             word_patience_s: 4.0,
+            point_patience_s: 5.0,
             min_shove_mps: 0.15,
             harder_factor: 1.5,
             max_shove_mps: 0.6,
@@ -79,6 +84,12 @@ impl PersonRules {
                 "word_patience_s",
                 self.word_patience_s,
                 self.word_patience_s > 0.0,
+                "> 0",
+            ),
+            (
+                "point_patience_s",
+                self.point_patience_s,
+                self.point_patience_s > 0.0,
                 "> 0",
             ),
             (
@@ -115,6 +126,7 @@ impl PersonRules {
 enum CueKind {
     Push,
     Word,
+    Point,
 }
 
 /// The cue in flight: what, when, and the commitment count it waits past.
@@ -225,6 +237,13 @@ impl Person {
                 });
                 Action::Say(word)
             }
+            Action::Point { direction } => {
+                self.last_cue = Some(LastCue {
+                    kind: CueKind::Point,
+                    at: obs.t,
+                });
+                Action::Point { direction }
+            }
         }
     }
 
@@ -235,6 +254,7 @@ impl Person {
         let patience = match cue.kind {
             CueKind::Push => self.rules.push_patience_s,
             CueKind::Word => self.rules.word_patience_s,
+            CueKind::Point => self.rules.point_patience_s,
         };
         if t - cue.at < patience {
             return;

@@ -1,6 +1,7 @@
 //! One participant session on the bus: trials one after another.
 
 use crate::answer::{Answering, Reply};
+use crate::camera::PointingHand;
 use crate::person::{Person, PersonRules};
 use crate::trial::{Deed, RestWatch, TrialRun};
 use anyhow::Result;
@@ -101,6 +102,8 @@ pub struct Session {
     hints: TopicPublisher<DirectionalHint>,
     next_hint_id: u64,
     clock: Instant,
+    /// The hand in front of the gesture camera (pointing strategies only).
+    hand: Option<PointingHand>,
 }
 
 /// The participant looks and acts at this rate.
@@ -115,6 +118,7 @@ impl Session {
         sim: SimConfig,
         plan: TrialPlan,
         blimps: &[BlimpId],
+        hand: Option<PointingHand>,
     ) -> Result<Self> {
         let ids = if blimps.is_empty() {
             vec![bus.blimp().clone()]
@@ -146,6 +150,7 @@ impl Session {
             plan,
             next_hint_id: 1,
             clock: Instant::now(),
+            hand,
         })
     }
 
@@ -167,6 +172,10 @@ impl Session {
             }
         }
         self.bus.maintain();
+        let now = self.now();
+        if let Some(hand) = self.hand.as_mut() {
+            hand.tick(now);
+        }
         Ok(true)
     }
 
@@ -358,6 +367,13 @@ impl Session {
                             .publish(Impulse::new([delta_v.x, delta_v.y]))?;
                     }
                     Deed::Say(word) => self.say(lane, word)?,
+                    Deed::Point(direction) => {
+                        let now = self.now();
+                        let hand = self.hand.as_mut().ok_or_else(|| {
+                            anyhow::anyhow!("a pointing strategy without --camera")
+                        })?;
+                        hand.point(now, direction);
+                    }
                 }
             }
             if let Some(end) = end {

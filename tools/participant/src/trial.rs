@@ -13,6 +13,8 @@ pub enum Deed {
     Shove(Vector2<f64>),
     /// Publish this word (already through the recognizer) as a hint.
     Say(Word),
+    /// Hold a hand up to the camera pointing this way (world frame).
+    Point(Vector2<f64>),
 }
 
 /// How a trial ended.
@@ -107,6 +109,8 @@ impl TrialRun {
                 let heard = self.recognizer.decode(word);
                 self.pending = Some((t + self.recognizer.latency(), heard));
             }
+            // The camera and hint-gesture are real: no model of their delay.
+            Some(Action::Point { direction }) => deeds.push(Deed::Point(direction)),
             None => {}
         }
         if let Some((at, word)) = self.pending {

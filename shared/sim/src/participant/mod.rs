@@ -41,6 +41,9 @@ pub enum Action {
     Push { delta_v: Vector2<f64> },
     /// Say a direction word.
     Say(Word),
+    /// Point from the robot at the target: `direction` is the unit vector
+    /// the arm shows, world frame (a way across the room, not the robot's left).
+    Point { direction: Vector2<f64> },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -234,14 +237,30 @@ impl Participant {
     fn cue(&mut self, obs: &Observation) -> Action {
         let push = match self.strategy {
             Strategy::Push => true,
-            Strategy::Voice => false,
-            Strategy::Combined => self.cues == 0,
+            Strategy::Voice | Strategy::Point => false,
+            Strategy::Combined | Strategy::PushPoint => self.cues == 0,
         };
         if push {
             self.push(obs)
+        } else if matches!(self.strategy, Strategy::PushPoint | Strategy::Point) {
+            self.point(obs)
         } else {
             Action::Say(self.word(obs))
         }
+    }
+
+    /// A person points at what they want, obstacle or not: from the robot
+    /// straight at the target (the reading's error is the camera's, see
+    /// [`crate::pointing`]).
+    fn point(&mut self, obs: &Observation) -> Action {
+        self.redirect_pending = false;
+        let to_target = self.goals[self.target] - obs.position;
+        let direction = if to_target.norm() > 1e-9 {
+            to_target.normalize()
+        } else {
+            Vector2::new(obs.heading.cos(), obs.heading.sin())
+        };
+        Action::Point { direction }
     }
 
     fn target_blocked(&self, from: Vector2<f64>) -> bool {
@@ -278,8 +297,8 @@ impl Participant {
             Vector2::new(obs.heading.cos(), obs.heading.sin())
         };
         let sd = match self.strategy {
-            Strategy::Combined => p.coarse_push_sd_deg,
-            Strategy::Push | Strategy::Voice => p.push_direction_sd_deg,
+            Strategy::Combined | Strategy::PushPoint => p.coarse_push_sd_deg,
+            Strategy::Push | Strategy::Voice | Strategy::Point => p.push_direction_sd_deg,
         };
         let noise = gaussian(&mut self.rng, sd.to_radians());
         let dir = Rotation2::new(noise) * dir;

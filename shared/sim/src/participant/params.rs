@@ -13,9 +13,16 @@ pub enum Strategy {
     /// A push first for the coarse direction, then spoken directions to pick
     /// among the goals that way (the two-stage use the paper's participants reported).
     Combined,
+    /// A push first for the coarse direction, then pointing from the blimp
+    /// at the target (read by a camera and `hint-gesture`). Not in the paper.
+    #[serde(rename = "push+point")]
+    PushPoint,
+    /// Only pointing. Not in the paper.
+    Point,
 }
 
 impl Strategy {
+    /// The paper's three.
     pub const ALL: [Strategy; 3] = [Strategy::Push, Strategy::Voice, Strategy::Combined];
 
     pub fn name(self) -> &'static str {
@@ -23,6 +30,8 @@ impl Strategy {
             Strategy::Push => "push",
             Strategy::Voice => "voice",
             Strategy::Combined => "combined",
+            Strategy::PushPoint => "push+point",
+            Strategy::Point => "point",
         }
     }
 }

@@ -18,6 +18,12 @@ pub enum CueKind {
         said: Word,
         decoded: Word,
     },
+    /// A pointing hand: the direction pointed (world frame, from the robot
+    /// at the target) and the one the camera read.
+    Point {
+        pointed: [f64; 2],
+        read: [f64; 2],
+    },
     /// The answer to the robot's question "`asked[0]` or `asked[1]`?": the
     /// goal named and the goal the recognizer heard.
     Answer {

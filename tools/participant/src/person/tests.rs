@@ -96,6 +96,7 @@ fn shove(a: &Action) -> Vector2<f64> {
     match a {
         Action::Push { delta_v } => *delta_v,
         Action::Say(w) => panic!("a word ({w:?}), not a push"),
+        Action::Point { direction } => panic!("a point ({direction:?}), not a push"),
     }
 }
 
@@ -164,6 +165,26 @@ fn a_spoken_word_that_draws_nothing_is_followed_by_another_sooner_than_a_push() 
     assert!(cues.iter().all(|(_, a)| matches!(a, Action::Say(_))));
     let gap = cues[1].0 - cues[0].0;
     assert!((4.5 - TICK..=5.1 + TICK).contains(&gap), "{gap}");
+}
+
+#[test]
+fn a_pointing_hand_that_draws_nothing_is_followed_by_another_at_the_target() {
+    let mut p = person(Strategy::Point, 5);
+    let cues = run(&mut p, 0.0, 8.0, |_| World::still());
+    assert!(cues.len() >= 2, "{cues:?}");
+    for (_, a) in &cues {
+        let Action::Point { direction } = a else {
+            panic!("a point, not {a:?}");
+        };
+        // From the blimp at the origin straight at the desk, (−2.5, 0).
+        assert!(
+            (direction - Vector2::new(-1.0, 0.0)).norm() < 1e-9,
+            "{direction:?}"
+        );
+    }
+    // The point's patience (5 s) and a reaction time (0.5–1.1 s).
+    let gap = cues[1].0 - cues[0].0;
+    assert!((5.5 - TICK..=6.1 + TICK).contains(&gap), "{gap}");
 }
 
 /// Push at ~1 s, committed at 6 s, the blimp flying towards the desk until
