@@ -235,14 +235,8 @@ impl MiniLab {
     /// the blimp stops.
     fn check_the_watchdog_stops_the_blimp(&self, how: &str) {
         let last_state_ns = self.with(|s| s.states.last().unwrap().header.stamp_ns);
-        let first_watchdog = |s: &Seen| {
-            s.setpoints
-                .iter()
-                .find(|p| {
-                    p.header.stamp_ns > last_state_ns && p.mode() == Ok(SetpointMode::Watchdog)
-                })
-                .copied()
-        };
+        let first_watchdog =
+            |s: &Seen| first_setpoint(s, last_state_ns, |m| m == Some(SetpointMode::Watchdog));
         self.wait_until("a Watchdog setpoint", Duration::from_secs(3), |s| {
             first_watchdog(s).is_some()
         });
@@ -298,39 +292,48 @@ impl Drop for MiniLab {
     }
 }
 
+/// The first setpoint stamped after `since_ns` whose mode passes `ok`
+/// (`None`: a mode code the radio does not know).
+fn first_setpoint(
+    s: &Seen,
+    since_ns: u64,
+    ok: impl Fn(Option<SetpointMode>) -> bool,
+) -> Option<Setpoint> {
+    s.setpoints
+        .iter()
+        .find(|p| p.header.stamp_ns > since_ns && ok(p.mode().ok()))
+        .copied()
+}
+
+/// A lab whose push detector `signal` silenced mid-push (`how`, for the
+/// log), once the watchdog has stopped the blimp; and the time then.
+fn silenced_mid_push(name: &str, signal: i32, how: &str) -> (MiniLab, u64) {
+    let lab = MiniLab::start(name);
+    lab.open_a_push();
+    lab.signal("push", signal);
+    lab.check_the_watchdog_stops_the_blimp(how);
+    (lab, monotonic_ns())
+}
+
 #[test]
 fn a_push_detector_killed_mid_push_stops_the_blimp_until_a_commitment() {
-    let lab = MiniLab::start("push_kill");
-    lab.open_a_push();
-    lab.signal("push", libc::SIGKILL);
-    lab.check_the_watchdog_stops_the_blimp("killed");
+    let (lab, committed_at) = silenced_mid_push("push_kill", libc::SIGKILL, "killed");
     // The filter's commitment (it abandons a silent push) flies again.
-    let committed_at = monotonic_ns();
     lab.commitments.store(2, Ordering::Relaxed);
     lab.wait_until(
         "streaming after a commitment",
         Duration::from_secs(2),
-        |s| {
-            s.setpoints.iter().any(|p| {
-                p.header.stamp_ns > committed_at && p.mode() == Ok(SetpointMode::Streaming)
-            })
-        },
+        |s| first_setpoint(s, committed_at, |m| m == Some(SetpointMode::Streaming)).is_some(),
     );
 }
 
 #[test]
 fn a_push_detector_stopped_mid_push_stops_the_blimp_until_it_speaks_again() {
-    let lab = MiniLab::start("push_stop");
-    lab.open_a_push();
-    lab.signal("push", libc::SIGSTOP);
-    lab.check_the_watchdog_stops_the_blimp("stopped");
-    let resumed_at = monotonic_ns();
+    let (lab, resumed_at) = silenced_mid_push("push_stop", libc::SIGSTOP, "stopped");
     lab.signal("push", libc::SIGCONT);
     // A fresh state again: the radio leaves the watchdog (yields or streams).
     lab.wait_until("a fresh push state obeyed", Duration::from_secs(3), |s| {
-        s.setpoints
-            .iter()
-            .any(|p| p.header.stamp_ns > resumed_at && p.mode() != Ok(SetpointMode::Watchdog))
+        first_setpoint(s, resumed_at, |m| m != Some(SetpointMode::Watchdog)).is_some()
     });
     assert_ne!(lab.last_mode(), Some(SetpointMode::Watchdog));
 }
