@@ -175,6 +175,19 @@ mod tests {
         None
     }
 
+    fn answered(reply: Reply) -> Answer {
+        match reply {
+            Reply::Answer(answer) => answer,
+            Reply::NoAnswer(_) => panic!("{reply:?}"),
+        }
+    }
+
+    /// Asked at `t`, ticked until the reply.
+    fn ask(a: &mut Answering, p: &mut Person, r: &mut Recognizer, t: f64) -> (f64, Reply) {
+        a.asked(t, question());
+        run(a, p, r, t, t + 10.0).expect("a reply within 10 s")
+    }
+
     #[test]
     fn the_person_names_the_target_even_when_it_is_neither_of_the_two() {
         let mut p = person(2);
@@ -182,13 +195,10 @@ mod tests {
         // Let the person see the blimp committed (watching), then ask.
         p.step(&at(0.0));
         let mut a = Answering::new(0.8, 3);
-        a.asked(1.0, question());
-        let (t, reply) = run(&mut a, &mut p, &mut r, 1.0, 10.0).expect("an answer");
+        let (t, reply) = ask(&mut a, &mut p, &mut r, 1.0);
         // Heard out (1.5 s), reacted (0.8 s), decoded (1 s).
         assert!((4.28..=4.34).contains(&t), "{t}");
-        let Reply::Answer(answer) = reply else {
-            panic!("{reply:?}")
-        };
+        let answer = answered(reply);
         assert_eq!((answer.said, answer.heard), (2, 2));
         assert_eq!(answer.question.question_id, 1);
         assert_eq!(p.cues(), 1, "an answer counts as an interaction");
@@ -200,11 +210,8 @@ mod tests {
         let mut r = recognizer(1.0);
         p.step(&at(0.0));
         let mut a = Answering::new(0.8, 3);
-        a.asked(0.0, question());
-        let (_, reply) = run(&mut a, &mut p, &mut r, 0.0, 10.0).unwrap();
-        let Reply::Answer(answer) = reply else {
-            panic!("{reply:?}")
-        };
+        let (_, reply) = ask(&mut a, &mut p, &mut r, 0.0);
+        let answer = answered(reply);
         assert_eq!(answer.said, 0);
         assert!(answer.heard == 1 || answer.heard == 2, "{answer:?}");
     }
@@ -221,8 +228,7 @@ mod tests {
         let mut p = Person::new(inner, PersonRules::default(), goals()[1]);
         let mut r = recognizer(0.0);
         let mut a = Answering::new(0.8, 3);
-        a.asked(0.0, question());
-        let (_, reply) = run(&mut a, &mut p, &mut r, 0.0, 10.0).unwrap();
+        let (_, reply) = ask(&mut a, &mut p, &mut r, 0.0);
         assert!(matches!(reply, Reply::NoAnswer(_)), "{reply:?}");
     }
 }

@@ -153,6 +153,14 @@ fn between_door_and_window(id: u64) -> hint_msgs::DirectionalHint {
     )
 }
 
+/// That cue from the router, and a turn.
+fn cue_between_door_and_window(h: &mut Harness<Live>, w: &World, id: u64) {
+    w.hints
+        .publish_stamped(between_door_and_window(id), h.clock.now_ns())
+        .unwrap();
+    h.step(MS).unwrap();
+}
+
 fn questions(w: &World) -> Vec<hint_msgs::Question> {
     std::iter::from_fn(|| w.questions.receive().unwrap()).collect()
 }
@@ -167,10 +175,7 @@ fn asking() -> QuestionsConfig {
 #[test]
 fn a_cue_that_leaves_two_goals_close_makes_the_filter_ask_by_their_names() {
     let (mut h, w) = filter_asking("asks", asking());
-    w.hints
-        .publish_stamped(between_door_and_window(1), h.clock.now_ns())
-        .unwrap();
-    h.step(MS).unwrap();
+    cue_between_door_and_window(&mut h, &w, 1);
     let asked = questions(&w);
     assert_eq!(asked.len(), 1, "{:?}", h.service.filter.posterior());
     let q = asked[0];
@@ -182,30 +187,21 @@ fn a_cue_that_leaves_two_goals_close_makes_the_filter_ask_by_their_names() {
     names.sort();
     assert_eq!(names, ["door", "window"]);
     // A second such cue within 10 s asks nothing.
-    w.hints
-        .publish_stamped(between_door_and_window(2), h.clock.now_ns())
-        .unwrap();
-    h.step(MS).unwrap();
+    cue_between_door_and_window(&mut h, &w, 2);
     assert!(questions(&w).is_empty());
 }
 
 #[test]
 fn without_ask_in_the_config_the_filter_never_asks() {
     let (mut h, w) = filter("silent");
-    w.hints
-        .publish_stamped(between_door_and_window(1), h.clock.now_ns())
-        .unwrap();
-    h.step(MS).unwrap();
+    cue_between_door_and_window(&mut h, &w, 1);
     assert!(questions(&w).is_empty());
 }
 
 #[test]
 fn the_answer_is_evidence_for_the_goal_named_and_commits_to_it() {
     let (mut h, w) = filter_asking("answer", asking());
-    w.hints
-        .publish_stamped(between_door_and_window(1), h.clock.now_ns())
-        .unwrap();
-    h.step(MS).unwrap();
+    cue_between_door_and_window(&mut h, &w, 1);
     let q = questions(&w).pop().expect("asked");
     estimates(&w);
     // The answer names the goal that was second, so it must move the belief.
