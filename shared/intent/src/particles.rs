@@ -462,11 +462,8 @@ impl ParticleSet {
             while start < range.end {
                 let end = (start + BLOCK).min(range.end);
                 let len = end - start;
-                // The running sum (one dependent add per particle)...
-                for (c, &w) in sums[..len].iter_mut().zip(&weights[start..end]) {
-                    cum += w;
-                    *c = cum;
-                }
+                // The running sum...
+                cum = running_sum(cum, &weights[start..end], &mut sums[..len]);
                 // ...C_j for the block, eight lanes at a time...
                 targets_up_to(&sums[..len], scale, u, top, &mut counts[..len]);
                 // ...and each particle's copies.
@@ -613,6 +610,35 @@ impl ParticleSet {
     }
 }
 
+/// sums[i] = base + w[0] + … + w[i]; returns the last (base if empty). Four
+/// quarters of the block are summed side by side (four dependency chains
+/// instead of one), then each is offset by the quarters before it.
+fn running_sum(base: f64, w: &[f64], sums: &mut [f64]) -> f64 {
+    let n = w.len();
+    let q = n / 4;
+    let mut acc = [0.0f64; 4];
+    for i in 0..q {
+        for (k, a) in acc.iter_mut().enumerate() {
+            *a += w[k * q + i];
+            sums[k * q + i] = *a;
+        }
+    }
+    // The tail beyond four whole quarters continues the last one.
+    for i in 4 * q..n {
+        acc[3] += w[i];
+        sums[i] = acc[3];
+    }
+    let mut offset = base;
+    for (k, &total) in acc.iter().enumerate() {
+        let end = if k == 3 { n } else { (k + 1) * q };
+        for s in &mut sums[k * q..end] {
+            *s += offset;
+        }
+        offset += total;
+    }
+    offset
+}
+
 /// C_j = ⌊cum_j·scale − u⌋ + 1 clamped to [0, top], for each running sum.
 fn targets_up_to(sums: &[f64], scale: f64, u: f64, top: f64, out: &mut [u32]) {
     #[cfg(target_arch = "x86_64")]
@@ -714,6 +740,21 @@ fn apportion(fractions: &[f64], n: usize) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn running_sums_by_quarters_match_the_serial_sum() {
+        for n in (0..20).chain([255, 256, 257]) {
+            let w: Vec<f64> = (0..n).map(|i| ((i * 37 % 11) as f64 + 0.5) / 7.0).collect();
+            let mut sums = vec![0.0; n];
+            let last = running_sum(2.5, &w, &mut sums);
+            let mut serial = 2.5;
+            for i in 0..n {
+                serial += w[i];
+                assert!((sums[i] - serial).abs() < 1e-12, "n {n}, i {i}: {} vs {serial}", sums[i]);
+            }
+            assert!((last - serial).abs() < 1e-12, "n {n}: total {last} vs {serial}");
+        }
+    }
 
     #[test]
     fn apportion_sums_to_n_and_follows_fractions() {

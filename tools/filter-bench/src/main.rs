@@ -350,7 +350,14 @@ fn main() -> Result<()> {
     Ok(())
 }
 
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|l| l.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
+}
+
 fn print_tables(rust: &[Timing], numpy: &[serde_json::Value], scaling: &[Scaling]) {
+    println!("Load average at the end of the run: {}\n", load_average());
     let us = |s: f64| format!("{:.1}", s * 1e6);
     let cell = |v: Option<f64>| v.map_or("–".to_string(), us);
     let ratio = |v: Option<f64>, rust: f64| v.map_or("–".to_string(), |v| format!("{:.0}×", v / rust));
