@@ -2,21 +2,26 @@
 
 mod support;
 
-use hint_bus::BusError;
-use hint_msgs::{topics, Pose};
-use iceoryx2::prelude::ServiceName;
+use hint_bus::{Bus, BusError};
+use hint_msgs::{topics, Message, Pose, Topic};
+use iceoryx2::prelude::{ipc, ServiceName};
+use iceoryx2::service::builder::Builder;
 use support::*;
+
+/// A builder for `topic`'s service (default blimp) straight from iceoryx2,
+/// as a tool that did not go through hint-bus would make it.
+fn foreign_builder<T: Message>(bus: &Bus, topic: &Topic<T>) -> Builder<ipc::Service> {
+    let service = topic.service_name(&hint_msgs::BlimpId::default_blimp());
+    let name: ServiceName = service.as_str().try_into().unwrap();
+    bus.node().service_builder(&name)
+}
 
 #[test]
 fn a_topic_created_with_a_smaller_qos_elsewhere_fails_at_once_with_the_reason() {
     with_bus("qos", "another-build", |bus| {
         // A tool that did not go through hint-bus created the pose service
         // with iceoryx2's defaults (fewer slots, smaller buffer).
-        let service = topics::POSE.service_name(&hint_msgs::BlimpId::default_blimp());
-        let name: ServiceName = service.as_str().try_into().unwrap();
-        let _foreign = bus
-            .node()
-            .service_builder(&name)
+        let _foreign = foreign_builder(bus, &topics::POSE)
             .publish_subscribe::<Pose>()
             .subscriber_max_buffer_size(2)
             .max_subscribers(2)
@@ -45,11 +50,7 @@ fn a_topic_created_with_a_smaller_qos_elsewhere_fails_at_once_with_the_reason() 
 #[test]
 fn a_topic_created_with_another_payload_type_is_refused() {
     with_bus("type", "another-build", |bus| {
-        let service = topics::ESTIMATE.service_name(&hint_msgs::BlimpId::default_blimp());
-        let name: ServiceName = service.as_str().try_into().unwrap();
-        let _foreign = bus
-            .node()
-            .service_builder(&name)
+        let _foreign = foreign_builder(bus, &topics::ESTIMATE)
             .publish_subscribe::<u64>()
             .create()
             .unwrap();
