@@ -6,11 +6,16 @@
 # checks that nothing of the domain is left in shared memory.
 #
 #   bash tools/run-lab.sh [--targets window,shelf,door,desk] [--seed N] [--keep] [--three]
+#   bash tools/run-lab.sh --gesture [--strategy push+point] [--targets …]
 #
 #   --targets   the goals the participant sends the blimp to, in turn
 #               (with --three: one per blimp, default door,window,shelf)
 #   --three     three blimps (deploy/supervisord/sim-multi.conf): one sent by
 #               name, two by pushes, three by both; all must end at their targets
+#   --gesture   the lab with hint-gesture (deploy/supervisord/sim-gesture.conf):
+#               the participant points at each target through a camera FIFO
+#               of hand photos (../shared/fixtures), after a push
+#   --strategy  with --gesture: push+point (default), point, or one per trial
 #   --seed      the participant's and the mocap noise's seed
 #   --keep      keep the run directory (logs, trials.json) even on success
 #
@@ -23,10 +28,14 @@ targets=
 seed=1
 keep=0
 three=0
+gesture=0
+strategy=push+point
 while [ $# -gt 0 ]; do
   case "$1" in
     --targets) targets=$2; shift 2 ;;
     --three) three=1; shift ;;
+    --gesture) gesture=1; shift ;;
+    --strategy) strategy=$2; shift 2 ;;
     --seed) seed=$2; shift 2 ;;
     --keep) keep=1; shift ;;
     *) echo "run-lab.sh: unknown option $1" >&2; exit 2 ;;
@@ -38,12 +47,17 @@ say() { echo "run-lab: $*" >&2; }
 if [ "$three" -eq 1 ]; then
   targets=${targets:-door,window,shelf}
   conf_name=sim-multi.conf
+elif [ "$gesture" -eq 1 ]; then
+  targets=${targets:-window,shelf,door,desk}
+  conf_name=sim-gesture.conf
 else
   targets=${targets:-window,shelf,door,desk}
   conf_name=sim-lab.conf
 fi
 
 bash tools/setup.sh --lab
+# The gesture lab also needs OpenCV and the hand models (idempotent).
+[ "$gesture" -eq 0 ] || bash tools/setup.d/60-gesture.sh
 # $hint_python: the project's venv, which has supervisor (tools/venv.sh).
 source tools/venv.sh
 say "building the lab's binaries"
@@ -53,6 +67,7 @@ say "building the lab's binaries"
 # simulated lab runs in real time either way.
 cargo build --bins -p hint-sim-world -p hint-filter -p hint-push \
   -p hint-radio -p hint-attention -p hint-participant -p hint-bus -p hint-speak
+[ "$gesture" -eq 0 ] || cargo build --bins -p hint-gesture
 target_dir=$(cargo metadata --format-version 1 --no-deps |
   "$hint_python" -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
 bin_dir="$target_dir/debug"
@@ -65,6 +80,7 @@ domain=${domain%-}
 
 export HINT_RUN_DIR=$run_dir HINT_DOMAIN=$domain HINT_BIN_DIR=$bin_dir
 export HINT_TARGETS=$targets HINT_SEED=$seed HINT_PARTICIPANT_AUTOSTART=true
+export HINT_STRATEGY=$strategy
 conf=$repo/deploy/supervisord/$conf_name
 ctl() { "$hint_python" -m supervisor.supervisorctl -c "$conf" "$@"; }
 
@@ -114,7 +130,7 @@ done
 print_new_outcomes
 
 # Which services had to be restarted while the lab ran (supervisord's log).
-restarts=$(grep -cE "exited: (sim|attention|filter|push|radio)(-[a-z0-9_-]+)? " "$run_dir/log/supervisord.log" || true)
+restarts=$(grep -cE "exited: (sim|attention|filter|push|radio|gesture)(-[a-z0-9_-]+)? " "$run_dir/log/supervisord.log" || true)
 
 stop_lab
 left=$("$bin_dir/hint-bus" sweep "$domain" 2>/dev/null || true)

@@ -7,7 +7,9 @@
 use crate::supervisor::{one_lab_at_a_time, Supervisorctl};
 use crate::{bin, repo_root};
 use hint_bus::{Bus, BusConfig, Domain};
-use hint_msgs::{monotonic_ns, topics, Estimate, Message, Pose, PushState, Setpoint};
+use hint_msgs::{
+    monotonic_ns, topics, DirectionalHint, Estimate, Message, Pose, PushState, Setpoint,
+};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
@@ -17,6 +19,9 @@ use std::time::{Duration, Instant};
 
 /// The services supervisord keeps alive (program names in sim-lab.conf).
 pub const SERVICES: [&str; 5] = ["sim", "filter", "attention", "push", "radio"];
+
+/// The services of the lab with a pointing participant (sim-gesture.conf).
+pub const GESTURE_SERVICES: [&str; 6] = ["sim", "filter", "attention", "push", "radio", "gesture"];
 
 /// The services of the three-blimp lab (sim-multi.conf).
 pub const MULTI_SERVICES: [&str; 11] = [
@@ -83,10 +88,12 @@ pub struct Recorded {
     pub estimates: Vec<Seen<Estimate>>,
     pub push_states: Vec<Seen<PushState>>,
     pub poses: Vec<Seen<Pose>>,
+    /// Every directional hint (voice, gesture, typed) on `hint/cue/direction`.
+    pub hints: Vec<Seen<DirectionalHint>>,
 }
 
 /// A bus node in the test process that records every setpoint, estimate,
-/// push state and pose of the lab's domain on its own thread.
+/// push state, pose and directional hint of the lab's domain on its own thread.
 pub struct Probe {
     stop: Arc<AtomicBool>,
     recorded: Arc<Mutex<Recorded>>,
@@ -108,6 +115,9 @@ impl Probe {
                 let setpoints = bus.subscriber(&topics::SETPOINT).expect("setpoints");
                 let estimates = bus.subscriber(&topics::ESTIMATE).expect("estimates");
                 let states = bus.subscriber(&topics::PUSH_STATE).expect("push states");
+                let hints = bus
+                    .subscriber(&topics::DIRECTIONAL_HINT)
+                    .expect("directional hints");
                 let _ = ready_tx.send(());
                 while !stop.load(Ordering::Relaxed) {
                     // Poses come at 120 Hz; without them, wake every 5 ms anyway.
@@ -124,6 +134,9 @@ impl Probe {
                     }
                     while let Ok(Some(m)) = states.receive() {
                         r.push_states.push(seen(m));
+                    }
+                    while let Ok(Some(m)) = hints.receive() {
+                        r.hints.push(seen(m));
                     }
                     drop(r);
                     bus.maintain();
@@ -200,6 +213,12 @@ impl Lab {
     /// Starts supervisord with the sim-lab config and waits until every
     /// service runs and the probe sees poses, setpoints and an estimate.
     pub fn start(name: &str, opts: LabOptions) -> Self {
+        Self::start_with_env(name, opts, &[])
+    }
+
+    /// [`Lab::start`] with more environment for supervisord's config (e.g.
+    /// sim-gesture.conf's `HINT_STRATEGY`).
+    pub fn start_with_env(name: &str, opts: LabOptions, env: &[(&str, &str)]) -> Self {
         let lock = one_lab_at_a_time();
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         let short: String = name
@@ -240,6 +259,7 @@ impl Lab {
                     "false"
                 },
             )
+            .envs(env.iter().copied())
             .env_remove("RUST_LOG")
             .stdin(Stdio::null())
             .stdout(out.try_clone().unwrap())

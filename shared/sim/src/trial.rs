@@ -360,30 +360,24 @@ impl World {
                     questions.consider(t, filter);
                 }
             }
-            if hint.as_ref().is_some_and(|h| t >= h.decode_at) {
-                let h = hint.take().expect("checked");
+            // A word at its decode time; a pointing hand once held, as
+            // hint-gesture sends it: in the command frame of the pose then.
+            let heard = hint
+                .take_if(|h| t >= h.decode_at)
+                .map(|h| (h.cue, h.word.command_direction(), HintSource::Voice));
+            let seen = point.take_if(|p| t >= p.read_at).map(|p| {
+                let d = hint_intent::frames::world_to_command(p.read, pose.heading);
+                (p.cue, d, HintSource::Gesture)
+            });
+            for (cue, direction, source) in heard.into_iter().chain(seen) {
                 filter.direction(&DirectionalHint {
-                    direction: h.word.command_direction(),
+                    direction,
                     position: pose.position,
                     heading: pose.heading,
-                    source: HintSource::Voice,
+                    source,
                 })?;
                 *commitments += 1;
-                cues[h.cue].commit(pose, filter);
-                questions.consider(t, filter);
-            }
-            if point.as_ref().is_some_and(|p| t >= p.read_at) {
-                // As hint-gesture sends it: in the command frame of the pose
-                // at the frame that ended the hold.
-                let p = point.take().expect("checked");
-                filter.direction(&DirectionalHint {
-                    direction: hint_intent::frames::world_to_command(p.read, pose.heading),
-                    position: pose.position,
-                    heading: pose.heading,
-                    source: HintSource::Gesture,
-                })?;
-                *commitments += 1;
-                cues[p.cue].commit(pose, filter);
+                cues[cue].commit(pose, filter);
                 questions.consider(t, filter);
             }
             if questions.pending.as_ref().is_some_and(|q| t >= q.answer_at) {
