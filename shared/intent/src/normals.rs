@@ -88,10 +88,12 @@ fn cos_sin_quarter(psi: f32) -> (f32, f32) {
     let x = psi - std::f32::consts::FRAC_PI_4; // |x| ≤ π/4
     let x2 = x * x;
     let sin_x = x * (1.0 + x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0))));
-    let cos_x =
-        1.0 + x2 * (-0.5 + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40320.0))));
+    let cos_x = 1.0 + x2 * (-0.5 + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40320.0))));
     // cos(π/4 + x), sin(π/4 + x).
-    ((cos_x - sin_x) * FRAC_1_SQRT_2, (cos_x + sin_x) * FRAC_1_SQRT_2)
+    (
+        (cos_x - sin_x) * FRAC_1_SQRT_2,
+        (cos_x + sin_x) * FRAC_1_SQRT_2,
+    )
 }
 
 /// Two standard normals from two 32-bit words: 24 bits of `a` for the
@@ -191,7 +193,8 @@ mod tests {
         let t = 1.0 / (1.0 + 0.327_591_1 * x.abs() / std::f64::consts::SQRT_2);
         let poly = t
             * (0.254_829_592
-                + t * (-0.284_496_736 + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+                + t * (-0.284_496_736
+                    + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
         let erf = 1.0 - poly * (-(x * x) / 2.0).exp();
         0.5 * (1.0 + if x >= 0.0 { erf } else { -erf })
     }
@@ -239,10 +242,17 @@ mod tests {
                 count += 1.0;
             }
         }
-        assert!((sxy / count).abs() < 0.005, "pair correlation {}", sxy / count);
+        assert!(
+            (sxy / count).abs() < 0.005,
+            "pair correlation {}",
+            sxy / count
+        );
         let beyond_3 = z.iter().filter(|x| x.abs() > 3.0).count() as f64 / z.len() as f64;
         // 2·(1 − Φ(3)) = 0.0027; its standard error here is 4e-5.
-        assert!((beyond_3 - 0.0027).abs() < 0.0002, "P(|z| > 3) = {beyond_3}");
+        assert!(
+            (beyond_3 - 0.0027).abs() < 0.0002,
+            "P(|z| > 3) = {beyond_3}"
+        );
     }
 
     #[test]

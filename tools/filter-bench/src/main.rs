@@ -16,8 +16,7 @@ mod cpu_clock;
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use hint_intent::{
-    DirectionalHint, FilterConfig, Goal, HintSource, IntentFilter, PushIncrement, Scene,
-    StepPhase,
+    DirectionalHint, FilterConfig, Goal, HintSource, IntentFilter, PushIncrement, Scene, StepPhase,
 };
 use nalgebra::Vector2;
 use std::io::{BufRead, BufReader, Write};
@@ -360,7 +359,8 @@ fn print_tables(rust: &[Timing], numpy: &[serde_json::Value], scaling: &[Scaling
     println!("Load average at the end of the run: {}\n", load_average());
     let us = |s: f64| format!("{:.1}", s * 1e6);
     let cell = |v: Option<f64>| v.map_or("–".to_string(), us);
-    let ratio = |v: Option<f64>, rust: f64| v.map_or("–".to_string(), |v| format!("{:.0}×", v / rust));
+    let ratio =
+        |v: Option<f64>, rust: f64| v.map_or("–".to_string(), |v| format!("{:.0}×", v / rust));
     println!("Against NumPy (CPU time of each side's thread; inv: A by np.linalg.inv, closed: A in closed form):\n");
     println!("| N | Rust first push (µs) | Rust push (µs) | NumPy inv push (µs) | ratio | NumPy closed push (µs) | ratio | Rust dir (µs) | NumPy dir (µs) | ratio | Rust allocs/step |");
     println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
