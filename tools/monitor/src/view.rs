@@ -46,6 +46,27 @@ fn boxed(title: &str) -> Block<'_> {
     Block::default().borders(Borders::ALL).title(title)
 }
 
+/// The tables' columns: heading and width.
+const NODE_COLUMNS: [(&str, Constraint); 3] = [
+    ("node", Constraint::Min(18)),
+    ("pid", Constraint::Length(8)),
+    ("state", Constraint::Length(6)),
+];
+const TOPIC_COLUMNS: [(&str, Constraint); 4] = [
+    ("topic", Constraint::Min(22)),
+    ("Hz", Constraint::Length(8)),
+    ("n", Constraint::Length(8)),
+    ("lost", Constraint::Length(6)),
+];
+const HINT_COLUMNS: [(&str, Constraint); 5] = [
+    ("ago", Constraint::Length(8)),
+    ("source", Constraint::Length(8)),
+    ("decoder", Constraint::Min(12)),
+    // "three, forward"
+    ("word", Constraint::Length(14)),
+    ("conf", Constraint::Length(5)),
+];
+
 /// A boxed table under `title`, each column its bold heading and its width.
 fn boxed_table<'a, const N: usize>(
     title: &'a str,
@@ -107,15 +128,7 @@ fn services(frame: &mut Frame, area: Rect, s: &MonitorState) {
             Cell::from(state).style(style),
         ])
     });
-    let table = boxed_table(
-        "services (iceoryx2 nodes)",
-        [
-            ("node", Constraint::Min(18)),
-            ("pid", Constraint::Length(8)),
-            ("state", Constraint::Length(6)),
-        ],
-        rows,
-    );
+    let table = boxed_table("services (iceoryx2 nodes)", NODE_COLUMNS, rows);
     frame.render_widget(table, area);
 }
 
@@ -129,16 +142,7 @@ fn topics(frame: &mut Frame, area: Rect, s: &MonitorState) {
             Cell::from(t.map_or(0, |t| t.lost()).to_string()),
         ])
     });
-    let table = boxed_table(
-        "topics",
-        [
-            ("topic", Constraint::Min(22)),
-            ("Hz", Constraint::Length(8)),
-            ("n", Constraint::Length(8)),
-            ("lost", Constraint::Length(6)),
-        ],
-        rows,
-    );
+    let table = boxed_table("topics", TOPIC_COLUMNS, rows);
     frame.render_widget(table, area);
 }
 
@@ -274,18 +278,7 @@ fn hints(frame: &mut Frame, area: Rect, s: &MonitorState, now_ns: u64) {
     if let Some(t) = &s.transcript {
         title = format!("{title} · heard \"{}\"", t.text.as_str().unwrap_or("?"));
     }
-    let table = boxed_table(
-        &title,
-        [
-            ("ago", Constraint::Length(8)),
-            ("source", Constraint::Length(8)),
-            ("decoder", Constraint::Min(12)),
-            // "three, forward"
-            ("word", Constraint::Length(14)),
-            ("conf", Constraint::Length(5)),
-        ],
-        rows,
-    );
+    let table = boxed_table(&title, HINT_COLUMNS, rows);
     frame.render_widget(table, area);
 }
 
