@@ -5,8 +5,7 @@
 use crate::config::AttentionConfig;
 use crate::saved::{AttentionFile, Held};
 use crate::{for_blimp, Policy, Restamped};
-use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
-use hint_bus::{Bus, BusError, Ipc, TopicPublisher, TopicSubscriber};
+use hint_bus::{Bus, BusError, TopicPublisher, TopicSubscriber, Wakes};
 use hint_msgs::{topics, Attention, BlimpId, DirectionalHint, Pose, PushState};
 use hint_runtime::Roster;
 use hint_service::Service;
@@ -49,15 +48,11 @@ impl Lanes {
 impl hint_service::Ports for Lanes {
     /// A cue or a push state wakes the router; poses are read when a cue
     /// needs one.
-    fn attach<'w, 'a>(
-        &'a self,
-        waitset: &'w WaitSet<Ipc>,
-    ) -> Result<Vec<WaitSetGuard<'w, 'a, Ipc>>, BusError> {
-        let mut guards = vec![self.hints.attach_to(waitset)?];
-        for lane in &self.lanes {
-            guards.push(lane.pushes.attach_to(waitset)?);
-        }
-        Ok(guards)
+    fn wakers(&self) -> Vec<&dyn Wakes> {
+        let pushes = self.lanes.iter().map(|lane| &lane.pushes as &dyn Wakes);
+        std::iter::once(&self.hints as &dyn Wakes)
+            .chain(pushes)
+            .collect()
     }
 }
 

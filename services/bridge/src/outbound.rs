@@ -8,8 +8,7 @@ use crate::counters::{BridgeCounters, StreamCounters};
 use crate::ports::Ports;
 use crate::routes::Route;
 use anyhow::bail;
-use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
-use hint_bus::{BusError, Ipc};
+use hint_bus::{BusError, Wakes};
 use std::collections::BTreeSet;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -35,12 +34,9 @@ pub trait Outlet {
 pub struct Sources(pub Ports);
 
 impl hint_service::Ports for Sources {
-    fn attach<'w, 'a>(
-        &'a self,
-        waitset: &'w WaitSet<Ipc>,
-    ) -> Result<Vec<WaitSetGuard<'w, 'a, Ipc>>, BusError> {
+    fn wakers(&self) -> Vec<&dyn Wakes> {
         let sources = self.0.sources.iter();
-        sources.map(|(_, source)| source.attach(waitset)).collect()
+        sources.map(|(_, source)| source.as_ref() as &dyn Wakes).collect()
     }
 }
 

@@ -6,19 +6,14 @@
 use crate::config::Route;
 use crate::counters::StreamCounters;
 use crate::envelope;
-use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
-use hint_bus::{Bus, BusError, Ipc, TopicPublisher, TopicSubscriber};
+use hint_bus::{Bus, BusError, TopicPublisher, TopicSubscriber, Wakes};
 use hint_msgs::topics::{self, TopicVisitor};
 use hint_msgs::{Message, Topic};
 use tracing::warn;
 
 /// A local subscriber whose messages go out over Zenoh. Logs name its
 /// stream by the port's service (`hint/two/mocap/pose`).
-pub trait LocalSource {
-    fn attach<'w, 'a>(
-        &'a self,
-        ws: &'w WaitSet<Ipc>,
-    ) -> Result<WaitSetGuard<'w, 'a, Ipc>, BusError>;
+pub trait LocalSource: Wakes {
     /// Takes every waiting message and hands each one's envelope to `send`,
     /// except those this bridge published itself on this stream (`own`, its
     /// inbound publisher's id): they came from Zenoh and must not go back.
@@ -41,13 +36,6 @@ pub trait LocalSink {
 }
 
 impl<T: Message> LocalSource for TopicSubscriber<T> {
-    fn attach<'w, 'a>(
-        &'a self,
-        ws: &'w WaitSet<Ipc>,
-    ) -> Result<WaitSetGuard<'w, 'a, Ipc>, BusError> {
-        self.attach_to(ws)
-    }
-
     fn drain(
         &self,
         own: Option<u64>,

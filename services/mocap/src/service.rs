@@ -10,8 +10,7 @@ use crate::natnet;
 use crate::session::{Datagram, Session, Step};
 use crate::sockets::NatNetSockets;
 use crate::throttle::LogThrottle;
-use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
-use hint_bus::{Bus, BusError, Ipc, TopicPublisher};
+use hint_bus::{Bus, BusError, TopicPublisher};
 use hint_msgs::{topics, Pose};
 use hint_service::{Clock, Service, ServiceConfig};
 use std::net::SocketAddr;
@@ -54,15 +53,8 @@ impl Wire for NatNetSockets {
 /// The client's ports: the wire to Motive.
 pub struct NatNet(pub Box<dyn Wire>);
 
-impl hint_service::Ports for NatNet {
-    /// Nothing on the bus wakes the client ([`run`] waits on the wire).
-    fn attach<'w, 'a>(
-        &'a self,
-        _waitset: &'w WaitSet<Ipc>,
-    ) -> Result<Vec<WaitSetGuard<'w, 'a, Ipc>>, BusError> {
-        Ok(Vec::new())
-    }
-}
+/// Nothing on the bus wakes the client ([`run`] waits on the wire).
+impl hint_service::Ports for NatNet {}
 
 /// The session, with a pose publisher per tracked body.
 pub struct Mocap {

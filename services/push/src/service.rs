@@ -5,8 +5,7 @@
 
 use crate::commanded::CommandHistory;
 use crate::detector::{DetectorConfig, DetectorEvent, Observation, Phase, PushDetector};
-use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
-use hint_bus::{Bus, BusError, Ipc, TopicPublisher, TopicSubscriber};
+use hint_bus::{Bus, BusError, TopicPublisher, TopicSubscriber, Wakes};
 use hint_msgs::{topics, Pose, PushIncrement, PushPhase, PushState, Setpoint, SetpointMode};
 use hint_service::{Service, ServiceConfig};
 use serde::Deserialize;
@@ -37,11 +36,8 @@ pub struct PushPorts {
 
 impl hint_service::Ports for PushPorts {
     /// Poses wake it; the setpoints are read on each wake-up.
-    fn attach<'w, 'a>(
-        &'a self,
-        waitset: &'w WaitSet<Ipc>,
-    ) -> Result<Vec<WaitSetGuard<'w, 'a, Ipc>>, BusError> {
-        Ok(vec![self.poses.attach_to(waitset)?])
+    fn wakers(&self) -> Vec<&dyn Wakes> {
+        vec![&self.poses]
     }
 }
 

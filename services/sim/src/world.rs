@@ -4,8 +4,7 @@
 //! The loop is `hint_service::serve`; the tests run it on a mock clock.
 
 use crate::config::Rate;
-use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
-use hint_bus::{Bus, BusError, Ipc, TopicPublisher, TopicSubscriber};
+use hint_bus::{Bus, BusError, TopicPublisher, TopicSubscriber, Wakes};
 use hint_msgs::{topics, BlimpId, Impulse, Pose, Setpoint, SetpointMode};
 use hint_runtime::Roster;
 use hint_service::Service;
@@ -31,16 +30,12 @@ pub struct WorldPorts(Vec<BlimpPorts>);
 impl hint_service::Ports for WorldPorts {
     /// A setpoint or a shove wakes the world (taken at once); the frames
     /// come from the deadline.
-    fn attach<'w, 'a>(
-        &'a self,
-        waitset: &'w WaitSet<Ipc>,
-    ) -> Result<Vec<WaitSetGuard<'w, 'a, Ipc>>, BusError> {
-        let mut guards = Vec::new();
+    fn wakers(&self) -> Vec<&dyn Wakes> {
+        let mut inputs: Vec<&dyn Wakes> = Vec::new();
         for b in &self.0 {
-            guards.push(b.setpoints.attach_to(waitset)?);
-            guards.push(b.impulses.attach_to(waitset)?);
+            inputs.extend([&b.setpoints as &dyn Wakes, &b.impulses]);
         }
-        Ok(guards)
+        inputs
     }
 }
 

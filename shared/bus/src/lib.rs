@@ -45,7 +45,7 @@ pub use domain::{stale_files, BusConfig, Domain, DEFAULT_DOMAIN, DOMAIN_ENV, ICE
 pub use error::BusError;
 pub use events::TopicEvents;
 pub use publisher::TopicPublisher;
-pub use subscriber::TopicSubscriber;
+pub use subscriber::{TopicSubscriber, Wakes};
 
 /// The iceoryx2 service flavour HINT uses: inter-process, single-threaded ports.
 pub type Ipc = iceoryx2::service::ipc::Service;

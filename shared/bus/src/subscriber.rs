@@ -212,6 +212,25 @@ impl<T: Message> TopicSubscriber<T> {
     }
 }
 
+/// Something a WaitSet can wake on: a subscriber of any message type, so a
+/// service lists its waking inputs in one `Vec<&dyn Wakes>`.
+pub trait Wakes {
+    /// As [`TopicSubscriber::attach_to`].
+    fn attach_to<'w, 'a>(
+        &'a self,
+        waitset: &'w WaitSet<Ipc>,
+    ) -> Result<WaitSetGuard<'w, 'a, Ipc>, BusError>;
+}
+
+impl<T: Message> Wakes for TopicSubscriber<T> {
+    fn attach_to<'w, 'a>(
+        &'a self,
+        waitset: &'w WaitSet<Ipc>,
+    ) -> Result<WaitSetGuard<'w, 'a, Ipc>, BusError> {
+        TopicSubscriber::attach_to(self, waitset)
+    }
+}
+
 impl<T: Message> std::fmt::Debug for TopicSubscriber<T> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("TopicSubscriber")

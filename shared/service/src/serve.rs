@@ -2,7 +2,7 @@
 
 use crate::clock::{Clock, MockClock};
 use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
-use hint_bus::{Bus, BusError, Ipc};
+use hint_bus::{Bus, BusError, Ipc, Wakes};
 use std::time::Duration;
 use tracing::info;
 
@@ -10,12 +10,21 @@ use tracing::info;
 /// subscribers they attach. Kept apart from the service's state so the
 /// WaitSet can hold them while the handlers change the state.
 pub trait Ports {
-    /// Make `waitset` wake when any input that should wake the loop gets a
-    /// message (keep the guards while waiting).
+    /// The inputs whose messages wake the loop; the others are read on each
+    /// wake-up. None: the deadline alone paces it.
+    fn wakers(&self) -> Vec<&dyn Wakes> {
+        Vec::new()
+    }
+
+    /// Make `waitset` wake on every one of [`Ports::wakers`] (keep the
+    /// guards while waiting).
     fn attach<'w, 'a>(
         &'a self,
         waitset: &'w WaitSet<Ipc>,
-    ) -> Result<Vec<WaitSetGuard<'w, 'a, Ipc>>, BusError>;
+    ) -> Result<Vec<WaitSetGuard<'w, 'a, Ipc>>, BusError> {
+        let wakers = self.wakers().into_iter();
+        wakers.map(|input| input.attach_to(waitset)).collect()
+    }
 }
 
 /// A service: its handlers, each given the time, so a test can drive it
