@@ -252,9 +252,11 @@ impl IntentFilter {
         })
     }
 
-    /// Split each step's particle loops over `threads` of rayon's pool
-    /// (1, the default: this thread only). The same bits for any count;
-    /// without the `parallel` feature every count runs on this thread.
+    /// Split each step's particle loops over `threads` parts run on rayon's
+    /// pool (1, the default: this thread only). Step inside the pool
+    /// (`ThreadPool::install`), so the stepping thread works too instead of
+    /// waiting for the pool. The same bits for any count; without the
+    /// `parallel` feature every count runs on this thread.
     pub fn set_threads(&mut self, threads: usize) {
         self.particles.set_threads(threads);
     }

@@ -255,18 +255,28 @@ fn time_scaling(n: usize, k: usize, threads: usize, repeats: usize) -> Result<Sc
     one.push(&work.increment(false))?;
     let mut many = one.clone();
     many.set_threads(threads);
+    // The steps run inside a pool of `threads`, so the stepping thread is
+    // one of its workers and takes part (called from outside a pool, rayon
+    // hands the loops to the pool and the caller waits).
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("building the thread pool")?;
     let mut times = [vec![], vec![], vec![], vec![]];
-    for i in 0..repeats {
-        let inc = work.increment((i + 2) % 50 == 0);
-        for (f, slot) in [(&mut one, 0), (&mut many, 1)] {
-            let t = Instant::now();
-            f.push(&inc)?;
-            times[slot].push(t.elapsed().as_secs_f64());
-            let t = Instant::now();
-            f.direction(&work.hint)?;
-            times[slot + 2].push(t.elapsed().as_secs_f64());
+    pool.install(|| -> Result<()> {
+        for i in 0..repeats {
+            let inc = work.increment((i + 2) % 50 == 0);
+            for (f, slot) in [(&mut one, 0), (&mut many, 1)] {
+                let t = Instant::now();
+                f.push(&inc)?;
+                times[slot].push(t.elapsed().as_secs_f64());
+                let t = Instant::now();
+                f.direction(&work.hint)?;
+                times[slot + 2].push(t.elapsed().as_secs_f64());
+            }
         }
-    }
+        Ok(())
+    })?;
     if one != many {
         bail!("{threads} threads changed the filter's result at N = {n}");
     }
