@@ -66,7 +66,6 @@ fn recorder(out: &Path, domain: &str, extra: &[&str]) -> Child {
     start("hint-record", domain, &args)
 }
 
-/// Waits until `topic` has at least `n` subscribers in `domain` (a tool is up).
 /// `hint-replay FILE FLAGS..` onto `domain`, not yet run.
 fn replay(file: &Path, domain: &Domain, flags: &[&str]) -> Command {
     let mut command = Command::new(bin("hint-replay"));
@@ -77,6 +76,7 @@ fn replay(file: &Path, domain: &Domain, flags: &[&str]) -> Command {
     command
 }
 
+/// Waits until `topic` has at least `n` subscribers in `domain` (a tool is up).
 fn wait_for_subscribers(bus: &Bus, n: usize) {
     let probe = bus
         .publisher(&hint_msgs::topics::SIM_IMPULSE)
