@@ -132,24 +132,15 @@ fn bridged_hop_against_a_local_hop() {
     let (a, b) = loopback_pair(&dir, &pki, (&da, &config_a), (&db, &config_b), port);
     println!("| message | hop | received/sent | msg/s | p50 µs | p90 µs | p99 µs |");
     println!("|---|---|---|---|---|---|---|");
-    let r = run(
-        &da,
-        &db,
-        &topics::POSE,
-        1200,
-        Duration::from_millis(8),
-        testing::pose,
-    );
-    row("Pose 120 B at 120 Hz", &r);
-    let r = run(
-        &da,
-        &db,
-        &topics::POSE,
-        100_000,
-        Duration::ZERO,
-        testing::pose,
-    );
-    row("Pose 120 B, flat out", &r);
+    for (label, n, period) in [
+        ("Pose 120 B at 120 Hz", 1200, Duration::from_millis(8)),
+        ("Pose 120 B, flat out", 100_000, Duration::ZERO),
+    ] {
+        row(
+            label,
+            &run(&da, &db, &topics::POSE, n, period, testing::pose),
+        );
+    }
     let r = run(
         &da,
         &db,
