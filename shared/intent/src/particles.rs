@@ -380,6 +380,33 @@ impl ParticleSet {
 /// Particles per stream of random-walk draws: the unit of work a thread takes.
 const WALK_BLOCK: usize = 4096;
 
+/// `part(start, shapes)` over the three shape arrays (ϑ₁, ϑ₂, r) cut into
+/// `threads` runs of whole walk blocks, each run starting at particle
+/// `start`; one run on this thread when `threads` is 1 or without the
+/// `parallel` feature.
+fn for_shape_parts<F>(threads: usize, shapes: [&mut [f64]; 3], part: F)
+where
+    F: Fn(usize, [&mut [f64]; 3]) + Sync,
+{
+    #[cfg(feature = "parallel")]
+    if threads > 1 {
+        use rayon::prelude::*;
+        let [t1, t2, r] = shapes;
+        let chunk = part_len(t1.len(), threads);
+        (
+            t1.par_chunks_mut(chunk),
+            t2.par_chunks_mut(chunk),
+            r.par_chunks_mut(chunk),
+        )
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(i, (t1, t2, r))| part(i * chunk, [t1, t2, r]));
+        return;
+    }
+    let _ = threads;
+    part(0, shapes);
+}
+
 /// Particles per thread: n split evenly, in whole walk blocks, so the draws
 /// do not depend on the thread count.
 #[cfg(feature = "parallel")]

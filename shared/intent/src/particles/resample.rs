@@ -1,8 +1,6 @@
 //! Systematic resampling and the floor of m particles per goal.
 
-#[cfg(feature = "parallel")]
-use super::part_len;
-use super::ParticleSet;
+use super::{for_shape_parts, ParticleSet};
 use crate::params::FilterParams;
 use crate::shape::Shape;
 use rand::Rng;
@@ -171,24 +169,8 @@ impl ParticleSet {
                 }
             }
         };
-        let (t1, t2, r) = (&mut dst.theta1, &mut dst.theta2, &mut dst.r);
-        #[cfg(feature = "parallel")]
-        if self.threads > 1 {
-            use rayon::prelude::*;
-            let chunk = part_len(t1.len(), self.threads);
-            (
-                t1.par_chunks_mut(chunk),
-                t2.par_chunks_mut(chunk),
-                r.par_chunks_mut(chunk),
-            )
-                .into_par_iter()
-                .enumerate()
-                .for_each(|(i, (t1, t2, r))| part(i * chunk, [t1, t2, r]));
-        } else {
-            part(0, [t1, t2, r]);
-        }
-        #[cfg(not(feature = "parallel"))]
-        part(0, [t1, t2, r]);
+        let shapes = [&mut dst.theta1[..], &mut dst.theta2[..], &mut dst.r[..]];
+        for_shape_parts(self.threads, shapes, part);
         for g in 0..k {
             let fresh = self.group_start[g + 1] - self.fresh[g]..self.group_start[g + 1];
             for i in fresh {

@@ -1,9 +1,7 @@
 //! The process model: the random walk of the shapes, its normals drawn a
 //! block at a time (see `normals`).
 
-#[cfg(feature = "parallel")]
-use super::part_len;
-use super::{ParticleSet, WALK_BLOCK};
+use super::{for_shape_parts, ParticleSet, WALK_BLOCK};
 use crate::kernels;
 use crate::normals::{self, NormalStream};
 use crate::params::FilterParams;
@@ -60,23 +58,12 @@ impl ParticleSet {
                 }
             }
         };
-        let (t1, t2, r) = (&mut self.f.theta1, &mut self.f.theta2, &mut self.f.r);
-        #[cfg(feature = "parallel")]
-        if self.threads > 1 {
-            use rayon::prelude::*;
-            let chunk = part_len(t1.len(), self.threads);
-            (
-                t1.par_chunks_mut(chunk),
-                t2.par_chunks_mut(chunk),
-                r.par_chunks_mut(chunk),
-            )
-                .into_par_iter()
-                .enumerate()
-                .for_each(|(i, (t1, t2, r))| walk(i * chunk / WALK_BLOCK, [t1, t2, r]));
-            self.matrices.current = false;
-            return;
-        }
-        walk(0, [t1, t2, r]);
+        let shapes = [
+            &mut self.f.theta1[..],
+            &mut self.f.theta2[..],
+            &mut self.f.r[..],
+        ];
+        for_shape_parts(self.threads, shapes, |start, s| walk(start / WALK_BLOCK, s));
         self.matrices.current = false;
     }
 }
