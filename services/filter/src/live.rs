@@ -8,8 +8,7 @@ use crate::questions::{AnswerVerdict, QuestionDesk};
 use crate::settings::{FilterSettings, Resolved};
 use crate::task::{ArrivalWatch, TaskConfig, TaskState};
 use anyhow::Result;
-use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
-use hint_bus::{Bus, BusError, Ipc, TopicPublisher, TopicSubscriber};
+use hint_bus::{Bus, BusError, TopicPublisher, TopicSubscriber, Wakes};
 use hint_intent::wire::PushSamples;
 use hint_intent::{DirectionalHint, IntentFilter, NamedGoal};
 use hint_msgs::{topics, Estimate, EvidenceKind, Pose};
@@ -291,15 +290,9 @@ pub struct FilterPorts {
 }
 
 impl hint_service::Ports for FilterPorts {
-    fn attach<'w, 'a>(
-        &'a self,
-        waitset: &'w WaitSet<Ipc>,
-    ) -> Result<Vec<WaitSetGuard<'w, 'a, Ipc>>, BusError> {
-        Ok(vec![
-            self.increments.attach_to(waitset)?,
-            self.hints.attach_to(waitset)?,
-            self.named.attach_to(waitset)?,
-        ])
+    /// Evidence wakes the filter; poses are read when a cue needs one.
+    fn wakers(&self) -> Vec<&dyn Wakes> {
+        vec![&self.increments, &self.hints, &self.named]
     }
 }
 

@@ -2,8 +2,7 @@
 //! was said out on `hint/speak/said` (also when only logged).
 
 use crate::speaker::{Speaker, SpeechConfig};
-use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
-use hint_bus::{Bus, BusError, Ipc, TopicPublisher, TopicSubscriber};
+use hint_bus::{Bus, BusError, TopicPublisher, TopicSubscriber, Wakes};
 use hint_msgs::{topics, Label, Message, Question, Spoken};
 use hint_service::{Service, ServiceConfig};
 use serde::Deserialize;
@@ -37,11 +36,8 @@ pub struct SpeakPorts {
 }
 
 impl hint_service::Ports for SpeakPorts {
-    fn attach<'w, 'a>(
-        &'a self,
-        waitset: &'w WaitSet<Ipc>,
-    ) -> Result<Vec<WaitSetGuard<'w, 'a, Ipc>>, BusError> {
-        Ok(vec![self.questions.attach_to(waitset)?])
+    fn wakers(&self) -> Vec<&dyn Wakes> {
+        vec![&self.questions]
     }
 }
 
