@@ -18,7 +18,8 @@
 //! takes to see the hand and the look at the last: from the hand coming up
 //! in the participant's camera to `hint published`, 0.64, 0.66 and 0.71 s
 //! for the three points of a live-lab run (`--strategy point`, 2026-12-20,
-//! the shared two-core machine); 0.7 s here.
+//! the shared two-core machine; `run-lab.sh --gesture --strategy point`
+//! under more load later: 0.74, 0.77, 0.81 and 1.39 s); 0.7 s here.
 
 use nalgebra::{Rotation2, Vector2};
 use rand::SeedableRng;
