@@ -3,7 +3,7 @@
 //! measured from /proc/<pid>/stat.
 
 use anyhow::{bail, Context, Result};
-use hint_bus::{Bus, BusConfig};
+use hint_bus::{Bus, BusConfig, Wakes};
 use hint_msgs::topics;
 use iceoryx2::prelude::CallbackProgression;
 use std::time::{Duration, Instant};
@@ -67,25 +67,21 @@ fn sched_stat(pid: u32) -> Result<SchedStat> {
 
 pub fn child(tick_ms: u64) -> Result<()> {
     let bus = Bus::open(&BusConfig::new("bench-idle", None))?;
-    let a = bus.subscriber(&topics::POSE)?;
-    let b = bus.subscriber(&topics::PUSH_INCREMENT)?;
-    let c = bus.subscriber(&topics::PUSH_STATE)?;
-    let d = bus.subscriber(&topics::DIRECTIONAL_HINT)?;
-    let e = bus.subscriber(&topics::TRANSCRIPT)?;
-    let f = bus.subscriber(&topics::ESTIMATE)?;
-    let g = bus.subscriber(&topics::SETPOINT)?;
-    let h = bus.subscriber(&topics::ESTOP)?;
-    let waitset = bus.waitset()?;
-    let _guards = [
-        a.attach_to(&waitset)?,
-        b.attach_to(&waitset)?,
-        c.attach_to(&waitset)?,
-        d.attach_to(&waitset)?,
-        e.attach_to(&waitset)?,
-        f.attach_to(&waitset)?,
-        g.attach_to(&waitset)?,
-        h.attach_to(&waitset)?,
+    let subscribers: [Box<dyn Wakes>; 8] = [
+        Box::new(bus.subscriber(&topics::POSE)?),
+        Box::new(bus.subscriber(&topics::PUSH_INCREMENT)?),
+        Box::new(bus.subscriber(&topics::PUSH_STATE)?),
+        Box::new(bus.subscriber(&topics::DIRECTIONAL_HINT)?),
+        Box::new(bus.subscriber(&topics::TRANSCRIPT)?),
+        Box::new(bus.subscriber(&topics::ESTIMATE)?),
+        Box::new(bus.subscriber(&topics::SETPOINT)?),
+        Box::new(bus.subscriber(&topics::ESTOP)?),
     ];
+    let waitset = bus.waitset()?;
+    let _guards = subscribers
+        .iter()
+        .map(|s| s.attach_to(&waitset))
+        .collect::<Result<Vec<_>, _>>()?;
     // tick 0: no tick, the WaitSet wakes only on events (or a signal).
     let _tick = if tick_ms > 0 {
         Some(
