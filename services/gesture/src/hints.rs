@@ -6,8 +6,7 @@
 use crate::calibration::world_to_command;
 use crate::hold::Held;
 use anyhow::{Context, Result};
-use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
-use hint_bus::{Bus, BusError, Ipc, TopicPublisher, TopicSubscriber};
+use hint_bus::{Bus, TopicPublisher, TopicSubscriber};
 use hint_msgs::{topics, BlimpId, DirectionalHint, HintSource, Label, Pose};
 use std::collections::VecDeque;
 use tracing::{info, warn};
@@ -64,16 +63,9 @@ impl HintPorts {
     }
 }
 
-impl hint_service::Ports for HintPorts {
-    /// Nothing wakes the loop: the frames pace it, and the poses that came
-    /// meanwhile are taken on each turn.
-    fn attach<'w, 'a>(
-        &'a self,
-        _waitset: &'w WaitSet<Ipc>,
-    ) -> Result<Vec<WaitSetGuard<'w, 'a, Ipc>>, BusError> {
-        Ok(Vec::new())
-    }
-}
+/// Nothing wakes the loop: the frames pace it, and the poses that came
+/// meanwhile are taken on each turn.
+impl hint_service::Ports for HintPorts {}
 
 /// What the hints need remembered: the label, the poses, the next id.
 pub struct Hints {

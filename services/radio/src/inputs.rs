@@ -2,8 +2,7 @@
 //! each wake-up changed in the [`Inputs`] a decision is made on.
 
 use crate::command::{Inputs, IntentInput, PoseInput, PushInput};
-use hint_bus::iceoryx2::prelude::{WaitSet, WaitSetGuard};
-use hint_bus::{Bus, BusError, Ipc, TopicSubscriber};
+use hint_bus::{Bus, BusError, TopicSubscriber, Wakes};
 use hint_msgs::{topics, EStop, Estimate, Pose, PushPhase, PushState};
 use tracing::warn;
 
@@ -147,15 +146,7 @@ impl InputPorts {
 
 impl hint_service::Ports for InputPorts {
     /// Every input wakes the radio.
-    fn attach<'w, 'a>(
-        &'a self,
-        waitset: &'w WaitSet<Ipc>,
-    ) -> Result<Vec<WaitSetGuard<'w, 'a, Ipc>>, BusError> {
-        Ok(vec![
-            self.poses.attach_to(waitset)?,
-            self.estimates.attach_to(waitset)?,
-            self.push_states.attach_to(waitset)?,
-            self.estops.attach_to(waitset)?,
-        ])
+    fn wakers(&self) -> Vec<&dyn Wakes> {
+        vec![&self.poses, &self.estimates, &self.push_states, &self.estops]
     }
 }
