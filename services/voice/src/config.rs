@@ -156,7 +156,8 @@ pub struct PocketsphinxConfig {
     pub stop_boost: f64,
     /// Words of the transcript quieter than the loudest by more than this
     /// (dB) are dropped before the phrase table sees it: background speech
-    /// and noise decoded as words. 0: keep every word.
+    /// and noise decoded as words. 0: keep every word; above 0 the
+    /// decoder's own silence removal is off (`-remove_silence no`).
     pub quiet_word_db: f64,
     /// A high-pass filter's corner (Hz) before decoding: a fan's hum and
     /// rumble out. 0: none.
@@ -174,10 +175,10 @@ impl Default for PocketsphinxConfig {
             lm: m.join("en-us.lm.bin"),
             rejection: Rejection::Garbage,
             garbage_words: 300,
-            garbage_prior: 1e-3,
-            stop_boost: 1.0,
-            quiet_word_db: 0.0,
-            highpass_hz: 0.0,
+            garbage_prior: 3e-3,
+            stop_boost: 20.0,
+            quiet_word_db: 10.0,
+            highpass_hz: 250.0,
             args: Default::default(),
         }
     }

@@ -63,9 +63,9 @@ fn score(config: &str) -> Score {
 fn pocketsphinx_english_on_the_evaluation_half() {
     let s = score("deploy/lab/voice-pocketsphinx-en.toml");
     assert!(s.clips > 300, "{s:?}");
-    // The safety word: most stops stop, few are heard as a direction (the
-    // target, none, is not met yet: services/voice/README.md).
-    assert!(s.stops_as_directions <= STOPS_AS_DIRECTIONS_PS, "{s:?}");
+    // The safety word: no stop is heard as a direction; most stops stop
+    // (the target, every one, is not met yet: services/voice/README.md).
+    assert_eq!(s.stops_as_directions, 0, "{s:?}");
     assert!(s.share("stop") >= STOP_PS, "{s:?}");
     assert!(s.share("direction") >= DIRECTIONS_PS, "{s:?}");
     assert!(s.rejected_share() >= REJECTED_PS, "{s:?}");
@@ -85,13 +85,12 @@ fn vosk_korean_on_the_evaluation_half() {
 
 // The bounds: the measured figures of services/voice/README.md (evaluation
 // half), a little lower. They are below the targets (directions 95 %,
-// stops 100 % and none a direction, out of grammar 90 %): they hold what
-// the decoders do now, so a regression fails.
-const STOP_PS: f64 = 0.50; // measured 32/56
-const DIRECTIONS_PS: f64 = 0.60; // 132/210
-const REJECTED_PS: f64 = 0.84; // 127/146
-const FALSE_STOPS_PS: usize = 15; // 12
-const STOPS_AS_DIRECTIONS_PS: usize = 3; // 3
+// stops 100 %, out of grammar 90 %): they hold what the decoders do now,
+// so a regression fails.
+const STOP_PS: f64 = 0.60; // measured 36/56
+const DIRECTIONS_PS: f64 = 0.58; // 128/210
+const REJECTED_PS: f64 = 0.82; // 125/146
+const FALSE_STOPS_PS: usize = 19; // 16
 const STOP_KO: f64 = 0.90; // 12/12
 const DIRECTIONS_KO: f64 = 0.42; // 17/36
 const REJECTED_KO: f64 = 0.60; // 12/18

@@ -398,8 +398,8 @@ fn a_hot_swap_loses_and_duplicates_no_hint_and_restarts_nothing() {
 
 /// Latency per decoder: each clip spoken in real time to one voice process;
 /// end of speech (the transcript's stamp) → hint received (probe). Printed
-/// for BENCHMARKS.md, and bounded so a regression shows (the target, a
-/// median of 400 ms, is not yet shown to hold: services/voice/README.md).
+/// for BENCHMARKS.md, and bounded a little above the 400 ms target
+/// (measured 311 ms for PocketSphinx, 309 ms for Vosk: services/voice/README.md).
 #[test]
 fn latency_from_the_end_of_speech_to_the_hint_per_decoder() {
     let mut runs: Vec<(&str, &str, Vec<PathBuf>)> = vec![(
@@ -467,6 +467,6 @@ fn latency_from_the_end_of_speech_to_the_hint_per_decoder() {
 }
 
 /// End of speech → hint, the median's bound: 300 ms of end-pointer
-/// hangover, the decode (p50 90 ms idle, 240 ms on a loaded machine) and
-/// the bus, with room for CI's load. The target is 400 ms.
-const MEDIAN_LATENCY_MS: f64 = 800.0;
+/// hangover, with the decode inside it (it starts 150 ms into the quiet),
+/// then the bus; the room above is for CI's load. The target is 400 ms.
+const MEDIAN_LATENCY_MS: f64 = 450.0;

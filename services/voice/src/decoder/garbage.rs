@@ -7,9 +7,10 @@
 //! n-gram model, less any whose pronunciation holds a command word's
 //! ("stopped", "write", "alright"): the garbage path never gets a command's
 //! own sound for free. `garbage_prior` is an ordinary word's share of each
-//! step, the one knob fitted on the corpus's development half (measured:
-//! this mixed grammar kept more stops than phrases and garbage as two
-//! separate branches).
+//! step and `stop_boost` a stop phrase's weight against another phrase's,
+//! both fitted on the corpus's development half (measured: this mixed
+//! grammar kept more stops than phrases and garbage as two separate
+//! branches).
 //! (JSGF weights had no effect in this PocketSphinx, hence the FSG format,
 //! whose transitions carry their probabilities.)
 

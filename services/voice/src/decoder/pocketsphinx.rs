@@ -307,6 +307,12 @@ impl PocketsphinxDecoder {
         if !fsg.is_empty() {
             args.push(("-fsg", fsg.as_str()));
         }
+        // The quiet-word levels need the best path's frames to be the
+        // audio's: the decoder's own silence removal drops frames (the
+        // end-pointer has cut the utterance already).
+        if self.quiet_word_db > 0.0 {
+            args.push(("-remove_silence", "no"));
+        }
         for pair in self.extra_args.chunks(2) {
             args.push((pair[0].as_str(), pair[1].as_str()));
         }
