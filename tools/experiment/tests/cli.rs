@@ -70,7 +70,7 @@ fn one_job_and_two_jobs_write_the_same_trials_and_summary() {
     }
     assert_eq!(results[0], results[1]);
     let exp1 = &results[0].1["exp1"];
-    for m in ["push", "voice", "combined"] {
+    for m in ["push", "voice", "combined", "push+point"] {
         assert!(exp1[m]["success_rate"].is_f64(), "{exp1}");
         assert_eq!(
             exp1[m]["interactions_histogram"].as_array().unwrap().len(),
