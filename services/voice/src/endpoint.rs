@@ -210,14 +210,21 @@ mod tests {
             .collect()
     }
 
+    /// Bursts one after another: (ms, amplitude).
+    fn bursts(parts: &[(usize, f64)]) -> Vec<i16> {
+        parts.iter().flat_map(|&(ms, amp)| burst(ms, amp)).collect()
+    }
+
     #[test]
     fn two_words_with_a_pause_between_are_two_utterances() {
         let mut e = Endpointer::new(EndpointConfig::default());
-        let mut audio = burst(500, 20.0);
-        audio.extend(burst(400, 8000.0));
-        audio.extend(burst(600, 20.0));
-        audio.extend(burst(300, 8000.0));
-        audio.extend(burst(600, 20.0));
+        let audio = bursts(&[
+            (500, 20.0),
+            (400, 8000.0),
+            (600, 20.0),
+            (300, 8000.0),
+            (600, 20.0),
+        ]);
         let mut segs = Vec::new();
         for c in audio.chunks(320) {
             segs.extend(e.push(c));
@@ -233,9 +240,7 @@ mod tests {
     #[test]
     fn the_early_cut_is_the_utterance_that_closes_unless_speech_comes_back() {
         let mut e = Endpointer::new(EndpointConfig::default());
-        let mut audio = burst(500, 20.0);
-        audio.extend(burst(400, 8000.0));
-        audio.extend(burst(200, 20.0));
+        let audio = bursts(&[(500, 20.0), (400, 8000.0), (200, 20.0)]);
         let mut segs = Vec::new();
         let mut early = Vec::new();
         for c in audio.chunks(320) {
