@@ -209,14 +209,6 @@ impl Service for Router {
         self.last_publish_ns + self.heartbeat_ns
     }
 
-    fn take_events(&mut self, lanes: &Lanes) -> Result<(), BusError> {
-        lanes.hints.take_events()?;
-        for lane in &lanes.lanes {
-            lane.pushes.take_events()?;
-        }
-        Ok(())
-    }
-
     /// Pushes first: a push and a cue in one wake-up are taken in that
     /// order, so "push two, then say left" goes to two.
     fn on_wake(&mut self, lanes: &Lanes, now_ns: u64) -> anyhow::Result<()> {

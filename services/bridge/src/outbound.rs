@@ -8,7 +8,7 @@ use crate::counters::{BridgeCounters, StreamCounters};
 use crate::ports::Ports;
 use crate::routes::Route;
 use anyhow::bail;
-use hint_bus::{BusError, Wakes};
+use hint_bus::Wakes;
 use std::collections::BTreeSet;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -36,7 +36,9 @@ pub struct Sources(pub Ports);
 impl hint_service::Ports for Sources {
     fn wakers(&self) -> Vec<&dyn Wakes> {
         let sources = self.0.sources.iter();
-        sources.map(|(_, source)| source.as_ref() as &dyn Wakes).collect()
+        sources
+            .map(|(_, source)| source.as_ref() as &dyn Wakes)
+            .collect()
     }
 }
 
@@ -100,11 +102,6 @@ impl<O: Outlet> hint_service::Service for Outbound<'_, O> {
 
     fn deadline_ns(&self) -> u64 {
         self.next_tick_ns
-    }
-
-    // Each source takes its own wake-ups as it drains (events before samples).
-    fn take_events(&mut self, _ports: &Sources) -> Result<(), BusError> {
-        Ok(())
     }
 
     fn on_wake(&mut self, ports: &Sources, _now_ns: u64) -> anyhow::Result<()> {

@@ -8,7 +8,7 @@ use crate::questions::{AnswerVerdict, QuestionDesk};
 use crate::settings::{FilterSettings, Resolved};
 use crate::task::{ArrivalWatch, TaskConfig, TaskState};
 use anyhow::Result;
-use hint_bus::{Bus, BusError, TopicPublisher, TopicSubscriber, Wakes};
+use hint_bus::{Bus, TopicPublisher, TopicSubscriber, Wakes};
 use hint_intent::wire::PushSamples;
 use hint_intent::{DirectionalHint, IntentFilter, NamedGoal};
 use hint_msgs::{topics, Estimate, EvidenceKind, Pose};
@@ -303,13 +303,6 @@ impl Service for Live {
     /// radio's watchdog (and a push that went silent is seen within it).
     fn deadline_ns(&self) -> u64 {
         self.last_publish_ns + self.heartbeat_ns
-    }
-
-    fn take_events(&mut self, ports: &FilterPorts) -> Result<(), BusError> {
-        ports.increments.take_events()?;
-        ports.hints.take_events()?;
-        ports.named.take_events()?;
-        Ok(())
     }
 
     fn on_wake(&mut self, ports: &FilterPorts, now_ns: u64) -> Result<()> {

@@ -18,7 +18,7 @@ use crate::hints::{HintPorts, Hints};
 use crate::hold::HoldTracker;
 use crate::report::{Disagreement, FrameCounts};
 use crate::sight::{self, Sight};
-use hint_bus::{Bus, BusError};
+use hint_bus::Bus;
 use hint_service::{Clock, Service, SystemClock};
 use opencv::core::Mat;
 use std::time::Duration;
@@ -237,10 +237,6 @@ impl Service for GestureService {
 
     fn deadline_ns(&self) -> u64 {
         self.next_ns
-    }
-
-    fn take_events(&mut self, _ports: &HintPorts) -> Result<(), BusError> {
-        Ok(())
     }
 
     fn on_wake(&mut self, ports: &HintPorts, _now_ns: u64) -> anyhow::Result<()> {

@@ -10,7 +10,7 @@ use crate::natnet;
 use crate::session::{Datagram, Session, Step};
 use crate::sockets::NatNetSockets;
 use crate::throttle::LogThrottle;
-use hint_bus::{Bus, BusError, TopicPublisher};
+use hint_bus::{Bus, TopicPublisher};
 use hint_msgs::{topics, Pose};
 use hint_service::{Clock, Service, ServiceConfig};
 use std::net::SocketAddr;
@@ -130,10 +130,6 @@ impl Service for Mocap {
     /// The session's timers (retries, keep-alives, lost poses).
     fn deadline_ns(&self) -> u64 {
         self.next_tick_ns
-    }
-
-    fn take_events(&mut self, _wire: &NatNet) -> Result<(), BusError> {
-        Ok(())
     }
 
     /// Every waiting datagram, in arrival order.

@@ -5,7 +5,7 @@
 
 use crate::commanded::CommandHistory;
 use crate::detector::{DetectorConfig, DetectorEvent, Observation, Phase, PushDetector};
-use hint_bus::{Bus, BusError, TopicPublisher, TopicSubscriber, Wakes};
+use hint_bus::{Bus, TopicPublisher, TopicSubscriber, Wakes};
 use hint_msgs::{topics, Pose, PushIncrement, PushPhase, PushState, Setpoint, SetpointMode};
 use hint_service::{Service, ServiceConfig};
 use serde::Deserialize;
@@ -184,11 +184,6 @@ impl Service for Push {
 
     fn deadline_ns(&self) -> u64 {
         self.last_state_ns + STATE_PERIOD.as_nanos() as u64
-    }
-
-    fn take_events(&mut self, ports: &PushPorts) -> Result<(), BusError> {
-        ports.poses.take_events()?;
-        Ok(())
     }
 
     fn on_wake(&mut self, ports: &PushPorts, now_ns: u64) -> anyhow::Result<()> {

@@ -4,7 +4,7 @@
 //! The loop is `hint_service::serve`; the tests run it on a mock clock.
 
 use crate::config::Rate;
-use hint_bus::{Bus, BusError, TopicPublisher, TopicSubscriber, Wakes};
+use hint_bus::{Bus, TopicPublisher, TopicSubscriber, Wakes};
 use hint_msgs::{topics, BlimpId, Impulse, Pose, Setpoint, SetpointMode};
 use hint_runtime::Roster;
 use hint_service::Service;
@@ -201,14 +201,6 @@ impl Service for World {
     /// The next mocap frame.
     fn deadline_ns(&self) -> u64 {
         self.next_ns
-    }
-
-    fn take_events(&mut self, ports: &WorldPorts) -> Result<(), BusError> {
-        for b in &ports.0 {
-            b.setpoints.take_events()?;
-            b.impulses.take_events()?;
-        }
-        Ok(())
     }
 
     fn on_wake(&mut self, ports: &WorldPorts, now_ns: u64) -> anyhow::Result<()> {

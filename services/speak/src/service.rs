@@ -2,7 +2,7 @@
 //! was said out on `hint/speak/said` (also when only logged).
 
 use crate::speaker::{Speaker, SpeechConfig};
-use hint_bus::{Bus, BusError, TopicPublisher, TopicSubscriber, Wakes};
+use hint_bus::{Bus, TopicPublisher, TopicSubscriber, Wakes};
 use hint_msgs::{topics, Label, Message, Question, Spoken};
 use hint_service::{Service, ServiceConfig};
 use serde::Deserialize;
@@ -115,11 +115,6 @@ impl Service for Speak {
 
     fn deadline_ns(&self) -> u64 {
         self.last_reap_ns + REAP_PERIOD.as_nanos() as u64
-    }
-
-    fn take_events(&mut self, ports: &SpeakPorts) -> Result<(), BusError> {
-        ports.questions.take_events()?;
-        Ok(())
     }
 
     fn on_wake(&mut self, ports: &SpeakPorts, _now_ns: u64) -> anyhow::Result<()> {

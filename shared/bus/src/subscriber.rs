@@ -220,6 +220,9 @@ pub trait Wakes {
         &'a self,
         waitset: &'w WaitSet<Ipc>,
     ) -> Result<WaitSetGuard<'w, 'a, Ipc>, BusError>;
+
+    /// As [`TopicSubscriber::take_events`].
+    fn take_events(&self) -> Result<TopicEvents, BusError>;
 }
 
 impl<T: Message> Wakes for TopicSubscriber<T> {
@@ -228,6 +231,10 @@ impl<T: Message> Wakes for TopicSubscriber<T> {
         waitset: &'w WaitSet<Ipc>,
     ) -> Result<WaitSetGuard<'w, 'a, Ipc>, BusError> {
         TopicSubscriber::attach_to(self, waitset)
+    }
+
+    fn take_events(&self) -> Result<TopicEvents, BusError> {
+        TopicSubscriber::take_events(self)
     }
 }
 

@@ -37,8 +37,15 @@ pub trait Service {
     fn deadline_ns(&self) -> u64;
 
     /// Drain the wake-up notifications of `ports` before their samples are
-    /// read (a publisher that died is reported here).
-    fn take_events(&mut self, ports: &Self::Ports) -> Result<(), BusError>;
+    /// read: by default every waker's (a WaitSet keeps waking on unread
+    /// ones). A service that acts on a publisher's death, which is reported
+    /// here, overrides it (the radio's watchdog).
+    fn take_events(&mut self, ports: &Self::Ports) -> Result<(), BusError> {
+        for input in ports.wakers() {
+            input.take_events()?;
+        }
+        Ok(())
+    }
 
     /// Handle every waiting message at `now_ns`, one handler per input.
     /// Called on every wake-up, also when the deadline woke the loop.
