@@ -96,28 +96,18 @@ impl Answering {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::person::testing::{compass_goals, speaking_person};
     use crate::person::PersonRules;
     use hint_msgs::{BlimpId, Candidate};
     use hint_sim::{Participant, ParticipantParams, ParticipantTask, SpeechParams, Strategy};
     use nalgebra::Vector2;
 
     fn goals() -> Vec<Vector2<f64>> {
-        vec![
-            Vector2::new(2.5, 0.0),
-            Vector2::new(0.0, 2.5),
-            Vector2::new(-2.5, 0.0),
-        ]
+        compass_goals(3)
     }
 
     fn person(target: usize) -> Person {
-        let task = ParticipantTask {
-            goals: goals(),
-            target,
-            obstacles: vec![],
-            max_cues: 5,
-        };
-        let p = Participant::new(ParticipantParams::default(), Strategy::Voice, task, 1, 0.0);
-        Person::new(p, PersonRules::default(), goals()[target])
+        speaking_person(&goals(), target)
     }
 
     fn recognizer(word_error_rate: f64) -> Recognizer {

@@ -326,3 +326,29 @@ fn firm(delta_v: Vector2<f64>, velocity: Vector2<f64>, floor: f64) -> Vector2<f6
 
 #[cfg(test)]
 mod tests;
+
+/// What the crate's unit tests build a person from.
+#[cfg(test)]
+pub(crate) mod testing {
+    use super::{Person, PersonRules};
+    use hint_sim::{Participant, ParticipantParams, ParticipantTask, Strategy};
+    use nalgebra::Vector2;
+
+    /// The first `n` of four goals 2.5 m east, north, west and south of the start.
+    pub fn compass_goals(n: usize) -> Vec<Vector2<f64>> {
+        let all = [(2.5, 0.0), (0.0, 2.5), (-2.5, 0.0), (0.0, -2.5)];
+        all[..n].iter().map(|&(x, y)| Vector2::new(x, y)).collect()
+    }
+
+    /// A person who speaks (voice only, default rules) and wants `goals[target]`.
+    pub fn speaking_person(goals: &[Vector2<f64>], target: usize) -> Person {
+        let task = ParticipantTask {
+            goals: goals.to_vec(),
+            target,
+            obstacles: vec![],
+            max_cues: 5,
+        };
+        let p = Participant::new(ParticipantParams::default(), Strategy::Voice, task, 1, 0.0);
+        Person::new(p, PersonRules::default(), goals[target])
+    }
+}

@@ -158,27 +158,15 @@ impl TrialRun {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::person::PersonRules;
-    use hint_sim::{Participant, ParticipantParams, ParticipantTask, SpeechParams, Strategy};
+    use crate::person::testing::{compass_goals, speaking_person};
+    use hint_sim::SpeechParams;
 
     fn goals() -> Vec<Vector2<f64>> {
-        vec![
-            Vector2::new(2.5, 0.0),
-            Vector2::new(0.0, 2.5),
-            Vector2::new(-2.5, 0.0),
-            Vector2::new(0.0, -2.5),
-        ]
+        compass_goals(4)
     }
 
     fn run(target: usize) -> TrialRun {
-        let task = ParticipantTask {
-            goals: goals(),
-            target,
-            obstacles: vec![],
-            max_cues: 5,
-        };
-        let p = Participant::new(ParticipantParams::default(), Strategy::Voice, task, 1, 0.0);
-        let person = Person::new(p, PersonRules::default(), goals()[target]);
+        let person = speaking_person(&goals(), target);
         let speech = SpeechParams {
             word_error_rate: 0.0,
             decode_latency_s: 1.0,
