@@ -5,7 +5,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, ValueEnum};
 use hint_service::{ServiceArgs, ServiceConfig};
 use hint_sim::{SimConfig, Strategy};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Drives the live simulated lab through trials, one target after another.
 #[derive(Parser, Debug)]
@@ -20,6 +20,10 @@ pub struct Args {
     /// Scene file (goals, obstacles, start pose).
     #[arg(long)]
     pub scene: PathBuf,
+    /// Play shared/sim's default person instead of the calibrated one
+    /// (deploy/participant/calibrated.toml, built in) under `--config`.
+    #[arg(long)]
+    pub uncalibrated: bool,
     /// Goals to send the blimp to, in turn, by name (e.g. `--targets left,right`);
     /// with `--roster`, one per blimp in roster order.
     #[arg(long, value_delimiter = ',', required = true)]
@@ -103,6 +107,52 @@ impl From<StrategyArg> for Strategy {
     }
 }
 
+/// The participant fitted by `hint-experiment calibrate`
+/// (tools/experiment/README.md): the person this tool plays by default.
+const CALIBRATED: &str = include_str!("../../../deploy/participant/calibrated.toml");
+
+/// The sim's parameters: `--config`'s keys over the calibrated
+/// participant's (key by key, so a file without `[participant]`, as the
+/// lab's sim.toml, plays the calibrated person), over shared/sim's defaults;
+/// with `uncalibrated`, `--config` over the defaults alone. Checked as a
+/// service's config, naming the file.
+pub fn sim_params(config: Option<&Path>, uncalibrated: bool) -> Result<SimConfig> {
+    let mut merged = if uncalibrated {
+        toml::Table::new()
+    } else {
+        CALIBRATED
+            .parse()
+            .context("the built-in calibrated participant")?
+    };
+    let origin = config.map_or("the calibrated participant".into(), |p| {
+        p.display().to_string()
+    });
+    if let Some(path) = config {
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading {origin}"))?;
+        let file: toml::Table = text.parse().with_context(|| format!("in {origin}"))?;
+        merge(&mut merged, file);
+    }
+    let SimParams(sim) = toml::Value::Table(merged)
+        .try_into()
+        .with_context(|| format!("in {origin}"))?;
+    SimParams(sim)
+        .validate()
+        .with_context(|| format!("in {origin}"))?;
+    Ok(sim)
+}
+
+/// `over`'s keys into `base`, tables merged key by key.
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, value) => {
+                base.insert(key, value);
+            }
+        }
+    }
+}
+
 /// `--config`: the sim's parameters, checked as a service's config (a
 /// newtype: the parameters belong to `shared/sim`).
 #[derive(Debug, Clone, Copy, Default, serde::Deserialize)]
@@ -155,4 +205,51 @@ pub fn pointing_hand(args: &Args) -> Result<Option<crate::camera::PointingHand>>
         anyhow::bail!("--point-hold-s {} (> 0)", args.point_hold_s);
     }
     crate::camera::PointingHand::open(fifo, &config, &photos, args.point_hold_s).map(Some)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn file(name: &str, text: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("hint-participant-cli-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    #[test]
+    fn the_calibrated_person_plays_unless_the_file_or_the_flag_says_otherwise() {
+        let defaults = SimConfig::default();
+        let calibrated = sim_params(None, false).unwrap();
+        assert_eq!(calibrated.participant.push_direction_sd_deg, 33.75);
+        assert_eq!(calibrated.speech.word_error_rate, 0.1);
+        // The lab's sim.toml holds no [participant]: the calibrated person stays.
+        let lab = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/lab/sim.toml");
+        let in_lab = sim_params(Some(&lab), false).unwrap();
+        assert_eq!(in_lab.participant, calibrated.participant);
+        assert_eq!(in_lab.speech, calibrated.speech);
+        // A file's key wins over the calibrated one; the others stay calibrated.
+        let patient = file("patient.toml", "[participant]\nwatch_s = 9.0\n");
+        let p = sim_params(Some(&patient), false).unwrap().participant;
+        assert_eq!((p.watch_s, p.push_direction_sd_deg), (9.0, 33.75));
+        // --uncalibrated: shared/sim's defaults under the file.
+        let p = sim_params(Some(&patient), true).unwrap().participant;
+        assert_eq!(p.watch_s, 9.0);
+        assert_eq!(
+            p.push_direction_sd_deg,
+            defaults.participant.push_direction_sd_deg
+        );
+    }
+
+    #[test]
+    fn an_unknown_key_is_refused_naming_it_and_the_file() {
+        let bad = file("bad.toml", "[participant]\nwatch_seconds = 9.0\n");
+        let err = format!("{:#}", sim_params(Some(&bad), false).unwrap_err());
+        assert!(
+            err.contains("watch_seconds") && err.contains("bad.toml"),
+            "{err}"
+        );
+    }
 }

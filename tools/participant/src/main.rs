@@ -42,7 +42,7 @@ fn main() -> Result<()> {
     let file: SceneFile = hint_runtime::load_toml(&args.scene)?;
     let lab =
         LabScene::from_file(&file).with_context(|| format!("scene {}", args.scene.display()))?;
-    let cli::SimParams(sim) = args.service.config()?;
+    let sim = cli::sim_params(args.service.config.as_deref(), args.uncalibrated)?;
     let (course, plan) = drive::Course::new(&args, &lab)?;
     let hand = cli::pointing_hand(&args)?;
     let bus = args.service.open_bus("hint-participant")?;
