@@ -1,7 +1,10 @@
 //! The short soak: `tools/soak.sh` for a few minutes with kills, as CI runs
 //! it. It fails on a trial lost to a stall, a service that outgrew the
 //! memory bound, or shared memory left behind (soak.sh's verdict), and here
-//! also on fewer than 20 trials or a kill that was not made.
+//! also on a kill that was not made, or no trial begun after the last kill
+//! and reached (the lab carried on). How many trials fit in the minutes is
+//! the participant's pace and the machine's load, not what a soak judges:
+//! no count is asserted.
 //!
 //! Needs the lab's binaries built (tools/test.sh builds every binary first)
 //! and HINT's venv (tools/setup.sh). Takes the labs' lock, so no other lab
@@ -42,9 +45,20 @@ fn a_short_soak_with_kills_loses_no_trial_grows_no_service_and_leaves_nothing() 
     );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    let trials = json["trials"]["trials"].as_u64().unwrap();
-    assert!(trials >= 20, "{trials} trials in 6 min:\n{summary}");
-    assert_eq!(json["kills"].as_array().unwrap().len(), 3, "{summary}");
+    let kills = json["kills"].as_array().unwrap();
+    assert_eq!(kills.len(), 3, "{summary}");
     assert_eq!(json["trials"]["stalled"], 0, "{summary}");
+    let last_kill_s = kills
+        .iter()
+        .map(|k| k["t_s"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    let trials: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(out.join("trials.json")).unwrap()).unwrap();
+    assert!(
+        trials
+            .iter()
+            .any(|t| t["started_s"].as_f64().unwrap() > last_kill_s && t["reached"] == true),
+        "no trial begun after the last kill (at {last_kill_s} s) reached its target:\n{summary}"
+    );
     std::fs::remove_dir_all(&out).ok();
 }
