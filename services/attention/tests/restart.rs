@@ -5,8 +5,8 @@
 //! router holds nobody and drops the unaddressed cue (so it is the file
 //! that carried the attention).
 
-use hint_bus::{Bus, BusConfig, Domain, TopicSubscriber, DOMAIN_ENV};
 use hint_attention::testing::{id, left};
+use hint_bus::{Bus, BusConfig, Domain, TopicSubscriber, DOMAIN_ENV};
 use hint_msgs::{topics, Attention, DirectionalHint, Pose};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};

@@ -147,6 +147,11 @@ impl InputPorts {
 impl hint_service::Ports for InputPorts {
     /// Every input wakes the radio.
     fn wakers(&self) -> Vec<&dyn Wakes> {
-        vec![&self.poses, &self.estimates, &self.push_states, &self.estops]
+        vec![
+            &self.poses,
+            &self.estimates,
+            &self.push_states,
+            &self.estops,
+        ]
     }
 }
