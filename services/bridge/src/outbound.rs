@@ -17,7 +17,7 @@ use tracing::{info, warn};
 /// How often the loops look after housekeeping (stop, dead nodes, late
 /// joiners, peers): the bound on how late a state topic's history reaches a
 /// local late joiner.
-pub const TICK: Duration = Duration::from_nanos(50_000_000);
+pub const TICK: Duration = Duration::from_millis(50);
 
 /// How often the set of Zenoh peers is looked at (a change is logged).
 const PEER_CHECK: Duration = Duration::from_secs(1);
@@ -46,15 +46,15 @@ impl hint_service::Ports for Sources {
 /// publishers (never echoed), the shared counters and stop flag.
 pub struct Outbound<'a, O: Outlet> {
     pub routes: &'a [Route],
-    pub outlet: O,
+    outlet: O,
     /// Per stream, this bridge's own inbound publisher on it.
-    pub own: &'a [Option<u64>],
+    own: &'a [Option<u64>],
     /// This bridge's id in the envelopes.
-    pub origin: u64,
-    pub counters: &'a BridgeCounters,
+    origin: u64,
+    counters: &'a BridgeCounters,
     /// Set by the inbound thread when it ends.
-    pub inbound_ended: &'a AtomicBool,
-    pub summary_every: Duration,
+    inbound_ended: &'a AtomicBool,
+    summary_every: Duration,
     next_tick_ns: u64,
     next_peer_check_ns: u64,
     next_summary_ns: u64,
