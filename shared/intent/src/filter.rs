@@ -1,12 +1,14 @@
 //! The intent filter: evidence steps, commitment and the confidence ς.
 
 use crate::evidence::{DirectionalHint, EvidenceError, NamedGoal, PushIncrement};
+use crate::fastmath::exp_nonpositive;
 use crate::frames::{bearing_right, command_bearing, wrap_pi};
 use crate::kernels::{self, PushSample, MIN_SPEED};
 use crate::likelihood::named_goal_log_likelihood;
 use crate::params::FilterParams;
 use crate::particles::ParticleSet;
 use crate::scene::Scene;
+use crate::scene::MAX_GOALS;
 use crate::shape::Shape;
 use nalgebra::Matrix2;
 use rand::SeedableRng;
@@ -171,7 +173,7 @@ impl IntentFilter {
             scene,
         };
         // Before any evidence the belief is the prior: uniform weights.
-        f.weigh_and_estimate(0.0);
+        f.weigh_and_estimate(Weighing::ByGoal([0.0; MAX_GOALS]));
         f.committed = f.provisional;
         Ok(f)
     }
@@ -358,7 +360,7 @@ impl IntentFilter {
             .samples
             .extend(self.samples.iter().map(|s| [s.x, s.y, s.vx, s.vy]));
         let last = inc.last;
-        let outcome = self.finish_step(last, Some(max), mark);
+        let outcome = self.finish_step(last, Weighing::ByParticle { max }, mark);
         self.varsigma = self.push_agreement();
         mark(StepPhase::Agreement);
         if last {
@@ -374,8 +376,7 @@ impl IntentFilter {
         if !self.push.active {
             return None;
         }
-        self.log_w.fill(0.0);
-        let outcome = self.finish_step(true, None, &mut |_| {});
+        let outcome = self.finish_step(true, Weighing::ByGoal([0.0; MAX_GOALS]), &mut |_| {});
         self.varsigma = self.push_agreement();
         self.push.active = false;
         Some(outcome)
@@ -416,14 +417,15 @@ impl IntentFilter {
         let alpha_cmd = command_bearing(hint.direction);
         let ln_kappa = self.params.kappa_d.ln();
         let two_var = 2.0 * self.params.sigma_d * self.params.sigma_d;
-        for goal in 0..self.scene.len() {
+        let mut goal_log_w = [0.0; MAX_GOALS];
+        for (goal, l) in goal_log_w.iter_mut().enumerate().take(self.scene.len()) {
             let alpha = bearing_right(hint.position, hint.heading, self.scene.position(goal));
             let d = wrap_pi(alpha_cmd - alpha);
             let gamma = (-d * d / two_var).exp().max(self.params.eps_d);
-            self.log_w[self.particles.group(goal)].fill(gamma * ln_kappa);
+            *l = gamma * ln_kappa;
         }
         mark(StepPhase::Likelihood);
-        Ok(self.finish_step(true, None, mark))
+        Ok(self.finish_step(true, Weighing::ByGoal(goal_log_w), mark))
     }
 
     /// A goal named (an answer to a question); commits at its own step.
@@ -433,11 +435,11 @@ impl IntentFilter {
         let k = self.scene.len();
         named.validate(k)?;
         self.diffuse();
-        for goal in 0..k {
-            let l = named_goal_log_likelihood(goal, named.goal, k, named.confusion);
-            self.log_w[self.particles.group(goal)].fill(l);
+        let mut goal_log_w = [0.0; MAX_GOALS];
+        for (goal, l) in goal_log_w.iter_mut().enumerate().take(k) {
+            *l = named_goal_log_likelihood(goal, named.goal, k, named.confusion);
         }
-        Ok(self.finish_step(true, None, &mut |_| {}))
+        Ok(self.finish_step(true, Weighing::ByGoal(goal_log_w), &mut |_| {}))
     }
 
     fn diffuse(&mut self) {
@@ -446,23 +448,22 @@ impl IntentFilter {
         self.particles.diffuse(&mut self.rng, st, sr, &self.params);
     }
 
-    /// Weights from `log_w` (whose maximum the caller may know), posterior,
-    /// commitment, resampling.
+    /// Weights (from `log_w` or one per goal), posterior, commitment,
+    /// resampling.
     fn finish_step(
         &mut self,
         commit: bool,
-        max: Option<f64>,
+        weighing: Weighing,
         mark: &mut dyn FnMut(StepPhase),
     ) -> StepOutcome {
-        let max = max.unwrap_or_else(|| kernels::max(&self.log_w));
-        let total = self.weigh_and_estimate(max);
+        self.weigh_and_estimate(weighing);
         if commit {
             self.committed = self.provisional;
             self.commitments += 1;
         }
         mark(StepPhase::Weights);
         self.particles
-            .resample(&mut self.rng, &self.weights, total, &self.params);
+            .resample(&mut self.rng, &self.weights, &self.params);
         mark(StepPhase::Resampling);
         self.step += 1;
         StepOutcome {
@@ -471,27 +472,60 @@ impl IntentFilter {
         }
     }
 
-    /// Normalised weights into `posterior` and the argmax into `provisional`
-    /// (`max` is the largest log-weight); returns the unnormalised weight total.
-    fn weigh_and_estimate(&mut self, max: f64) -> f64 {
-        self.particles
-            .exp_weights(&self.log_w, max, &mut self.weights, &mut self.posterior);
+    /// The weights (as running sums, `ParticleSet::exp_weights`), the
+    /// normalised `posterior` and the argmax into `provisional`.
+    fn weigh_and_estimate(&mut self, weighing: Weighing) {
+        let k = self.scene.len();
+        match weighing {
+            Weighing::ByParticle { max } => {
+                self.particles
+                    .exp_weights(&self.log_w, max, &mut self.weights, &mut self.posterior)
+            }
+            Weighing::ByGoal(log_w) => {
+                let counts = self.particles.counts();
+                let max = (0..k)
+                    .filter(|&g| counts[g] > 0)
+                    .map(|g| log_w[g])
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let goal_w: [f64; MAX_GOALS] = std::array::from_fn(|g| {
+                    if g < k && counts[g] > 0 {
+                        exp_nonpositive(log_w[g] - max)
+                    } else {
+                        0.0
+                    }
+                });
+                self.particles
+                    .goal_weights(&goal_w[..k], &mut self.weights, &mut self.posterior);
+            }
+        }
         let total: f64 = self.posterior.iter().sum();
         let mut best_goal = 0;
-        for goal in 0..self.scene.len() {
+        for goal in 0..k {
             self.posterior[goal] /= total;
             if self.posterior[goal] > self.posterior[best_goal] {
                 best_goal = goal;
             }
         }
         let range = self.particles.group(best_goal);
-        let best = range.start + kernels::first_argmax(&self.log_w[range]);
+        let best = match weighing {
+            Weighing::ByParticle { .. } => range.start + kernels::first_argmax(&self.log_w[range]),
+            // Every particle of a goal has the same weight: the first.
+            Weighing::ByGoal(_) => range.start,
+        };
         self.provisional = Estimate {
             goal: best_goal,
             shape: self.particles.shape(best),
         };
-        total
     }
+}
+
+/// Where a step's log-weights are.
+#[derive(Debug, Clone, Copy)]
+enum Weighing {
+    /// In `log_w`, one per particle, whose largest is `max`.
+    ByParticle { max: f64 },
+    /// One per goal.
+    ByGoal([f64; MAX_GOALS]),
 }
 
 /// Room for one push window's samples (τ·f_m), so a push allocates nothing.

@@ -161,46 +161,68 @@ pub fn push_cosine_at(a: [f64; 4], goal: [f64; 2], samples: &[[f64; 4]]) -> f64 
         .sum()
 }
 
-/// weights[i] = exp(log_w[i] − max); returns their sum (as `sum` adds).
-pub fn exp_shifted_sum(log_w: &[f64], max: f64, weights: &mut [f64]) -> f64 {
-    dispatch!(
-        exp_shifted_sum_generic,
-        exp_shifted_sum_avx2(log_w, max, weights)
-    )
+/// out = the running sums of exp(log_w − max), from zero (`prefix_in_place`).
+pub fn exp_prefix(log_w: &[f64], max: f64, out: &mut [f64]) {
+    dispatch!(exp_prefix_generic, exp_prefix_avx2(log_w, max, out))
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn exp_shifted_sum_avx2(log_w: &[f64], max: f64, weights: &mut [f64]) -> f64 {
-    exp_shifted_sum_generic(log_w, max, weights)
+unsafe fn exp_prefix_avx2(log_w: &[f64], max: f64, out: &mut [f64]) {
+    exp_prefix_generic(log_w, max, out)
 }
 
 #[inline(always)]
-fn exp_shifted_sum_generic(log_w: &[f64], max: f64, weights: &mut [f64]) -> f64 {
+fn exp_prefix_generic(log_w: &[f64], max: f64, out: &mut [f64]) {
+    // A chunk at a time, so the weights are summed while still in L1.
+    const CHUNK: usize = 256;
     let n = log_w.len();
-    let weights = &mut weights[..n];
-    for (w, &l) in weights.iter_mut().zip(log_w) {
-        *w = exp_nonpositive(l - max);
+    let out = &mut out[..n];
+    let mut base = 0.0;
+    let mut start = 0;
+    while start < n {
+        let end = (start + CHUNK).min(n);
+        let chunk = &mut out[start..end];
+        for (w, &l) in chunk.iter_mut().zip(&log_w[start..end]) {
+            *w = exp_nonpositive(l - max);
+        }
+        base = prefix_in_place(base, chunk);
+        start = end;
     }
-    sum(weights)
+}
+
+/// xs[i] = base + xs[0] + … + xs[i]; returns the last (base if empty). Four
+/// quarters of the slice are summed side by side (four dependency chains
+/// instead of one), then each is offset by the quarters before it.
+pub fn prefix_in_place(base: f64, xs: &mut [f64]) -> f64 {
+    let n = xs.len();
+    let q = n / 4;
+    let mut acc = [0.0f64; 4];
+    for i in 0..q {
+        for (k, a) in acc.iter_mut().enumerate() {
+            *a += xs[k * q + i];
+            xs[k * q + i] = *a;
+        }
+    }
+    // The tail beyond four whole quarters continues the last one.
+    for x in &mut xs[4 * q..] {
+        acc[3] += *x;
+        *x = acc[3];
+    }
+    let mut offset = base;
+    for (k, &total) in acc.iter().enumerate() {
+        let end = if k == 3 { n } else { (k + 1) * q };
+        for x in &mut xs[k * q..end] {
+            *x += offset;
+        }
+        offset += total;
+    }
+    offset
 }
 
 /// Lanes of the reductions below: independent accumulators in a fixed order,
 /// so the result is the same whether or not the loop is vectorized.
 const LANES: usize = 8;
-
-/// Σ xs, summed in `LANES` interleaved partial sums.
-pub fn sum(xs: &[f64]) -> f64 {
-    let mut acc = [0.0; LANES];
-    let chunks = xs.chunks_exact(LANES);
-    let tail = chunks.remainder();
-    for c in chunks {
-        for l in 0..LANES {
-            acc[l] += c[l];
-        }
-    }
-    acc.iter().sum::<f64>() + tail.iter().sum::<f64>()
-}
 
 /// max xs (−∞ for an empty slice; log-weights are never NaN).
 pub fn max(xs: &[f64]) -> f64 {
@@ -341,6 +363,28 @@ mod tests {
     use super::*;
 
     #[test]
+    fn running_sums_by_quarters_match_the_serial_sum() {
+        for n in (0..20).chain([255, 256, 257]) {
+            let w: Vec<f64> = (0..n).map(|i| ((i * 37 % 11) as f64 + 0.5) / 7.0).collect();
+            let mut sums = w.clone();
+            let last = prefix_in_place(2.5, &mut sums);
+            let mut serial = 2.5;
+            for i in 0..n {
+                serial += w[i];
+                assert!(
+                    (sums[i] - serial).abs() < 1e-12,
+                    "n {n}, i {i}: {} vs {serial}",
+                    sums[i]
+                );
+            }
+            assert!(
+                (last - serial).abs() < 1e-12,
+                "n {n}: total {last} vs {serial}"
+            );
+        }
+    }
+
+    #[test]
     fn the_avx2_and_baseline_push_loops_give_the_same_bits() {
         let n = 777;
         let f = |i: usize, k: f32| ((i as f32 * 0.37 + k).sin() * 3.0) - 1.0;
@@ -375,10 +419,9 @@ mod tests {
         assert_eq!(top, max(&dispatched));
         let mut w = vec![0.0; n];
         let mut w_baseline = vec![0.0; n];
-        let total = exp_shifted_sum(&dispatched, top, &mut w);
-        let total_baseline = exp_shifted_sum_generic(&dispatched, top, &mut w_baseline);
-        assert_eq!((w.clone(), total), (w_baseline, total_baseline));
-        assert_eq!(total, sum(&w));
+        exp_prefix(&dispatched, top, &mut w);
+        exp_prefix_generic(&dispatched, top, &mut w_baseline);
+        assert_eq!(w, w_baseline);
         let mut a = vec![0.0f32; n];
         let mut b = vec![0.0f32; n];
         let (mut c, mut d, mut e) = (a.clone(), a.clone(), a.clone());

@@ -13,7 +13,7 @@ use std::ops::Range;
 mod resample;
 mod walk;
 
-use resample::{PickRun, PICK_PAD};
+use resample::PICK_PAD;
 
 /// The particles' own fields: shape and goal.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -68,13 +68,13 @@ pub struct ParticleSet {
     counts: Vec<usize>,
     /// Source index of each particle of the next set, grouped by goal.
     picks: Vec<usize>,
-    /// Positions in `picks` the floor gives to needy goals (K·m slots).
+    /// Positions among the picks the floor gives to needy goals (K·m slots).
     drops: Vec<usize>,
-    /// The runs of picks the next set is copied from (K·(m + 1) slots: each
-    /// drop splits a run).
-    runs: Vec<PickRun>,
-    /// Where each goal's picks begin in `picks` (K + 1 entries).
+    /// Where each goal's picks begin among the next set's picks (K + 1 entries).
     pick_start: Vec<usize>,
+    /// The goal groups cut at every `WALK_BLOCK` boundary: the units the
+    /// weights' running sums and the resampling copies are split into.
+    segments: Vec<Segment>,
     fresh: Vec<usize>,
     /// Threads a step's particle loops are split over (1: this thread only).
     threads: usize,
@@ -188,8 +188,8 @@ impl ParticleSet {
             counts: vec![0; k],
             picks: vec![0; n + PICK_PAD],
             drops: vec![0; k * floor_m],
-            runs: vec![PickRun::default(); k * (floor_m + 1)],
             pick_start: vec![0; k + 1],
+            segments: Vec::with_capacity(k + n / WALK_BLOCK + 1),
             fresh: vec![0; k],
             threads: 1,
         };
@@ -330,35 +330,86 @@ impl ParticleSet {
         part(0, log_w)
     }
 
-    /// weights = exp(log_w − max) and each goal's sum of them into `sums`.
-    /// Split over threads, the sums are still taken on this one, in the same
-    /// order, so they are the same bits.
+    /// The weights exp(log_w − max) as running sums, each segment's from
+    /// zero, into `prefix`, and each goal's total into `sums` (the segments'
+    /// totals added in order, so any thread count gives the same bits).
     pub(crate) fn exp_weights(
         &self,
         log_w: &[f64],
         max: f64,
-        weights: &mut [f64],
+        prefix: &mut [f64],
         sums: &mut [f64],
     ) {
+        self.for_segment_parts(prefix, |seg, out| {
+            kernels::exp_prefix(&log_w[seg.particles.clone()], max, out)
+        });
+        self.goal_totals(prefix, sums);
+    }
+
+    /// `exp_weights` for weights that are one value per goal (`goal_w`).
+    pub(crate) fn goal_weights(&self, goal_w: &[f64], prefix: &mut [f64], sums: &mut [f64]) {
+        self.for_segment_parts(prefix, |seg, out| {
+            let w = goal_w[seg.goal];
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = w * (i + 1) as f64;
+            }
+        });
+        self.goal_totals(prefix, sums);
+    }
+
+    fn goal_totals(&self, prefix: &[f64], sums: &mut [f64]) {
+        sums.fill(0.0);
+        for seg in &self.segments {
+            sums[seg.goal] += prefix[seg.particles.end - 1];
+        }
+    }
+
+    /// `part(segment, out[segment])` for every segment, split over threads in
+    /// whole walk blocks.
+    fn for_segment_parts<F>(&self, out: &mut [f64], part: F)
+    where
+        F: Fn(&Segment, &mut [f64]) + Sync,
+    {
+        let run = |start: usize, out: &mut [f64]| {
+            let end = start + out.len();
+            let first = self.segments.partition_point(|s| s.particles.start < start);
+            for seg in self.segments[first..]
+                .iter()
+                .take_while(|s| s.particles.start < end)
+            {
+                let r = seg.particles.start - start..seg.particles.end - start;
+                part(seg, &mut out[r]);
+            }
+        };
         #[cfg(feature = "parallel")]
         if self.threads > 1 {
             use rayon::prelude::*;
-            let chunk = part_len(log_w.len(), self.threads);
-            log_w
-                .par_chunks(chunk)
-                .zip(weights.par_chunks_mut(chunk))
-                .for_each(|(l, w)| {
-                    kernels::exp_shifted_sum(l, max, w);
-                });
-            for (g, sum) in sums.iter_mut().enumerate() {
-                *sum = kernels::sum(&weights[self.group(g)]);
-            }
+            let chunk = part_len(out.len(), self.threads);
+            out.par_chunks_mut(chunk)
+                .enumerate()
+                .for_each(|(i, o)| run(i * chunk, o));
             return;
         }
-        for (g, sum) in sums.iter_mut().enumerate() {
-            let range = self.group(g);
-            *sum = kernels::exp_shifted_sum(&log_w[range.clone()], max, &mut weights[range]);
+        run(0, out);
+    }
+
+    /// The goal groups cut at the walk blocks' boundaries.
+    fn cut_segments(&mut self) {
+        self.segments.clear();
+        for g in 0..self.counts.len() {
+            let (mut start, end) = (self.group_start[g], self.group_start[g + 1]);
+            while start < end {
+                let stop = ((start / WALK_BLOCK + 1) * WALK_BLOCK).min(end);
+                self.segments.push(Segment {
+                    particles: start..stop,
+                    goal: g,
+                    base: 0.0,
+                    picks: 0..0,
+                });
+                start = stop;
+            }
         }
+        self.matrices.current = false;
     }
 
     /// The A matrices of a run of particles; call `update_matrices` first.
@@ -379,6 +430,94 @@ impl ParticleSet {
 
 /// Particles per stream of random-walk draws: the unit of work a thread takes.
 const WALK_BLOCK: usize = 4096;
+
+/// The particles of one goal within one walk block.
+#[derive(Debug, Clone)]
+struct Segment {
+    particles: Range<usize>,
+    goal: usize,
+    /// The weights of the segments before this one (resampling).
+    base: f64,
+    /// The next set's picks this segment's particles take (resampling).
+    picks: Range<usize>,
+}
+
+/// `part(segments, first_slot, shapes[first_slot..])` over the segments cut
+/// into `threads` parts of whole walk blocks, each part's slice of the three
+/// shape arrays starting at `first_slot(its first segment)` (the first part
+/// at 0); one part on this thread when `threads` is 1 or without the
+/// `parallel` feature.
+fn split_parts<S, F>(
+    threads: usize,
+    segments: &[Segment],
+    first_slot: S,
+    shapes: [&mut [f64]; 3],
+    part: &F,
+) where
+    S: Fn(&Segment) -> usize + Sync,
+    F: Fn(&[Segment], usize, [&mut [f64]; 3]) + Sync,
+{
+    #[cfg(feature = "parallel")]
+    if threads > 1 && !segments.is_empty() {
+        let n = segments.last().map_or(0, |s| s.particles.end);
+        let chunk = part_len(n, threads);
+        let parts = n.div_ceil(chunk);
+        split_recursive(0, parts, chunk, segments, 0, &first_slot, shapes, part);
+        return;
+    }
+    let _ = (threads, &first_slot);
+    part(segments, 0, shapes);
+}
+
+/// Parts `lo..hi` (of `chunk` particles each) of `split_parts`, halved and
+/// run side by side by rayon.
+#[cfg(feature = "parallel")]
+#[allow(clippy::too_many_arguments)]
+fn split_recursive<S, F>(
+    lo: usize,
+    hi: usize,
+    chunk: usize,
+    segments: &[Segment],
+    slot: usize,
+    first_slot: &S,
+    shapes: [&mut [f64]; 3],
+    part: &F,
+) where
+    S: Fn(&Segment) -> usize + Sync,
+    F: Fn(&[Segment], usize, [&mut [f64]; 3]) + Sync,
+{
+    if hi - lo <= 1 {
+        part(segments, slot, shapes);
+        return;
+    }
+    let mid = (lo + hi) / 2;
+    let at = segments.partition_point(|s| s.particles.start < mid * chunk);
+    if at == segments.len() {
+        part(segments, slot, shapes);
+        return;
+    }
+    let mid_slot = first_slot(&segments[at]);
+    let [t1, t2, r] = shapes;
+    let (t1a, t1b) = t1.split_at_mut(mid_slot - slot);
+    let (t2a, t2b) = t2.split_at_mut(mid_slot - slot);
+    let (ra, rb) = r.split_at_mut(mid_slot - slot);
+    let (left, right) = segments.split_at(at);
+    rayon::join(
+        || split_recursive(lo, mid, chunk, left, slot, first_slot, [t1a, t2a, ra], part),
+        || {
+            split_recursive(
+                mid,
+                hi,
+                chunk,
+                right,
+                mid_slot,
+                first_slot,
+                [t1b, t2b, rb],
+                part,
+            )
+        },
+    );
+}
 
 /// `part(start, shapes)` over the three shape arrays (ϑ₁, ϑ₂, r) cut into
 /// `threads` runs of whole walk blocks, each run starting at particle

@@ -70,8 +70,7 @@ impl IntentFilter {
         };
         // As a filter just built: uniform weights over the prior's particles.
         self.varsigma = 1.0;
-        self.log_w.fill(0.0);
-        self.weigh_and_estimate(0.0);
+        self.weigh_and_estimate(super::Weighing::ByGoal([0.0; crate::scene::MAX_GOALS]));
         true
     }
 }
