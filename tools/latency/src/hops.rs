@@ -10,7 +10,9 @@
 //! - a setpoint's `source_stamp_ns` is the stamp of the pose it steered by,
 //!   its `pose_received_ns` when the radio took that pose off the bus (so
 //!   the hop splits into IPC and the radio's compute), its `estimate_seq`
-//!   the `seq` of the estimate it flew;
+//!   the `seq` of the estimate it flew; the first setpoint to carry a pose
+//!   is the one that pose made (the radio decides on every pose), later ones
+//!   (made on an estimate, a push state or the heartbeat) reuse it;
 //! - a cue routed to a blimp keeps the decoder and hint id of the cue as
 //!   said, so the router's hop is the routed publish minus the said one.
 
@@ -30,6 +32,7 @@ pub enum Hop {
     MocapToSetpoint,
     PoseToRadio,
     RadioCompute,
+    SetpointPoseAge,
     PushToSetpoint,
     CueToRouted,
     HintToEstimate,
@@ -37,7 +40,7 @@ pub enum Hop {
 }
 
 impl Hop {
-    pub const ALL: [Hop; 11] = [
+    pub const ALL: [Hop; 12] = [
         Hop::MocapToPose,
         Hop::PoseToIncrement,
         Hop::IncrementToEstimate,
@@ -45,6 +48,7 @@ impl Hop {
         Hop::MocapToSetpoint,
         Hop::PoseToRadio,
         Hop::RadioCompute,
+        Hop::SetpointPoseAge,
         Hop::PushToSetpoint,
         Hop::CueToRouted,
         Hop::HintToEstimate,
@@ -61,6 +65,7 @@ impl Hop {
             Hop::MocapToSetpoint => "mocap_to_setpoint",
             Hop::PoseToRadio => "pose_to_radio",
             Hop::RadioCompute => "radio_compute",
+            Hop::SetpointPoseAge => "setpoint_pose_age",
             Hop::PushToSetpoint => "push_to_setpoint",
             Hop::CueToRouted => "cue_to_routed",
             Hop::HintToEstimate => "hint_to_estimate",
@@ -78,6 +83,7 @@ impl Hop {
             Hop::MocapToSetpoint => "mocap sample → setpoint",
             Hop::PoseToRadio => "pose → radio received (IPC)",
             Hop::RadioCompute => "radio received → setpoint (compute)",
+            Hop::SetpointPoseAge => "setpoint on an older pose: the pose's age",
             Hop::PushToSetpoint => "mocap → increment → estimate → setpoint",
             Hop::CueToRouted => "cue said → routed to a blimp",
             Hop::HintToEstimate => "hint → estimate",
@@ -119,6 +125,8 @@ pub struct HopLatencies {
     pending: HashMap<u64, PendingEstimate>,
     /// Cues as said, by (decoder, hint id): their publish stamps.
     said: HashMap<(String, u64), u64>,
+    /// The newest pose stamp a setpoint carried, per radio (publisher id).
+    newest_setpoint_pose: HashMap<u64, u64>,
 }
 
 fn cue_key(h: &DirectionalHint) -> (String, u64) {
@@ -183,13 +191,24 @@ impl HopLatencies {
 
     pub fn setpoint(&mut self, s: &Setpoint) {
         let h = &s.header;
-        self.record(Hop::MocapToSetpoint, elapsed(h.source_stamp_ns, h.stamp_ns));
-        // Split only a chain in order (a replayed session shifts the stamps, not this).
-        let ipc = elapsed(h.source_stamp_ns, s.pose_received_ns);
-        let compute = elapsed(s.pose_received_ns, h.stamp_ns);
-        if ipc.is_some() && compute.is_some() {
-            self.record(Hop::PoseToRadio, ipc);
-            self.record(Hop::RadioCompute, compute);
+        // Only the first setpoint to carry a pose is that pose's hop; a
+        // later one (an estimate, a push state, the heartbeat woke the
+        // radio) reuses it, and its stamp minus the pose's is the pose's age
+        // (up to a mocap period and more), not a latency of the hop.
+        let newest = self.newest_setpoint_pose.entry(h.publisher_id).or_insert(0);
+        let pose_is_new = h.source_stamp_ns > *newest;
+        *newest = (*newest).max(h.source_stamp_ns);
+        if pose_is_new {
+            self.record(Hop::MocapToSetpoint, elapsed(h.source_stamp_ns, h.stamp_ns));
+            // Split only a chain in order (a replayed session shifts the stamps, not this).
+            let ipc = elapsed(h.source_stamp_ns, s.pose_received_ns);
+            let compute = elapsed(s.pose_received_ns, h.stamp_ns);
+            if ipc.is_some() && compute.is_some() {
+                self.record(Hop::PoseToRadio, ipc);
+                self.record(Hop::RadioCompute, compute);
+            }
+        } else {
+            self.record(Hop::SetpointPoseAge, elapsed(h.source_stamp_ns, h.stamp_ns));
         }
         if s.estimate_seq == 0 {
             return;
@@ -330,6 +349,31 @@ mod tests {
         s.pose_received_ns = 98 * MS;
         h.setpoint(&s);
         assert_eq!(h.quantiles(Hop::PoseToRadio).unwrap().n, 1);
+    }
+
+    #[test]
+    fn a_setpoint_reusing_an_older_pose_gives_its_age_not_the_hop() {
+        let mut h = HopLatencies::default();
+        let mut on_pose = setpoint(0, 100 * MS + 200_000, 100 * MS);
+        on_pose.pose_received_ns = 100 * MS + 150_000;
+        h.setpoint(&on_pose);
+        // An estimate 6 ms later steers by the same pose.
+        let mut on_estimate = setpoint(3, 106 * MS, 100 * MS);
+        on_estimate.pose_received_ns = on_pose.pose_received_ns;
+        h.setpoint(&on_estimate);
+        let q = |hop| {
+            h.quantiles(hop)
+                .map(|q| (q.n, (q.p50_us / 10.0).round() as u64 * 10))
+        };
+        assert_eq!(q(Hop::MocapToSetpoint), Some((1, 200)));
+        assert_eq!(q(Hop::PoseToRadio), Some((1, 150)));
+        assert_eq!(q(Hop::RadioCompute), Some((1, 50)));
+        assert_eq!(q(Hop::SetpointPoseAge), Some((1, 6000)));
+        // Another radio's setpoint on a pose of the same stamp is its own hop.
+        let mut other = setpoint(0, 100 * MS + 300_000, 100 * MS);
+        other.header.publisher_id = 8;
+        h.setpoint(&other);
+        assert_eq!(h.quantiles(Hop::MocapToSetpoint).unwrap().n, 2);
     }
 
     #[test]
