@@ -1,4 +1,4 @@
-//! The short soak: `tools/soak.sh` for a few minutes with kills, as CI runs
+//! The short soak: `tools/soak.sh` for five minutes with kills, as CI runs
 //! it. It fails on a trial lost to a stall, a service that outgrew the
 //! memory bound, or shared memory left behind (soak.sh's verdict), and here
 //! also on a kill that was not made, or no trial begun after the last kill
@@ -27,7 +27,7 @@ fn a_short_soak_with_kills_loses_no_trial_grows_no_service_and_leaves_nothing() 
             "bash",
             "tools/soak.sh",
             "--minutes",
-            "6",
+            "5",
             "--kills",
             "3",
             "--no-build",
