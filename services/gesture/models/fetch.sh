@@ -72,7 +72,9 @@ work="$(mktemp -d "${TMPDIR:-/tmp}/hint-gesture-fetch.XXXXXX")"
 trap 'rm -rf "$work"' EXIT
 log "throwaway venv in $work"
 "$py" -m venv "$work/venv"
-pip=("$work/venv/bin/python" -m pip install -q --disable-pip-version-check)
+# --no-compile: no bytecode for the whole of tensorflow up front (only what
+# the conversion imports gets compiled); the venv is deleted afterwards.
+pip=("$work/venv/bin/python" -m pip install -q --disable-pip-version-check --no-compile)
 
 if [ "$need_ort" -eq 1 ]; then
   log "onnxruntime $ONNXRUNTIME_VERSION wheel → $ort_dir"
