@@ -340,19 +340,20 @@ impl IntentFilter {
             }));
         self.diffuse();
         mark(StepPhase::ProcessModel);
-        self.particles.update_matrices();
+        // A is built inside the likelihood pass (never stored): no time of its own.
         mark(StepPhase::Matrices);
         let scale = self.params.kappa_p / self.params.window_samples;
-        let mut goals = [[0.0; 2]; crate::scene::MAX_GOALS];
+        let mut goals = [[0.0; 2]; MAX_GOALS];
         for (goal, slot) in goals.iter_mut().enumerate().take(self.scene.len()) {
             let g = self.scene.position(goal);
             *slot = [g.x, g.y];
         }
-        let max = self.particles.push_log_likelihood(
+        self.particles.push_weights(
             &goals[..self.scene.len()],
             &self.samples,
             scale,
-            &mut self.log_w,
+            [&mut self.log_w, &mut self.weights],
+            &mut self.posterior,
         );
         mark(StepPhase::Likelihood);
 
@@ -360,7 +361,7 @@ impl IntentFilter {
             .samples
             .extend(self.samples.iter().map(|s| [s.x, s.y, s.vx, s.vy]));
         let last = inc.last;
-        let outcome = self.finish_step(last, Weighing::ByParticle { max }, mark);
+        let outcome = self.finish_step(last, Weighing::Weighed, mark);
         self.varsigma = self.push_agreement();
         mark(StepPhase::Agreement);
         if last {
@@ -477,10 +478,8 @@ impl IntentFilter {
     fn weigh_and_estimate(&mut self, weighing: Weighing) {
         let k = self.scene.len();
         match weighing {
-            Weighing::ByParticle { max } => {
-                self.particles
-                    .exp_weights(&self.log_w, max, &mut self.weights, &mut self.posterior)
-            }
+            // `push_weights` filled `weights` and `posterior` already.
+            Weighing::Weighed => {}
             Weighing::ByGoal(log_w) => {
                 let counts = self.particles.counts();
                 let max = (0..k)
@@ -508,7 +507,7 @@ impl IntentFilter {
         }
         let range = self.particles.group(best_goal);
         let best = match weighing {
-            Weighing::ByParticle { .. } => range.start + kernels::first_argmax(&self.log_w[range]),
+            Weighing::Weighed => range.start + kernels::first_argmax(&self.log_w[range]),
             // Every particle of a goal has the same weight: the first.
             Weighing::ByGoal(_) => range.start,
         };
@@ -522,8 +521,9 @@ impl IntentFilter {
 /// Where a step's log-weights are.
 #[derive(Debug, Clone, Copy)]
 enum Weighing {
-    /// In `log_w`, one per particle, whose largest is `max`.
-    ByParticle { max: f64 },
+    /// One per particle in `log_w`, the weights and the goals' totals made
+    /// with them (`ParticleSet::push_weights`).
+    Weighed,
     /// One per goal.
     ByGoal([f64; MAX_GOALS]),
 }

@@ -2,7 +2,7 @@
 //! (particles of goal k occupy `group_start[k]..group_start[k+1]`), so the
 //! likelihood loops run over contiguous slices with the goal as a constant.
 
-use crate::kernels::{self, Matrices, PushSample};
+use crate::kernels::{self, PushSample};
 use crate::params::FilterParams;
 use crate::scene::{GoalPrior, Scene};
 use crate::shape::Shape;
@@ -22,18 +22,6 @@ pub(crate) struct Fields {
     pub theta2: Vec<f64>,
     pub r: Vec<f64>,
     pub goal: Vec<u16>,
-}
-
-/// A = V diag(−1, −1/r) V⁻¹ of every particle, derived from the shapes and
-/// rebuilt only when a step needs it after the shapes changed (a directional
-/// step never does).
-#[derive(Debug, Clone, Default)]
-struct MatrixCache {
-    a11: Vec<f32>,
-    a12: Vec<f32>,
-    a21: Vec<f32>,
-    a22: Vec<f32>,
-    current: bool,
 }
 
 impl Fields {
@@ -63,7 +51,6 @@ impl Fields {
 pub struct ParticleSet {
     pub(crate) f: Fields,
     spare: Fields,
-    matrices: MatrixCache,
     group_start: Vec<usize>,
     counts: Vec<usize>,
     /// Source index of each particle of the next set, grouped by goal.
@@ -177,13 +164,6 @@ impl ParticleSet {
         let mut set = Self {
             spare: Fields::with_len(n),
             f,
-            matrices: MatrixCache {
-                a11: vec![0.0; n],
-                a12: vec![0.0; n],
-                a21: vec![0.0; n],
-                a22: vec![0.0; n],
-                current: false,
-            },
             group_start: vec![0; k + 1],
             counts: vec![0; k],
             picks: vec![0; n + PICK_PAD],
@@ -256,78 +236,45 @@ impl ParticleSet {
         self.threads = threads.max(1);
     }
 
-    /// Bring the cached A matrices up to date with the shapes.
-    pub(crate) fn update_matrices(&mut self) {
-        let m = &mut self.matrices;
-        if m.current {
-            return;
-        }
-        let (t1, t2, r) = (&self.f.theta1, &self.f.theta2, &self.f.r);
-        #[cfg(feature = "parallel")]
-        if self.threads > 1 {
-            use rayon::prelude::*;
-            let chunk = part_len(t1.len(), self.threads);
-            (
-                t1.par_chunks(chunk),
-                t2.par_chunks(chunk),
-                r.par_chunks(chunk),
-                m.a11.par_chunks_mut(chunk),
-                m.a12.par_chunks_mut(chunk),
-                m.a21.par_chunks_mut(chunk),
-                m.a22.par_chunks_mut(chunk),
-            )
-                .into_par_iter()
-                .for_each(|(t1, t2, r, a11, a12, a21, a22)| {
-                    kernels::lds_matrices(t1, t2, r, [a11, a12, a21, a22])
-                });
-            m.current = true;
-            return;
-        }
-        kernels::lds_matrices(t1, t2, r, [&mut m.a11, &mut m.a12, &mut m.a21, &mut m.a22]);
-        m.current = true;
-    }
-
-    /// A push increment's log-likelihood of every particle into `log_w`
-    /// (`scale` times the sum of its cosines; `goals` holds each goal's
-    /// position); returns the largest. Call `update_matrices` first.
-    pub(crate) fn push_log_likelihood(
+    /// A push increment's weights: each particle's log-likelihood into
+    /// `log_w` (`scale` times the sum of its cosines; `goals` holds each
+    /// goal's position), the weights as running sums into `prefix` and each
+    /// goal's total into `sums` (as `exp_weights`), in one pass over the
+    /// particles. The weights are exp(log_w − bound), bound = scale × the
+    /// samples with a direction (no cosine exceeds 1): the same up to a
+    /// factor as exp(log_w − max) without a pass for the maximum, and none
+    /// below e^−80 while 2·bound ≤ 80 (κ_p = 10, N_τ = 50: 4.8 for 12
+    /// samples); beyond that, the maximum's way in f64.
+    pub(crate) fn push_weights(
         &self,
         goals: &[[f64; 2]],
         samples: &[PushSample],
         scale: f64,
-        log_w: &mut [f64],
-    ) -> f64 {
-        // The goal runs that fall in particles start..start + log_w.len().
-        let part = |start: usize, log_w: &mut [f64]| {
-            let mut top = f64::NEG_INFINITY;
-            let end = start + log_w.len();
-            for (g, &goal) in goals.iter().enumerate() {
-                let range = self.group(g);
-                let (a, b) = (range.start.max(start), range.end.min(end));
-                if a < b {
-                    let l = kernels::push_log_likelihood(
-                        &self.matrices(a..b),
-                        goal,
-                        samples,
-                        scale,
-                        &mut log_w[a - start..b - start],
-                    );
-                    top = top.max(l);
-                }
-            }
-            top
-        };
-        #[cfg(feature = "parallel")]
-        if self.threads > 1 {
-            use rayon::prelude::*;
-            let chunk = part_len(log_w.len(), self.threads);
-            return log_w
-                .par_chunks_mut(chunk)
-                .enumerate()
-                .map(|(i, w)| part(i * chunk, w))
-                .reduce(|| f64::NEG_INFINITY, f64::max);
+        [log_w, prefix]: [&mut [f64]; 2],
+        sums: &mut [f64],
+    ) {
+        let directed = samples.iter().filter(|s| s.inv_speed != 0.0).count();
+        let bound = scale * directed as f64;
+        // The f32 weights of `kernels::push_weights` need log_w − bound ≥ −87.
+        let shift = (2.0 * bound <= 80.0).then_some(bound);
+        let (t1, t2, r) = (&self.f.theta1, &self.f.theta2, &self.f.r);
+        self.for_segment_parts([&mut *log_w, &mut *prefix], |seg, [l, w]| {
+            let p = seg.particles.clone();
+            kernels::push_weights(
+                [&t1[p.clone()], &t2[p.clone()], &r[p]],
+                goals[seg.goal],
+                samples,
+                scale,
+                shift,
+                l,
+                w,
+            )
+        });
+        if shift.is_some() {
+            self.goal_totals(prefix, sums);
+        } else {
+            self.exp_weights(log_w, kernels::max(log_w), prefix, sums);
         }
-        part(0, log_w)
     }
 
     /// The weights exp(log_w − max) as running sums, each segment's from
@@ -340,7 +287,7 @@ impl ParticleSet {
         prefix: &mut [f64],
         sums: &mut [f64],
     ) {
-        self.for_segment_parts(prefix, |seg, out| {
+        self.for_segment_parts([&mut *prefix], |seg, [out]| {
             kernels::exp_prefix(&log_w[seg.particles.clone()], max, out)
         });
         self.goal_totals(prefix, sums);
@@ -348,7 +295,7 @@ impl ParticleSet {
 
     /// `exp_weights` for weights that are one value per goal (`goal_w`).
     pub(crate) fn goal_weights(&self, goal_w: &[f64], prefix: &mut [f64], sums: &mut [f64]) {
-        self.for_segment_parts(prefix, |seg, out| {
+        self.for_segment_parts([&mut *prefix], |seg, [out]| {
             let w = goal_w[seg.goal];
             for (i, o) in out.iter_mut().enumerate() {
                 *o = w * (i + 1) as f64;
@@ -364,33 +311,32 @@ impl ParticleSet {
         }
     }
 
-    /// `part(segment, out[segment])` for every segment, split over threads in
-    /// whole walk blocks.
-    fn for_segment_parts<F>(&self, out: &mut [f64], part: F)
+    /// `part(segment, each of outs[segment])` for every segment, split over
+    /// threads in whole walk blocks.
+    fn for_segment_parts<const M: usize, F>(&self, outs: [&mut [f64]; M], part: F)
     where
-        F: Fn(&Segment, &mut [f64]) + Sync,
+        F: Fn(&Segment, [&mut [f64]; M]) + Sync,
     {
-        let run = |start: usize, out: &mut [f64]| {
-            let end = start + out.len();
+        let run = |start: usize, outs: [&mut [f64]; M]| {
+            let end = start + outs.first().map_or(0, |o| o.len());
             let first = self.segments.partition_point(|s| s.particles.start < start);
+            let mut outs = outs;
             for seg in self.segments[first..]
                 .iter()
                 .take_while(|s| s.particles.start < end)
             {
                 let r = seg.particles.start - start..seg.particles.end - start;
-                part(seg, &mut out[r]);
+                let slices = outs.each_mut().map(|o| &mut o[r.clone()]);
+                part(seg, slices);
             }
         };
         #[cfg(feature = "parallel")]
         if self.threads > 1 {
-            use rayon::prelude::*;
-            let chunk = part_len(out.len(), self.threads);
-            out.par_chunks_mut(chunk)
-                .enumerate()
-                .for_each(|(i, o)| run(i * chunk, o));
+            let chunk = part_len(self.len(), self.threads);
+            split_outputs(0, self.len().div_ceil(chunk), chunk, outs, &run);
             return;
         }
-        run(0, out);
+        run(0, outs);
     }
 
     /// The goal groups cut at the walk blocks' boundaries.
@@ -408,22 +354,6 @@ impl ParticleSet {
                 });
                 start = stop;
             }
-        }
-        self.matrices.current = false;
-    }
-
-    /// The A matrices of a run of particles; call `update_matrices` first.
-    pub(crate) fn matrices(&self, range: Range<usize>) -> Matrices<'_> {
-        let m = &self.matrices;
-        assert!(
-            m.current,
-            "update_matrices must run after the shapes change"
-        );
-        Matrices {
-            a11: &m.a11[range.clone()],
-            a12: &m.a12[range.clone()],
-            a21: &m.a21[range.clone()],
-            a22: &m.a22[range],
         }
     }
 }
@@ -544,6 +474,37 @@ where
     }
     let _ = threads;
     part(0, shapes);
+}
+
+/// `run(first particle, outs[part])` for parts `lo..hi` of `chunk`
+/// particles, halved and run side by side by rayon.
+#[cfg(feature = "parallel")]
+fn split_outputs<const M: usize, F>(
+    lo: usize,
+    hi: usize,
+    chunk: usize,
+    outs: [&mut [f64]; M],
+    run: &F,
+) where
+    F: Fn(usize, [&mut [f64]; M]) + Sync,
+{
+    if hi - lo <= 1 {
+        run(lo * chunk, outs);
+        return;
+    }
+    let mid = (lo + hi) / 2;
+    let mut outs = outs;
+    let mut right: [&mut [f64]; M] = std::array::from_fn(|_| &mut [][..]);
+    let left: [&mut [f64]; M] = std::array::from_fn(|i| {
+        let o = std::mem::take(&mut outs[i]);
+        let (a, b) = o.split_at_mut((mid - lo) * chunk);
+        right[i] = b;
+        a
+    });
+    rayon::join(
+        || split_outputs(lo, mid, chunk, left, run),
+        || split_outputs(mid, hi, chunk, right, run),
+    );
 }
 
 /// Particles per thread: n split evenly, in whole walk blocks, so the draws

@@ -64,7 +64,6 @@ impl ParticleSet {
             &mut self.f.r[..],
         ];
         for_shape_parts(self.threads, shapes, |start, s| walk(start / WALK_BLOCK, s));
-        self.matrices.current = false;
     }
 }
 
