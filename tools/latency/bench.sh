@@ -11,8 +11,10 @@
 #
 #   bash tools/latency/bench.sh [--seconds 50] [--idle 15] [--hints 100]
 #                               [--profile release|debug] [--no-build]
+#                               [--conf deploy/supervisord/sim-lab.conf]
 # (--no-build: the binaries of target/<profile> as they are, without waiting
-# on a shared target's build lock.)
+# on a shared target's build lock; --conf: another supervisord file for the
+# lab, e.g. a variant of sim-lab.conf to compare against.)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 repo=$(pwd)
@@ -22,6 +24,7 @@ hints=100
 hint_period_ms=200
 profile=release
 build=1
+conf=$repo/deploy/supervisord/sim-lab.conf
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds=$2; shift 2 ;;
@@ -29,6 +32,7 @@ while [ $# -gt 0 ]; do
     --hints) hints=$2; shift 2 ;;
     --profile) profile=$2; shift 2 ;;
     --no-build) build=; shift ;;
+    --conf) conf=$(realpath "$2"); shift 2 ;;
     *) echo "latency bench: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -48,7 +52,9 @@ domain="latbench-$(basename "$run_dir" | tr -c 'A-Za-z0-9\n' '-')"
 domain=${domain%-}
 export HINT_RUN_DIR=$run_dir HINT_DOMAIN=$domain HINT_BIN_DIR=$bin
 export HINT_TARGETS=window,desk,door,shelf HINT_SEED=1 HINT_PARTICIPANT_AUTOSTART=true
-conf=$repo/deploy/supervisord/sim-lab.conf
+# The filter's per-hint breakdown of hint → estimate (a debug line, written
+# after the estimate); every other target stays at info.
+export RUST_LOG=${RUST_LOG:-info,hint_filter::live=debug}
 ctl() { "$hint_python" -m supervisor.supervisorctl -c "$conf" "$@"; }
 "$hint_python" -m supervisor.supervisord -n -c "$conf" >"$run_dir/log/supervisord.out" 2>&1 &
 sd=$!
@@ -56,10 +62,16 @@ trap 'ctl shutdown >/dev/null 2>&1 || kill $sd 2>/dev/null; wait $sd 2>/dev/null
 sleep 2
 
 # CPU ns of every thread of a pid so far.
-cpu_ns() { cat /proc/"$1"/task/*/schedstat 2>/dev/null | awk '{s += $1} END {print s + 0}'; }
+cpu_ns() { cat /proc/"$1"/task/*/schedstat 2>/dev/null | awk '{s += $1} END {printf "%.0f\n", s}'; }
 lab_cpu_ns() { local s=0; for p in "$@"; do s=$((s + $(cpu_ns "$p"))); done; echo $s; }
 
-echo "### hint-latency on the simulated lab, measured $(date -u +%Y-%m-%d) ($(nproc) cores, $profile build, load $(cut -d' ' -f1-3 /proc/loadavg))"
+# The commit, and how many files of the tree differ from it (a shared tree).
+dirty=$(git status --porcelain --untracked-files=no 2>/dev/null | wc -l)
+commit="$(git rev-parse --short HEAD)$([ "$dirty" = 0 ] || echo " + $dirty uncommitted files")"
+echo "### hint-latency on the simulated lab, measured $(date -u '+%Y-%m-%d %H:%M UTC') ($(nproc) cores, $profile build of $commit, load $(cut -d' ' -f1-3 /proc/loadavg))"
+echo
+radio_pid=$(ctl pid radio)
+echo "The radio (pid $radio_pid) runs $(chrt -p "$radio_pid" 2>/dev/null | sed -n 's/.*policy: //p') at priority $(chrt -p "$radio_pid" 2>/dev/null | sed -n 's/.*priority: //p'), nice $(ps -o ni= -p "$radio_pid" | tr -d ' ')."
 echo
 echo "The participant flies to $HINT_TARGETS (push, then voice); hint-latency watches for $seconds s:"
 echo
@@ -99,6 +111,39 @@ echo "Typed hints said by hint-latency (--inject-hints $hints, one per $hint_per
 echo
 "$bin/hint-latency" --duration "$inject_s" --inject-hints "$hints" --hint-period-ms "$hint_period_ms" \
   --format table --quiet
+echo
+# hint → estimate part by part, from the filter's own debug line per hint
+# (RUST_LOG above): the cue's publish → the filter's wake-up, → the step,
+# the step, → the estimate's publish.
+echo "hint → estimate inside the filter (its \`hint to estimate\` debug line per injected hint):"
+echo
+"$hint_python" - "$run_dir/log/filter.log" <<'EOF'
+import re, sys
+parts = ["wake_us", "to_step_us", "step_us", "to_estimate_us"]
+names = {"wake_us": "routed cue published → the filter's wake-up (IPC)",
+         "to_step_us": "wake-up → the step begins (receive, checks)",
+         "step_us": "the directional step",
+         "to_estimate_us": "step done → estimate published (build, publish)"}
+rows = {p: [] for p in parts}
+for line in open(sys.argv[1], errors="replace"):
+    if "hint to estimate" not in line:
+        continue
+    got = dict(re.findall(r"(\w+_us)=([0-9.]+)", line))
+    if all(p in got for p in parts):
+        for p in parts:
+            rows[p].append(float(got[p]))
+def q(v, f):
+    v = sorted(v)
+    return v[min(len(v) - 1, int(f * len(v)))]
+print("| part | n | p50 µs | p90 µs | p99 µs |")
+print("|---|---|---|---|---|")
+for p in parts:
+    v = rows[p]
+    if v:
+        print(f"| {names[p]} | {len(v)} | {q(v, 0.5):.1f} | {q(v, 0.9):.1f} | {q(v, 0.99):.1f} |")
+    else:
+        print(f"| {names[p]} | 0 | – | – | – |")
+EOF
 echo
 # The floor beside the running lab, in a domain of the bench's own.
 echo "The bus's floor, same run, the lab still running (hint-bus-bench ping-pong, 2 processes, blocking waits):"

@@ -11,10 +11,10 @@ use anyhow::Result;
 use hint_bus::{Bus, TopicPublisher, TopicSubscriber, Wakes};
 use hint_intent::wire::PushSamples;
 use hint_intent::{DirectionalHint, IntentFilter, NamedGoal};
-use hint_msgs::{topics, Estimate, EvidenceKind, Pose};
+use hint_msgs::{monotonic_ns, topics, Estimate, EvidenceKind, Pose};
 use hint_service::{Clock, Service, ServiceArgs, SystemClock};
 use std::path::PathBuf;
-use tracing::{info, warn};
+use tracing::{debug, info, warn};
 
 #[derive(clap::Args, Debug)]
 pub struct RunArgs {
@@ -63,13 +63,14 @@ pub struct Live {
 }
 
 impl Live {
+    /// Publishes the estimate; returns its stamp.
     fn publish(
         &mut self,
         now_ns: u64,
         kind: EvidenceKind,
         evidence_stamp_ns: u64,
         source_stamp_ns: u64,
-    ) -> Result<()> {
+    ) -> Result<u64> {
         let f = &self.filter;
         let mut msg = Estimate::new(
             f.step(),
@@ -83,21 +84,23 @@ impl Live {
         msg.header.source_stamp_ns = source_stamp_ns;
         msg.commitments = f.commitments();
         msg.task = self.task.task;
-        self.estimates.publish(msg)?;
+        let sent = self.estimates.publish(msg)?;
         self.last_publish_ns = now_ns;
-        Ok(())
+        Ok(sent.header.stamp_ns)
     }
 
-    fn stepped(&mut self, now_ns: u64, kind: EvidenceKind, stamp: u64, source: u64) -> Result<()> {
+    /// The estimate of an evidence step, then the checkpoint; returns the
+    /// estimate's stamp.
+    fn stepped(&mut self, now_ns: u64, kind: EvidenceKind, stamp: u64, source: u64) -> Result<u64> {
         if kind != EvidenceKind::None {
             self.arrival.evidence();
         }
-        self.publish(now_ns, kind, stamp, source)?;
+        let estimate_ns = self.publish(now_ns, kind, stamp, source)?;
         if let Err(e) = self.checkpoint.write(&self.filter.checkpoint(), &self.task) {
             // Flying on matters more than the file: log and go on.
             warn!(error = %format!("{e:#}"), "could not write the checkpoint");
         }
-        Ok(())
+        Ok(estimate_ns)
     }
 
     fn on_increment(&mut self, m: &hint_msgs::PushIncrement, now_ns: u64) -> Result<()> {
@@ -150,14 +153,29 @@ impl Live {
             }
         };
         let source = hint.source;
-        match self.filter.direction(&hint) {
+        let step_began_ns = monotonic_ns();
+        let stepped = self.filter.direction(&hint);
+        let step_ended_ns = monotonic_ns();
+        match stepped {
             Ok(_) => {
-                self.stepped(
+                let estimate_ns = self.stepped(
                     now_ns,
                     EvidenceKind::Hint,
                     m.header.stamp_ns,
                     m.header.source_stamp_ns,
                 )?;
+                // hint → estimate, part by part (after the estimate, so not
+                // in it): the cue's publish → this wake-up, → the step, the
+                // step, → the estimate's publish stamp.
+                let us = |from: u64, to: u64| to.saturating_sub(from) as f64 / 1e3;
+                debug!(
+                    hint = m.hint_id,
+                    wake_us = us(m.header.stamp_ns, now_ns),
+                    to_step_us = us(now_ns, step_began_ns),
+                    step_us = us(step_began_ns, step_ended_ns),
+                    to_estimate_us = us(step_ended_ns, estimate_ns),
+                    "hint to estimate"
+                );
                 info!(hint = m.hint_id, decoder = m.decoder.as_str().unwrap_or("?"), ?source,
                     direction = ?m.direction, goal = self.goal_name(), "hint committed");
                 self.maybe_ask(now_ns);
@@ -270,7 +288,8 @@ impl Live {
         };
         info!(task = self.task.task, at = self.goal_name(), shapes = ?self.task_config.shapes,
             posterior_before = ?before, "new task: the blimp settled at its goal; the goals are back to the scene prior");
-        self.stepped(now_ns, EvidenceKind::None, 0, 0)
+        self.stepped(now_ns, EvidenceKind::None, 0, 0)?;
+        Ok(())
     }
 
     fn goal_name(&self) -> &str {
@@ -323,7 +342,8 @@ impl Service for Live {
     }
 
     fn on_tick(&mut self, _ports: &FilterPorts, now_ns: u64) -> Result<()> {
-        self.publish(now_ns, EvidenceKind::None, 0, 0)
+        self.publish(now_ns, EvidenceKind::None, 0, 0)?;
+        Ok(())
     }
 }
 
