@@ -522,9 +522,9 @@ fn the_graph_check_rejects_an_unknown_binary_a_missing_service_and_a_missing_fla
     );
 
     // (b) A lab without its radio (the program's command line gone).
-    let radio = "command=%(ENV_HINT_BIN_DIR)s/hint-radio run";
+    let radio = "%(ENV_HINT_BIN_DIR)s/hint-radio run";
     assert!(sim_lab.contains(radio));
-    let without_radio = sim_lab.replace(radio, "command=/bin/true");
+    let without_radio = sim_lab.replace(radio, "/bin/true");
     let problems = check(&without_radio);
     assert!(
         problems

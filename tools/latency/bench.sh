@@ -71,7 +71,12 @@ commit="$(git rev-parse --short HEAD)$([ "$dirty" = 0 ] || echo " + $dirty uncom
 echo "### hint-latency on the simulated lab, measured $(date -u '+%Y-%m-%d %H:%M UTC') ($(nproc) cores, $profile build of $commit, load $(cut -d' ' -f1-3 /proc/loadavg))"
 echo
 radio_pid=$(ctl pid radio)
-echo "The radio (pid $radio_pid) runs $(chrt -p "$radio_pid" 2>/dev/null | sed -n 's/.*policy: //p') at priority $(chrt -p "$radio_pid" 2>/dev/null | sed -n 's/.*priority: //p'), nice $(ps -o ni= -p "$radio_pid" | tr -d ' ')."
+policy=$(chrt -p "$radio_pid" 2>/dev/null | sed -n 's/.*policy: //p')
+case "$policy" in
+  SCHED_OTHER|SCHED_BATCH|SCHED_IDLE|"") sched="$policy, nice $(ps -o ni= -p "$radio_pid" | tr -d ' ')" ;;
+  *) sched="$policy at priority $(chrt -p "$radio_pid" | sed -n 's/.*priority: //p')" ;;
+esac
+echo "The radio (pid $radio_pid) runs $sched."
 echo
 echo "The participant flies to $HINT_TARGETS (push, then voice); hint-latency watches for $seconds s:"
 echo
