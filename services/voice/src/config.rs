@@ -12,6 +12,7 @@ pub enum Engine {
     Typed,
     Pocketsphinx,
     Vosk,
+    Moonshine,
 }
 
 /// Where the audio comes from when the command line names no input.
@@ -53,6 +54,9 @@ pub struct VoiceConfig {
     #[allow(dead_code)]
     #[serde(default)]
     pub vosk: VoskConfig,
+    #[allow(dead_code)]
+    #[serde(default)]
+    pub moonshine: MoonshineConfig,
 }
 
 fn default_raw_rate() -> u32 {
@@ -75,6 +79,7 @@ impl VoiceConfig {
             vocabulary: Vocabulary::english(),
             pocketsphinx: PocketsphinxConfig::default(),
             vosk: VoskConfig::default(),
+            moonshine: MoonshineConfig::default(),
         }
     }
 
@@ -84,6 +89,7 @@ impl VoiceConfig {
                 Engine::Typed => "typed",
                 Engine::Pocketsphinx => "pocketsphinx",
                 Engine::Vosk => "vosk",
+                Engine::Moonshine => "moonshine",
             };
             format!("{engine}-{}", self.vocabulary.language)
         })
@@ -197,6 +203,60 @@ impl Default for VoskConfig {
         Self {
             model: None,
             rejection: Rejection::FreeVocabulary,
+        }
+    }
+}
+
+/// What decodes beside Moonshine's transcript.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Beside {
+    None,
+    /// PocketSphinx with the config's `[pocketsphinx]` table.
+    Pocketsphinx,
+}
+
+/// Moonshine: a transcript model run by ONNX Runtime; the phrase table
+/// reads its transcript.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MoonshineConfig {
+    /// The folder with encoder_model.ort, decoder_model_merged.ort and
+    /// tokenizer.bin (relative: under the voice cache, tools/voice/fetch.sh).
+    pub model: PathBuf,
+    /// ONNX Runtime's shared library, loaded at start (relative: under the
+    /// voice cache).
+    pub library: PathBuf,
+    /// ONNX Runtime's intra-op threads per session.
+    pub threads: usize,
+    /// At most this many tokens per second of audio (and 2 more).
+    pub tokens_per_second: f64,
+    /// The first this many tokens may not end the transcript (noise over
+    /// speech often ends it at once). 0: greedy throughout.
+    pub min_tokens: usize,
+    /// A quieter utterance is raised so its peak is here (dBFS); none: as it is.
+    pub peak_dbfs: Option<f64>,
+    /// A second decoder beside the transcript (`decoder/paired.rs`): its
+    /// stop is a stop, its command stands when the transcript is none.
+    pub beside: Beside,
+    /// The decoder's attention heads and their size (base: 8 × 52).
+    pub heads: usize,
+    pub head_dim: usize,
+}
+
+impl Default for MoonshineConfig {
+    fn default() -> Self {
+        let dir = PathBuf::from("moonshine-cpp-0.1.4");
+        Self {
+            model: dir.join("base-en"),
+            library: dir.join("libonnxruntime.so.1.22.1"),
+            threads: 1,
+            tokens_per_second: 6.0,
+            min_tokens: 0,
+            peak_dbfs: None,
+            beside: Beside::None,
+            heads: 8,
+            head_dim: 52,
         }
     }
 }

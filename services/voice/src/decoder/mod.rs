@@ -5,6 +5,10 @@
 
 #[cfg(feature = "pocketsphinx")]
 pub mod garbage;
+#[cfg(feature = "moonshine")]
+pub mod moonshine;
+#[cfg(all(feature = "moonshine", feature = "pocketsphinx"))]
+pub mod paired;
 #[cfg(feature = "pocketsphinx")]
 pub mod pocketsphinx;
 pub mod typed;
@@ -45,7 +49,7 @@ pub enum DecodeError {
 }
 
 pub trait Decoder {
-    /// The engine ("typed", "pocketsphinx", "vosk").
+    /// The engine ("typed", "pocketsphinx", "vosk", "moonshine").
     fn engine(&self) -> &'static str;
     /// `Ok(None)`: nothing heard (an empty hypothesis).
     fn decode(&mut self, utterance: &Utterance) -> Result<Option<Heard>, DecodeError>;
@@ -72,12 +76,46 @@ pub fn open(cfg: &crate::config::VoiceConfig) -> anyhow::Result<Box<dyn Decoder>
             &cfg.vosk,
             &cfg.vocabulary,
         )?)),
+        #[cfg(feature = "moonshine")]
+        Engine::Moonshine => {
+            use crate::config::Beside;
+            let transcript = moonshine::MoonshineDecoder::new(&cfg.moonshine)?;
+            match cfg.moonshine.beside {
+                Beside::None => Ok(Box::new(transcript)),
+                #[cfg(feature = "pocketsphinx")]
+                Beside::Pocketsphinx => Ok(Box::new(paired::PairedDecoder::new(
+                    transcript,
+                    pocketsphinx::PocketsphinxDecoder::new(&cfg.pocketsphinx, &cfg.vocabulary)?,
+                    &cfg.vocabulary,
+                ))),
+                #[cfg(not(feature = "pocketsphinx"))]
+                Beside::Pocketsphinx => anyhow::bail!(
+                    "moonshine.beside = \"pocketsphinx\" needs a build with `--features pocketsphinx`"
+                ),
+            }
+        }
         #[allow(unreachable_patterns)]
         other => anyhow::bail!(
             "engine {other:?} is not in this build: build hint-voice with `--features {}`",
             format!("{other:?}").to_lowercase()
         ),
     }
+}
+
+/// A relative model or library path is under the voice cache
+/// (tools/voice/fetch.sh): `$HINT_VOICE_CACHE`, else ~/.cache/hint-voice,
+/// else /var/cache/hint-voice.
+#[allow(dead_code)] // used by the engines with models (features)
+pub fn cache_path(path: &std::path::Path) -> std::path::PathBuf {
+    use std::path::PathBuf;
+    if path.is_absolute() {
+        return path.into();
+    }
+    let cache = std::env::var_os("HINT_VOICE_CACHE")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/hint-voice")))
+        .unwrap_or_else(|| PathBuf::from("/var/cache/hint-voice"));
+    cache.join(path)
 }
 
 /// The out-of-grammar check shared by the engines: the free-vocabulary

@@ -12,7 +12,6 @@ use super::{DecodeError, Decoder, Heard, Utterance};
 use crate::audio::DECODER_RATE;
 use crate::config::{Rejection, VoskConfig};
 use crate::vocab::Vocabulary;
-use std::path::PathBuf;
 use vosk::{CompleteResult, Model, Recognizer};
 
 fn engine_err(why: impl Into<String>) -> DecodeError {
@@ -20,18 +19,6 @@ fn engine_err(why: impl Into<String>) -> DecodeError {
         decoder: "vosk",
         why: why.into(),
     }
-}
-
-/// A relative model path is under the voice cache (tools/voice/fetch.sh).
-pub fn resolve_model(path: &std::path::Path) -> PathBuf {
-    if path.is_absolute() {
-        return path.into();
-    }
-    let cache = std::env::var_os("HINT_VOICE_CACHE")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/hint-voice")))
-        .unwrap_or_else(|| PathBuf::from("/var/cache/hint-voice"));
-    cache.join(path)
 }
 
 pub struct VoskDecoder {
@@ -64,7 +51,7 @@ impl VoskDecoder {
         let path = cfg
             .model
             .as_deref()
-            .map(resolve_model)
+            .map(super::cache_path)
             .ok_or_else(|| engine_err("no [vosk] model folder in the config"))?;
         if !path.join("am").exists() {
             return Err(engine_err(format!(
