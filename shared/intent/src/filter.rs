@@ -185,9 +185,9 @@ impl IntentFilter {
         FilterCheckpoint {
             format: FilterCheckpoint::FORMAT,
             fingerprint: fingerprint(&self.scene, &self.params),
-            theta1: theta1.to_vec(),
-            theta2: theta2.to_vec(),
-            r: r.to_vec(),
+            theta1: theta1.iter().map(|&x| x as f64).collect(),
+            theta2: theta2.iter().map(|&x| x as f64).collect(),
+            r: r.iter().map(|&x| x as f64).collect(),
             goal: goal.to_vec(),
             rng: self.rng.clone(),
             varsigma: self.varsigma,

@@ -57,7 +57,7 @@ pub struct PushSample {
 /// division are correctly rounded and no fused multiply-add is used, so every
 /// CPU gives the same bits.
 pub fn push_weights(
-    shapes: [&[f64]; 3],
+    shapes: [&[f32]; 3],
     goal: [f64; 2],
     samples: &[PushSample],
     scale: f64,
@@ -74,7 +74,7 @@ pub fn push_weights(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn push_weights_avx2(
-    shapes: [&[f64]; 3],
+    shapes: [&[f32]; 3],
     goal: [f64; 2],
     samples: &[PushSample],
     scale: f64,
@@ -100,7 +100,7 @@ const SAMPLE_BATCH: usize = 48;
 
 #[inline(always)]
 fn push_weights_generic(
-    [theta1, theta2, r]: [&[f64]; 3],
+    [theta1, theta2, r]: [&[f32]; 3],
     goal: [f64; 2],
     samples: &[PushSample],
     scale: f64,
@@ -306,21 +306,11 @@ pub fn first_argmax(xs: &[f64]) -> usize {
 }
 
 /// A of a chunk of particles from their shapes, in f32 (the push loop's
-/// working precision). The shapes are narrowed first, so the main loop is f32
-/// only and runs eight lanes wide (mixed with f64 loads it ran four).
+/// working precision), eight lanes wide.
 #[inline(always)]
-fn lds_chunk([theta1, theta2, r]: [&[f64]; 3], [a11, a12, a21, a22]: [&mut [f32]; 4]) {
-    const CHUNK: usize = 256;
-    let len = theta1.len();
-    debug_assert!(len <= CHUNK);
-    let mut narrow = [[0.0f32; CHUNK]; 3];
-    for (dst, src) in narrow.iter_mut().zip([theta1, theta2, r]) {
-        for (d, &s) in dst[..len].iter_mut().zip(&src[..len]) {
-            *d = s as f32;
-        }
-    }
-    let [t1, t2, r] = &narrow;
-    let (t1, t2, r) = (&t1[..len], &t2[..len], &r[..len]);
+fn lds_chunk([t1, t2, r]: [&[f32]; 3], [a11, a12, a21, a22]: [&mut [f32]; 4]) {
+    let len = t1.len();
+    let (t2, r) = (&t2[..len], &r[..len]);
     let (a11, a12, a21, a22) = (
         &mut a11[..len],
         &mut a12[..len],
@@ -340,42 +330,76 @@ fn lds_chunk([theta1, theta2, r]: [&[f64]; 3], [a11, a12, a21, a22]: [&mut [f32]
     }
 }
 
-/// Random-walk steps of π or more folded to (−π, π) (a whole half-turn is
-/// no move at all), so one wrap in `random_walk_shapes` suffices.
-pub fn fold_steps(steps: &mut [f64]) {
-    use std::f64::consts::PI;
-    for d in steps {
-        if d.abs() >= PI {
-            *d %= PI;
-        }
+/// The process model's update: ϑ += σ_ϑ·z wrapped into [0, π) (steps of π
+/// or more first folded to (−π, π) when `fold`: a whole half-turn is no move
+/// at all), r += σ_r·z_r clamped to [r_min, 1]; a particle whose move would
+/// bring its eigenvectors closer than `min_sep` (modulo π) keeps its old
+/// shape. `z` are standard normals. In f32, eight lanes wide, the half turn
+/// being `PI_BELOW` (stored angles stay below π); the separation is checked
+/// in f64 on the widened angles (their difference is exact there), as the
+/// invariant is stated.
+pub fn random_walk_shapes(
+    shape: [&mut [f32]; 3],
+    z: [&[f32]; 3],
+    sigma: [f32; 2],
+    fold: bool,
+    r_min: f32,
+    min_sep: f64,
+) {
+    if fold {
+        random_walk_dispatch::<true>(shape, z, sigma, r_min, min_sep)
+    } else {
+        random_walk_dispatch::<false>(shape, z, sigma, r_min, min_sep)
     }
 }
 
-/// The process model's update: ϑ += δ wrapped into [0, π) (|δ| < π), r += δ_r
-/// clamped to [r_min, 1]; a particle whose move would bring its eigenvectors
-/// closer than `min_sep` (modulo π) keeps its old shape.
-pub fn random_walk_shapes(shape: [&mut [f64]; 3], steps: [&[f64]; 3], r_min: f64, min_sep: f64) {
-    dispatch!(
-        random_walk_generic,
-        random_walk_avx2(shape, steps, r_min, min_sep)
-    )
+fn random_walk_dispatch<const FOLD: bool>(
+    shape: [&mut [f32]; 3],
+    z: [&[f32]; 3],
+    sigma: [f32; 2],
+    r_min: f32,
+    min_sep: f64,
+) {
+    let (generic, avx2) = (random_walk_generic::<FOLD>, random_walk_avx2::<FOLD>);
+    dispatch!(generic, avx2(shape, z, sigma, r_min, min_sep))
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn random_walk_avx2(shape: [&mut [f64]; 3], steps: [&[f64]; 3], r_min: f64, min_sep: f64) {
-    random_walk_generic(shape, steps, r_min, min_sep)
+unsafe fn random_walk_avx2<const FOLD: bool>(
+    shape: [&mut [f32]; 3],
+    z: [&[f32]; 3],
+    sigma: [f32; 2],
+    r_min: f32,
+    min_sep: f64,
+) {
+    random_walk_generic::<FOLD>(shape, z, sigma, r_min, min_sep)
 }
 
 #[inline(always)]
-fn random_walk_generic(shape: [&mut [f64]; 3], steps: [&[f64]; 3], r_min: f64, min_sep: f64) {
-    use std::f64::consts::PI;
+fn random_walk_generic<const FOLD: bool>(
+    shape: [&mut [f32]; 3],
+    z: [&[f32]; 3],
+    [sigma_theta, sigma_r]: [f32; 2],
+    r_min: f32,
+    min_sep: f64,
+) {
+    use crate::particles::PI_BELOW;
     #[inline(always)]
-    fn fold(t: f64) -> f64 {
-        let t = if t < 0.0 { t + PI } else { t };
+    fn step<const FOLD: bool>(z: f32, sigma: f32) -> f32 {
+        let d = z * sigma;
+        if FOLD && d.abs() >= PI_BELOW {
+            d % PI_BELOW
+        } else {
+            d
+        }
+    }
+    #[inline(always)]
+    fn wrap(t: f32) -> f32 {
+        let t = if t < 0.0 { t + PI_BELOW } else { t };
         // Also catches t + π rounding up to π for a tiny negative t.
-        if t >= PI {
-            t - PI
+        if t >= PI_BELOW {
+            t - PI_BELOW
         } else {
             t
         }
@@ -383,13 +407,13 @@ fn random_walk_generic(shape: [&mut [f64]; 3], steps: [&[f64]; 3], r_min: f64, m
     let [theta1, theta2, r] = shape;
     let n = theta1.len();
     let (theta2, r) = (&mut theta2[..n], &mut r[..n]);
-    let (d1, d2, dr) = (&steps[0][..n], &steps[1][..n], &steps[2][..n]);
+    let (z1, z2, zr) = (&z[0][..n], &z[1][..n], &z[2][..n]);
     for i in 0..n {
-        let t1 = fold(theta1[i] + d1[i]);
-        let t2 = fold(theta2[i] + d2[i]);
-        let rn = (r[i] + dr[i]).max(r_min).min(1.0);
-        let d = (t1 - t2).abs();
-        let keep = d.min(PI - d) >= min_sep;
+        let t1 = wrap(theta1[i] + step::<FOLD>(z1[i], sigma_theta));
+        let t2 = wrap(theta2[i] + step::<FOLD>(z2[i], sigma_theta));
+        let rn = (r[i] + zr[i] * sigma_r).max(r_min).min(1.0);
+        let d = (t1 as f64 - t2 as f64).abs();
+        let keep = d.min(std::f64::consts::PI - d) >= min_sep;
         theta1[i] = if keep { t1 } else { theta1[i] };
         theta2[i] = if keep { t2 } else { theta2[i] };
         r[i] = if keep { rn } else { r[i] };
@@ -425,12 +449,12 @@ mod tests {
     #[test]
     fn the_avx2_and_baseline_push_loops_give_the_same_bits() {
         let n = 777;
-        let t1: Vec<f64> = (0..n).map(|i| (i as f64 * 0.004) % 3.1).collect();
+        let t1: Vec<f32> = (0..n).map(|i| (i as f32 * 0.004) % 3.1).collect();
         // Eigenvectors 0.5 to 1.7 rad apart (a valid shape), any r.
-        let t2: Vec<f64> = (0..n)
-            .map(|i| (t1[i] + 0.5 + (i % 5) as f64 * 0.3) % std::f64::consts::PI)
+        let t2: Vec<f32> = (0..n)
+            .map(|i| (t1[i] + 0.5 + (i % 5) as f32 * 0.3) % std::f32::consts::PI)
             .collect();
-        let r: Vec<f64> = (0..n).map(|i| 0.1 + (i % 9) as f64 * 0.1).collect();
+        let r: Vec<f32> = (0..n).map(|i| 0.1 + (i % 9) as f32 * 0.1).collect();
         // 14 samples (four triples and two alone), one of them standing still.
         let samples: Vec<PushSample> = (0..14)
             .map(|t| PushSample {

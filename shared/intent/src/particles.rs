@@ -15,13 +15,56 @@ mod walk;
 
 use resample::PICK_PAD;
 
-/// The particles' own fields: shape and goal.
+/// The particles' own fields: shape and goal. The shapes are stored in f32:
+/// half the bytes every pass moves, eight lanes per AVX2 instruction, and
+/// the push loop's working precision anyway; every stored value, widened to
+/// f64, keeps the shape's invariants (ϑ in [0, π), r in [r_min, 1], the
+/// separation), so `shape(i)` is a valid `Shape` (`narrow_shape`).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct Fields {
-    pub theta1: Vec<f64>,
-    pub theta2: Vec<f64>,
-    pub r: Vec<f64>,
+    pub theta1: Vec<f32>,
+    pub theta2: Vec<f32>,
+    pub r: Vec<f32>,
     pub goal: Vec<u16>,
+}
+
+/// The largest f32 below π: eigenvector angles are stored in [0, PI_BELOW].
+pub(crate) const PI_BELOW: f32 = 3.141_592_5;
+
+/// A shape narrowed to f32 within its invariants: the angles below π, r at
+/// least r_min; None when the narrowed angles fall closer than min_sep.
+pub(crate) fn narrow_shape(s: Shape, p: &FilterParams) -> Option<[f32; 3]> {
+    let angle = |x: f64| {
+        let y = x as f32;
+        if y as f64 >= PI {
+            PI_BELOW
+        } else {
+            y
+        }
+    };
+    let (t1, t2) = (angle(s.theta1), angle(s.theta2));
+    let r = (s.r as f32).max(r_min_f32(p)).min(1.0);
+    (crate::shape::separation(t1 as f64, t2 as f64) >= p.min_sep).then_some([t1, t2, r])
+}
+
+/// The smallest f32 at or above r_min.
+pub(crate) fn r_min_f32(p: &FilterParams) -> f32 {
+    let r = p.r_min as f32;
+    if (r as f64) < p.r_min {
+        r.next_up()
+    } else {
+        r
+    }
+}
+
+/// A draw from the shape prior, narrowed (drawn again in the rare case the
+/// narrowing breaks the separation).
+pub(crate) fn sample_prior_narrow<R: Rng>(rng: &mut R, p: &FilterParams) -> [f32; 3] {
+    loop {
+        if let Some(s) = narrow_shape(Shape::sample_prior(rng, p), p) {
+            return s;
+        }
+    }
 }
 
 impl Fields {
@@ -38,10 +81,10 @@ impl Fields {
         self.goal.len()
     }
 
-    fn set_shape(&mut self, i: usize, s: Shape) {
-        self.theta1[i] = s.theta1;
-        self.theta2[i] = s.theta2;
-        self.r[i] = s.r;
+    fn set_shape(&mut self, i: usize, [t1, t2, r]: [f32; 3]) {
+        self.theta1[i] = t1;
+        self.theta2[i] = t2;
+        self.r[i] = r;
     }
 }
 
@@ -96,7 +139,7 @@ impl ParticleSet {
             }
         }
         for i in 0..n {
-            f.set_shape(i, Shape::sample_prior(rng, p));
+            f.set_shape(i, sample_prior_narrow(rng, p));
         }
         let mut set = Self::assemble(f, k, p.floor_m);
         set.rebuild(rng, p);
@@ -117,6 +160,7 @@ impl ParticleSet {
         if theta1.len() != n || theta2.len() != n || r.len() != n || n != p.particles {
             return Err(format!("{n} particles stored, {} configured", p.particles));
         }
+        let mut f = Fields::with_len(n);
         for i in 0..n {
             let s = Shape {
                 theta1: theta1[i],
@@ -128,23 +172,19 @@ impl ParticleSet {
                 && (p.r_min..=1.0).contains(&s.r)
                 && s.separation() >= p.min_sep
                 && (goal[i] as usize) < k;
-            if !in_range {
-                return Err(format!(
-                    "particle {i} is out of range: {s:?}, goal {}",
-                    goal[i]
-                ));
+            // Stored by this build, a shape narrows to itself.
+            match narrow_shape(s, p).filter(|_| in_range) {
+                Some(narrow) => f.set_shape(i, narrow),
+                None => {
+                    return Err(format!(
+                        "particle {i} is out of range: {s:?}, goal {}",
+                        goal[i]
+                    ))
+                }
             }
         }
-        let mut set = Self::assemble(
-            Fields {
-                theta1,
-                theta2,
-                r,
-                goal,
-            },
-            k,
-            p.floor_m,
-        );
+        f.goal = goal;
+        let mut set = Self::assemble(f, k, p.floor_m);
         let mut counts = vec![0usize; k];
         for &g in &set.f.goal {
             counts[g as usize] += 1;
@@ -192,7 +232,7 @@ impl ParticleSet {
     }
 
     /// The stored fields, in order: ϑ₁, ϑ₂, r, goal.
-    pub(crate) fn fields(&self) -> (&[f64], &[f64], &[f64], &[u16]) {
+    pub(crate) fn fields(&self) -> (&[f32], &[f32], &[f32], &[u16]) {
         (&self.f.theta1, &self.f.theta2, &self.f.r, &self.f.goal)
     }
 
@@ -210,9 +250,9 @@ impl ParticleSet {
 
     pub fn shape(&self, i: usize) -> Shape {
         Shape {
-            theta1: self.f.theta1[i],
-            theta2: self.f.theta2[i],
-            r: self.f.r[i],
+            theta1: self.f.theta1[i] as f64,
+            theta2: self.f.theta2[i] as f64,
+            r: self.f.r[i] as f64,
         }
     }
 
@@ -381,11 +421,11 @@ fn split_parts<S, F>(
     threads: usize,
     segments: &[Segment],
     first_slot: S,
-    shapes: [&mut [f64]; 3],
+    shapes: [&mut [f32]; 3],
     part: &F,
 ) where
     S: Fn(&Segment) -> usize + Sync,
-    F: Fn(&[Segment], usize, [&mut [f64]; 3]) + Sync,
+    F: Fn(&[Segment], usize, [&mut [f32]; 3]) + Sync,
 {
     #[cfg(feature = "parallel")]
     if threads > 1 && !segments.is_empty() {
@@ -410,11 +450,11 @@ fn split_recursive<S, F>(
     segments: &[Segment],
     slot: usize,
     first_slot: &S,
-    shapes: [&mut [f64]; 3],
+    shapes: [&mut [f32]; 3],
     part: &F,
 ) where
     S: Fn(&Segment) -> usize + Sync,
-    F: Fn(&[Segment], usize, [&mut [f64]; 3]) + Sync,
+    F: Fn(&[Segment], usize, [&mut [f32]; 3]) + Sync,
 {
     if hi - lo <= 1 {
         part(segments, slot, shapes);
@@ -453,9 +493,9 @@ fn split_recursive<S, F>(
 /// `threads` runs of whole walk blocks, each run starting at particle
 /// `start`; one run on this thread when `threads` is 1 or without the
 /// `parallel` feature.
-fn for_shape_parts<F>(threads: usize, shapes: [&mut [f64]; 3], part: F)
+fn for_shape_parts<F>(threads: usize, shapes: [&mut [f32]; 3], part: F)
 where
-    F: Fn(usize, [&mut [f64]; 3]) + Sync,
+    F: Fn(usize, [&mut [f32]; 3]) + Sync,
 {
     #[cfg(feature = "parallel")]
     if threads > 1 {

@@ -51,9 +51,9 @@ impl IntentFilter {
                 );
                 for _ in 0..n {
                     let j = self.rng.random_range(0..t1.len());
-                    theta1.push(t1[j]);
-                    theta2.push(t2[j]);
-                    rs.push(r[j]);
+                    theta1.push(t1[j] as f64);
+                    theta2.push(t2[j] as f64);
+                    rs.push(r[j] as f64);
                 }
                 // The fresh goals keep the floor, so this draws nothing more.
                 ParticleSet::restore(

@@ -8,7 +8,6 @@
 
 use super::{split_parts, ParticleSet, Segment};
 use crate::params::FilterParams;
-use crate::shape::Shape;
 use rand::Rng;
 use std::ops::Range;
 
@@ -69,7 +68,7 @@ impl ParticleSet {
         let slot_of =
             |q: usize, goal: usize| q - drops.partition_point(|&d| d < q) + fresh_before[goal];
         let (src, dst, segments) = (&self.f, &mut self.spare, &self.segments);
-        let copy = |segs: &[Segment], first_slot: usize, [t1, t2, r]: [&mut [f64]; 3]| {
+        let copy = |segs: &[Segment], first_slot: usize, [t1, t2, r]: [&mut [f32]; 3]| {
             for seg in segs {
                 let shift = slot_of(seg.picks.start, seg.goal) as isize
                     - seg.picks.start as isize
@@ -193,7 +192,7 @@ impl ParticleSet {
         for g in 0..k {
             let fresh = self.group_start[g + 1] - self.fresh[g]..self.group_start[g + 1];
             for i in fresh {
-                dst.set_shape(i, Shape::sample_prior(rng, p));
+                dst.set_shape(i, super::sample_prior_narrow(rng, p));
             }
             dst.goal[self.group_start[g]..self.group_start[g + 1]].fill(g as u16);
         }
@@ -226,8 +225,8 @@ fn copy_segment(
     prefix: &[f64],
     scale: f64,
     u: f64,
-    src: [&[f64]; 3],
-    dst: [&mut [f64]; 3],
+    src: [&[f32]; 3],
+    dst: [&mut [f32]; 3],
     shift: isize,
     drops: &[usize],
 ) {
@@ -249,8 +248,8 @@ unsafe fn copy_segment_avx2(
     prefix: &[f64],
     scale: f64,
     u: f64,
-    src: [&[f64]; 3],
-    dst: [&mut [f64]; 3],
+    src: [&[f32]; 3],
+    dst: [&mut [f32]; 3],
     shift: isize,
     drops: &[usize],
 ) {
@@ -264,8 +263,8 @@ fn copy_segment_generic(
     prefix: &[f64],
     scale: f64,
     u: f64,
-    [s1, s2, s3]: [&[f64]; 3],
-    [d1, d2, d3]: [&mut [f64]; 3],
+    [s1, s2, s3]: [&[f32]; 3],
+    [d1, d2, d3]: [&mut [f32]; 3],
     shift: isize,
     drops: &[usize],
 ) {
