@@ -146,10 +146,12 @@ bind /dev/pts "$root/dev/pts"
 bind /dev/shm "$root/dev/shm"
 bind "$rustup_home" "$root/opt/rustup" ro
 bind "$cargo_bin" "$root/opt/cargo-bin" ro
-# The lab tests take this lock so that one lab at a time runs on the
-# machine: the host's and the root's share it.
-touch /tmp/hint-lab-tests.lock
-bind /tmp/hint-lab-tests.lock "$root/tmp/hint-lab-tests.lock"
+# The lab tests hold one of these slots while a lab runs (LABS_AT_ONCE in
+# tests/support/supervisor.rs): the host's and the root's share them.
+for slot in 0 1; do
+  touch "/tmp/hint-lab-tests.$slot.lock"
+  bind "/tmp/hint-lab-tests.$slot.lock" "$root/tmp/hint-lab-tests.$slot.lock"
+done
 
 # Each log line prefixed with the wall clock, to see where the time goes.
 stamp() { local line; while IFS= read -r line; do printf '%(%H:%M:%S)T %s\n' -1 "$line"; done; }

@@ -4,7 +4,7 @@
 //! drop (also when the test fails) shuts supervisord down, kills whatever of
 //! its domain is still alive and sweeps the domain's shared memory.
 
-use crate::supervisor::{one_lab_at_a_time, Supervisorctl};
+use crate::supervisor::{lab_slot, Supervisorctl};
 use crate::{bin, repo_root};
 use hint_bus::{Bus, BusConfig, Domain};
 use hint_msgs::{
@@ -202,9 +202,10 @@ pub struct Lab {
     finished: bool,
     /// The services of this lab's config: their logs are shown on a failure.
     services: &'static [&'static str],
-    /// Held while the lab runs: one lab at a time on this machine, so the
-    /// watchdog bounds the tests check are not eaten by a second lab's load.
-    _one_at_a_time: std::fs::File,
+    /// Held while the lab runs: one of the machine's lab slots
+    /// ([`lab_slot`]), so the watchdog bounds the tests check are not eaten
+    /// by many labs' load.
+    _slot: std::fs::File,
 }
 
 static COUNTER: AtomicU32 = AtomicU32::new(0);
@@ -219,7 +220,7 @@ impl Lab {
     /// [`Lab::start`] with more environment for supervisord's config (e.g.
     /// sim-gesture.conf's `HINT_STRATEGY`).
     pub fn start_with_env(name: &str, opts: LabOptions, env: &[(&str, &str)]) -> Self {
-        let lock = one_lab_at_a_time();
+        let lock = lab_slot();
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         let short: String = name
             .chars()
@@ -274,7 +275,7 @@ impl Lab {
             probe: None,
             finished: false,
             services: opts.services,
-            _one_at_a_time: lock,
+            _slot: lock,
         };
         assert!(
             wait_until(Duration::from_secs(20), || opts

@@ -87,20 +87,33 @@ impl Supervisorctl {
     }
 }
 
-/// Taken with flock(2) for a lab's lifetime (released when dropped or when
-/// the process dies): one lab at a time on this machine, so the watchdog
-/// bounds the tests check are not eaten by a second lab's load.
-pub fn one_lab_at_a_time() -> std::fs::File {
-    let path = std::env::temp_dir().join("hint-lab-tests.lock");
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
-        .expect("opening the lab lock file");
+/// How many simulated labs the tests run at once on this machine. A lab is
+/// about ten processes at 120 Hz and a few percent of a core; two of them
+/// beside one other test is no more load than the suite already puts beside
+/// one lab, and the labs are most of the suite's length.
+pub const LABS_AT_ONCE: usize = 2;
+
+/// One of [`LABS_AT_ONCE`] machine-wide slots, held with flock(2) for a lab's
+/// lifetime (released when dropped or when the process dies): it bounds the
+/// labs that `cargo test` would start together from one test binary, so the
+/// watchdog bounds the tests check are not eaten by many labs' load. Under
+/// nextest the `labs` test group (.config/nextest.toml) is the same bound.
+pub fn lab_slot() -> std::fs::File {
     use std::os::fd::AsRawFd;
-    // SAFETY: flock(2) on a file descriptor this function owns.
-    let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) };
-    assert_eq!(rc, 0, "locking {}", path.display());
-    file
+    loop {
+        for slot in 0..LABS_AT_ONCE {
+            let path = std::env::temp_dir().join(format!("hint-lab-tests.{slot}.lock"));
+            let file = std::fs::OpenOptions::new()
+                .create(true)
+                .truncate(false)
+                .write(true)
+                .open(&path)
+                .expect("opening a lab slot's lock file");
+            // SAFETY: flock(2) on a file descriptor this function owns.
+            if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } == 0 {
+                return file;
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
 }

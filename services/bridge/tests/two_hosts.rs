@@ -29,7 +29,7 @@ const B_PROGRAMS: [&str; 2] = ["sim", "bridge"];
 
 #[test]
 fn two_hosts_fly_a_trial_over_the_bridge_and_refuse_strangers() {
-    let _lab_lock = one_lab_at_a_time();
+    let _lab_lock = lab_slot();
     let net = Net::setup("hb");
     let dir = run_dir("two-hosts");
     let pki = dir.join("pki");

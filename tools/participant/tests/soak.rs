@@ -7,8 +7,8 @@
 //! no count is asserted.
 //!
 //! Needs the lab's binaries built (tools/test.sh builds every binary first)
-//! and HINT's venv (tools/setup.sh). Takes the labs' lock, so no other lab
-//! test runs beside it.
+//! and HINT's venv (tools/setup.sh). Under nextest it is in the `labs` test
+//! group (.config/nextest.toml), which bounds the labs that run at once.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -20,11 +20,8 @@ fn repo() -> PathBuf {
 #[test]
 fn a_short_soak_with_kills_loses_no_trial_grows_no_service_and_leaves_nothing() {
     let out = std::env::temp_dir().join(format!("hint-soak-test-{}", std::process::id()));
-    let lock = std::env::temp_dir().join("hint-lab-tests.lock");
-    let status = Command::new("flock")
-        .arg(&lock)
+    let status = Command::new("bash")
         .args([
-            "bash",
             "tools/soak.sh",
             "--minutes",
             "5",
@@ -36,7 +33,7 @@ fn a_short_soak_with_kills_loses_no_trial_grows_no_service_and_leaves_nothing() 
         .arg(&out)
         .current_dir(repo())
         .status()
-        .expect("running flock bash tools/soak.sh");
+        .expect("running bash tools/soak.sh");
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap_or_default();
     assert!(
         status.success(),

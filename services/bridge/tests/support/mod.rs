@@ -17,7 +17,7 @@ use std::time::Duration;
 
 pub use hint_system_tests::lab::wait_until;
 #[allow(unused_imports)] // not every test binary takes the lock
-pub use hint_system_tests::supervisor::one_lab_at_a_time;
+pub use hint_system_tests::supervisor::lab_slot;
 use hint_system_tests::supervisor::Supervisorctl;
 
 /// A host of the test: A (the filter's), B (the world's and the
