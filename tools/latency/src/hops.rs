@@ -298,6 +298,13 @@ mod tests {
         stamped(s, 0, stamp, pose_stamp)
     }
 
+    /// A hop's sample count and p50 in µs, to 10 µs (HDR keeps three
+    /// significant figures).
+    fn n_and_p50(h: &HopLatencies, hop: Hop) -> Option<(u64, u64)> {
+        h.quantiles(hop)
+            .map(|q| (q.n, (q.p50_us / 10.0).round() as u64 * 10))
+    }
+
     #[test]
     fn a_push_chain_is_timed_hop_by_hop_and_end_to_end() {
         let mut h = HopLatencies::default();
@@ -321,11 +328,7 @@ mod tests {
         h.setpoint(&setpoint(4, inc_stamp + 8 * MS, pose_stamp + 6 * MS));
         // A second setpoint flying the same estimate does not time it again.
         h.setpoint(&setpoint(4, inc_stamp + 28 * MS, pose_stamp + 26 * MS));
-        // HDR keeps three significant figures: compare to 10 µs.
-        let us = |hop| {
-            h.quantiles(hop)
-                .map(|q| (q.n, (q.p50_us / 10.0).round() as u64 * 10))
-        };
+        let us = |hop| n_and_p50(&h, hop);
         assert_eq!(us(Hop::MocapToPose), Some((1, 1000)));
         assert_eq!(us(Hop::IncrementToEstimate), Some((1, 3000)));
         assert_eq!(us(Hop::EstimateToSetpoint), Some((1, 5000)));
@@ -361,10 +364,7 @@ mod tests {
         let mut on_estimate = setpoint(3, 106 * MS, 100 * MS);
         on_estimate.pose_received_ns = on_pose.pose_received_ns;
         h.setpoint(&on_estimate);
-        let q = |hop| {
-            h.quantiles(hop)
-                .map(|q| (q.n, (q.p50_us / 10.0).round() as u64 * 10))
-        };
+        let q = |hop| n_and_p50(&h, hop);
         assert_eq!(q(Hop::MocapToSetpoint), Some((1, 200)));
         assert_eq!(q(Hop::PoseToRadio), Some((1, 150)));
         assert_eq!(q(Hop::RadioCompute), Some((1, 50)));
