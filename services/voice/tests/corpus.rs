@@ -72,6 +72,18 @@ fn pocketsphinx_english_on_the_evaluation_half() {
     assert!(s.false_stops <= FALSE_STOPS_PS, "{s:?}");
 }
 
+#[cfg(all(feature = "moonshine", feature = "pocketsphinx"))]
+#[test]
+fn moonshine_beside_pocketsphinx_english_on_the_evaluation_half() {
+    let s = score("deploy/lab/voice-moonshine-en.toml");
+    assert!(s.clips > 300, "{s:?}");
+    assert_eq!(s.stops_as_directions, 0, "{s:?}");
+    assert!(s.share("stop") >= STOP_MS, "{s:?}");
+    assert!(s.share("direction") >= DIRECTIONS_MS, "{s:?}");
+    assert!(s.rejected_share() >= REJECTED_MS, "{s:?}");
+    assert!(s.false_stops <= FALSE_STOPS_MS, "{s:?}");
+}
+
 #[cfg(feature = "vosk")]
 #[test]
 fn vosk_korean_on_the_evaluation_half() {
@@ -91,6 +103,10 @@ const STOP_PS: f64 = 0.60; // measured 36/56
 const DIRECTIONS_PS: f64 = 0.58; // 128/210
 const REJECTED_PS: f64 = 0.82; // 125/146
 const FALSE_STOPS_PS: usize = 19; // 16
+const STOP_MS: f64 = 0.92; // measured 54/56
+const DIRECTIONS_MS: f64 = 0.64; // 141/210
+const REJECTED_MS: f64 = 0.82; // 125/146
+const FALSE_STOPS_MS: usize = 19; // 16
 const STOP_KO: f64 = 0.90; // 12/12
 const DIRECTIONS_KO: f64 = 0.42; // 17/36
 const REJECTED_KO: f64 = 0.60; // 12/18

@@ -1,7 +1,8 @@
 //! hint-voice in the running simulated lab (hint-sim, hint-filter,
 //! hint-radio on a private domain): a spoken "go right" moves the committed
 //! goal to the one on the robot's right; the hot swap of one voice process
-//! for another loses and duplicates no hint and restarts nothing; and the
+//! for another (PocketSphinx for Moonshine beside PocketSphinx, when built
+//! with `moonshine`) loses and duplicates no hint and restarts nothing; and the
 //! latency from the end of speech to the hint on the topic, per decoder.
 //!
 //! The voice processes hear "the microphone" as raw audio on stdin: one
@@ -313,16 +314,13 @@ fn a_hot_swap_loses_and_duplicates_no_hint_and_restarts_nothing() {
     mic.say(&clip("right__en-us_150.wav")); // before the swap: the old one alone
 
     // 1. Start the new decoder as the standby; 2. check it in its log.
-    let new = lab.voice(
-        "ps-new",
-        "deploy/lab/voice-pocketsphinx-en.toml",
-        &["--standby"],
-    );
-    lab.wait_log("ps-new", "hint-voice: listening", 20);
+    let (new_id, new_config) = swap_target();
+    let new = lab.voice(new_id, new_config, &["--standby"]);
+    lab.wait_log(new_id, "hint-voice: listening", 30);
     mic.listen(&mut lab.procs[new].1);
     std::thread::sleep(Duration::from_millis(500));
     mic.say(&clip("left__en-us_150.wav")); // during: both hear it
-    lab.wait_log("ps-new", "standby: hint held", 10);
+    lab.wait_log(new_id, "standby: hint held", 10);
 
     // 3. Stop the old one (supervisorctl stop sends SIGTERM).
     lab.procs[old].1.terminate();
@@ -332,9 +330,9 @@ fn a_hot_swap_loses_and_duplicates_no_hint_and_restarts_nothing() {
         .expect("the old decoder stops");
     assert!(status.success(), "{}", lab.log("ps-old"));
     mic.unplug(&lab.procs[old].1);
-    lab.wait_log("ps-new", "active (took over)", 5);
+    lab.wait_log(new_id, "active (took over)", 5);
     mic.say(&clip("back__en-us_150.wav")); // after: the new one alone
-    std::thread::sleep(Duration::from_secs(1));
+    std::thread::sleep(Duration::from_secs(2));
 
     stop.store(true, Ordering::Relaxed);
     let (hints, transcripts) = seen.join().unwrap();
@@ -347,11 +345,11 @@ fn a_hot_swap_loses_and_duplicates_no_hint_and_restarts_nothing() {
         vec![
             ("ps-old".to_string(), [0.0, 1.0]),
             ("ps-old".to_string(), [0.0, -1.0]),
-            ("ps-new".to_string(), [-1.0, 0.0]),
+            (new_id.to_string(), [-1.0, 0.0]),
         ],
         "hints on the topic\nold:\n{}\nnew:\n{}",
         lab.log("ps-old"),
-        lab.log("ps-new")
+        lab.log(new_id)
     );
     // The filter applied each exactly once.
     let filter_log = lab.log("filter");
@@ -362,9 +360,8 @@ fn a_hot_swap_loses_and_duplicates_no_hint_and_restarts_nothing() {
     );
     assert!(!filter_log.contains("hint already applied"));
     // The standby heard "go left" too, and held it.
-    assert!(transcripts
-        .iter()
-        .any(|t| t.decoder.as_str() == Ok("ps-new") && t.text.as_str() == Ok("go left")));
+    assert!(transcripts.iter().any(|t| t.decoder.as_str() == Ok(new_id)
+        && t.text.as_str().is_ok_and(|x| words(x) == "go left")));
     // Nothing else restarted: the same processes, all still up.
     for name in ["sim", "filter", "radio", "attention"] {
         assert!(
@@ -396,26 +393,55 @@ fn a_hot_swap_loses_and_duplicates_no_hint_and_restarts_nothing() {
     }
 }
 
+/// The hot swap's new decoder: Moonshine beside PocketSphinx when this build
+/// has it, else a second PocketSphinx.
+fn swap_target() -> (&'static str, &'static str) {
+    if cfg!(feature = "moonshine") {
+        ("ms-new", "deploy/lab/voice-moonshine-en.toml")
+    } else {
+        ("ps-new", "deploy/lab/voice-pocketsphinx-en.toml")
+    }
+}
+
+/// A transcript's words: lower case, no punctuation ("Go left." is "go left").
+fn words(text: &str) -> String {
+    text.split(|c: char| !c.is_alphanumeric() && c != '\'')
+        .filter(|w| !w.is_empty())
+        .map(str::to_lowercase)
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// Latency per decoder: each clip spoken in real time to one voice process;
 /// end of speech (the transcript's stamp) → hint received (probe). Printed
 /// for BENCHMARKS.md, and bounded a little above the 400 ms target
 /// (measured 311 ms for PocketSphinx, 309 ms for Vosk: services/voice/README.md).
 #[test]
 fn latency_from_the_end_of_speech_to_the_hint_per_decoder() {
-    let mut runs: Vec<(&str, &str, Vec<PathBuf>)> = vec![(
+    let english: Vec<PathBuf> = [
+        "right__en-us_150.wav",
+        "left__en-gb_175.wav",
+        "straight__en-us_150.wav",
+        "back__en-us_150.wav",
+        "right__en-gb_175.wav",
+    ]
+    .iter()
+    .map(|c| clip(c))
+    .collect();
+    let mut runs: Vec<(&str, &str, Vec<PathBuf>, f64)> = vec![(
         "pocketsphinx-en",
         "deploy/lab/voice-pocketsphinx-en.toml",
-        [
-            "right__en-us_150.wav",
-            "left__en-gb_175.wav",
-            "straight__en-us_150.wav",
-            "back__en-us_150.wav",
-            "right__en-gb_175.wav",
-        ]
-        .iter()
-        .map(|c| clip(c))
-        .collect(),
+        english.clone(),
+        MEDIAN_LATENCY_MS,
     )];
+    if cfg!(feature = "moonshine") {
+        runs.push((
+            "moonshine-en",
+            "deploy/lab/voice-moonshine-en.toml",
+            english,
+            MEDIAN_LATENCY_MOONSHINE_MS,
+        ));
+    }
     if cfg!(feature = "vosk") {
         let ko = clips().join("ko");
         runs.push((
@@ -431,9 +457,10 @@ fn latency_from_the_end_of_speech_to_the_hint_per_decoder() {
             .iter()
             .map(|c| ko.join(c))
             .collect(),
+            MEDIAN_LATENCY_MS,
         ));
     }
-    for (name, config, clips) in runs {
+    for (name, config, clips, bound) in runs {
         let mut lab = SimLab::start(&format!("lat{}", &name[..4]));
         let stop = Arc::new(AtomicBool::new(false));
         let seen = probe(&lab.domain, stop.clone());
@@ -445,7 +472,7 @@ fn latency_from_the_end_of_speech_to_the_hint_per_decoder() {
         for c in &clips {
             mic.say(c);
         }
-        std::thread::sleep(Duration::from_secs(1));
+        std::thread::sleep(Duration::from_secs(2));
         stop.store(true, Ordering::Relaxed);
         let (hints, transcripts) = seen.join().unwrap();
         let mut ms: Vec<f64> = hints
@@ -462,7 +489,7 @@ fn latency_from_the_end_of_speech_to_the_hint_per_decoder() {
             clips.len()
         );
         assert!(ms.len() >= clips.len() - 1, "{}", lab.log(name));
-        assert!(ms[ms.len() / 2] <= MEDIAN_LATENCY_MS, "median {ms:?}");
+        assert!(ms[ms.len() / 2] <= bound, "{name}: median {ms:?}");
     }
 }
 
@@ -470,3 +497,8 @@ fn latency_from_the_end_of_speech_to_the_hint_per_decoder() {
 /// hangover, with the decode inside it (it starts 150 ms into the quiet),
 /// then the bus; the room above is for CI's load. The target is 400 ms.
 const MEDIAN_LATENCY_MS: f64 = 450.0;
+/// Moonshine beside PocketSphinx: the transcript's decode (about 0.6 s of
+/// CPU for a short command on this machine) is past the 400 ms target; the
+/// bound holds what it measured (median 946 ms: services/voice/README.md),
+/// with room for CI's load.
+const MEDIAN_LATENCY_MOONSHINE_MS: f64 = 1300.0;
