@@ -58,30 +58,54 @@ fn score(config: &str) -> Score {
     s
 }
 
-#[cfg(feature = "pocketsphinx")]
-#[test]
-fn pocketsphinx_english_on_the_evaluation_half() {
-    let s = score("deploy/lab/voice-pocketsphinx-en.toml");
+/// An English decoder's eval-half figures against its bounds.
+#[allow(dead_code)] // used by the English engines' tests (features)
+struct Bounds {
+    stop: f64,
+    directions: f64,
+    rejected: f64,
+    false_stops: usize,
+}
+
+#[allow(dead_code)]
+fn english_holds(config: &str, b: Bounds) {
+    let s = score(config);
     assert!(s.clips > 300, "{s:?}");
     // The safety word: no stop is heard as a direction; most stops stop
     // (the target, every one, is not met yet: services/voice/README.md).
     assert_eq!(s.stops_as_directions, 0, "{s:?}");
-    assert!(s.share("stop") >= STOP_PS, "{s:?}");
-    assert!(s.share("direction") >= DIRECTIONS_PS, "{s:?}");
-    assert!(s.rejected_share() >= REJECTED_PS, "{s:?}");
-    assert!(s.false_stops <= FALSE_STOPS_PS, "{s:?}");
+    assert!(s.share("stop") >= b.stop, "{s:?}");
+    assert!(s.share("direction") >= b.directions, "{s:?}");
+    assert!(s.rejected_share() >= b.rejected, "{s:?}");
+    assert!(s.false_stops <= b.false_stops, "{s:?}");
+}
+
+#[cfg(feature = "pocketsphinx")]
+#[test]
+fn pocketsphinx_english_on_the_evaluation_half() {
+    english_holds(
+        "deploy/lab/voice-pocketsphinx-en.toml",
+        Bounds {
+            stop: STOP_PS,
+            directions: DIRECTIONS_PS,
+            rejected: REJECTED_PS,
+            false_stops: FALSE_STOPS_PS,
+        },
+    );
 }
 
 #[cfg(all(feature = "moonshine", feature = "pocketsphinx"))]
 #[test]
 fn moonshine_beside_pocketsphinx_english_on_the_evaluation_half() {
-    let s = score("deploy/lab/voice-moonshine-en.toml");
-    assert!(s.clips > 300, "{s:?}");
-    assert_eq!(s.stops_as_directions, 0, "{s:?}");
-    assert!(s.share("stop") >= STOP_MS, "{s:?}");
-    assert!(s.share("direction") >= DIRECTIONS_MS, "{s:?}");
-    assert!(s.rejected_share() >= REJECTED_MS, "{s:?}");
-    assert!(s.false_stops <= FALSE_STOPS_MS, "{s:?}");
+    english_holds(
+        "deploy/lab/voice-moonshine-en.toml",
+        Bounds {
+            stop: STOP_MS,
+            directions: DIRECTIONS_MS,
+            rejected: REJECTED_MS,
+            false_stops: FALSE_STOPS_MS,
+        },
+    );
 }
 
 #[cfg(feature = "vosk")]
