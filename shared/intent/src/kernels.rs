@@ -468,27 +468,28 @@ mod tests {
         let run = |avx2: bool| {
             let (mut log_w, mut prefix) = (vec![0.5; n], vec![0.5; n]);
             let shapes = [&t1[..], &t2[..], &r[..]];
-            if avx2 {
-                push_weights(
-                    shapes,
-                    [1.0, 2.0],
-                    &samples,
-                    0.02,
-                    Some(0.3),
-                    &mut log_w,
-                    &mut prefix,
-                );
+            let weigh: fn(
+                [&[f32]; 3],
+                [f64; 2],
+                &[PushSample],
+                f64,
+                Option<f64>,
+                &mut [f64],
+                &mut [f64],
+            ) = if avx2 {
+                push_weights
             } else {
-                push_weights_generic(
-                    shapes,
-                    [1.0, 2.0],
-                    &samples,
-                    0.02,
-                    Some(0.3),
-                    &mut log_w,
-                    &mut prefix,
-                );
-            }
+                push_weights_generic
+            };
+            weigh(
+                shapes,
+                [1.0, 2.0],
+                &samples,
+                0.02,
+                Some(0.3),
+                &mut log_w,
+                &mut prefix,
+            );
             (log_w, prefix)
         };
         assert_eq!(run(true), run(false));

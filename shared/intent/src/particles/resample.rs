@@ -68,6 +68,12 @@ impl ParticleSet {
         let slot_of =
             |q: usize, goal: usize| q - drops.partition_point(|&d| d < q) + fresh_before[goal];
         let (src, dst, segments) = (&self.f, &mut self.spare, &self.segments);
+        let targets = Targets {
+            prefix,
+            scale,
+            u,
+            drops,
+        };
         let copy = |segs: &[Segment], first_slot: usize, [t1, t2, r]: [&mut [f32]; 3]| {
             for seg in segs {
                 let shift = slot_of(seg.picks.start, seg.goal) as isize
@@ -75,13 +81,10 @@ impl ParticleSet {
                     - first_slot as isize;
                 copy_segment(
                     seg,
-                    &prefix[seg.particles.clone()],
-                    scale,
-                    u,
+                    &targets,
                     [&src.theta1, &src.theta2, &src.r],
                     [&mut *t1, &mut *t2, &mut *r],
                     shift,
-                    drops,
                 );
             }
         };
@@ -216,58 +219,50 @@ fn targets_at(cum: f64, scale: f64, u: f64, top: f64) -> usize {
     x as i32 as usize
 }
 
+/// What every segment's copies share: the weights' running sums, the
+/// targets' scale (N/total) and offset u, and the dropped picks.
+struct Targets<'a> {
+    prefix: &'a [f64],
+    scale: f64,
+    u: f64,
+    drops: &'a [usize],
+}
+
 /// One segment's copies: particle j of the segment takes picks
 /// C_{j−1}..C_j, pick q going to slot q + shift (less one per dropped pick
 /// passed) of `dst`.
-#[allow(clippy::too_many_arguments)]
-fn copy_segment(
-    seg: &Segment,
-    prefix: &[f64],
-    scale: f64,
-    u: f64,
-    src: [&[f32]; 3],
-    dst: [&mut [f32]; 3],
-    shift: isize,
-    drops: &[usize],
-) {
+fn copy_segment(seg: &Segment, t: &Targets, src: [&[f32]; 3], dst: [&mut [f32]; 3], shift: isize) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2, checked just above.
-            return unsafe { copy_segment_avx2(seg, prefix, scale, u, src, dst, shift, drops) };
+            return unsafe { copy_segment_avx2(seg, t, src, dst, shift) };
         }
     }
-    copy_segment_generic(seg, prefix, scale, u, src, dst, shift, drops)
+    copy_segment_generic(seg, t, src, dst, shift)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
 unsafe fn copy_segment_avx2(
     seg: &Segment,
-    prefix: &[f64],
-    scale: f64,
-    u: f64,
+    t: &Targets,
     src: [&[f32]; 3],
     dst: [&mut [f32]; 3],
     shift: isize,
-    drops: &[usize],
 ) {
-    copy_segment_generic(seg, prefix, scale, u, src, dst, shift, drops)
+    copy_segment_generic(seg, t, src, dst, shift)
 }
 
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn copy_segment_generic(
     seg: &Segment,
-    prefix: &[f64],
-    scale: f64,
-    u: f64,
+    t: &Targets,
     [s1, s2, s3]: [&[f32]; 3],
     [d1, d2, d3]: [&mut [f32]; 3],
     shift: isize,
-    drops: &[usize],
 ) {
+    let (prefix, scale, u, drops) = (&t.prefix[seg.particles.clone()], t.scale, t.u, t.drops);
     let Range { start: lo, end: hi } = seg.picks.clone();
     let mut next_drop = drops.partition_point(|&d| d < lo);
     let mut drop_at = drops.get(next_drop).copied().unwrap_or(usize::MAX);
