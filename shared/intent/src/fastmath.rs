@@ -123,28 +123,6 @@ pub fn exp_nonpositive(x: f64) -> f64 {
     }
 }
 
-/// e^x in f32 for x in [−87, 0] (push weights relative to a bound; the
-/// caller keeps x in range), to a few f32 ulps: eight lanes per AVX2
-/// instruction instead of `exp_nonpositive`'s four, and a shorter series.
-#[inline(always)]
-pub fn exp_f32_unit_range(x: f32) -> f32 {
-    const SHIFTER: f32 = 12_582_912.0; // 1.5 · 2^23
-    const LN2_HI: f32 = 0.693_359_4; // ln 2 in 12 bits, so k·LN2_HI is exact
-    const LN2_LO: f32 = -2.121_944_4e-4;
-    let xc = if x > -87.0 { x } else { -87.0 };
-    let t = xc * std::f32::consts::LOG2_E + SHIFTER;
-    let k = t - SHIFTER;
-    let r = (xc - k * LN2_HI) - k * LN2_LO; // |r| ≤ ln2/2 (+ rounding)
-                                            // The series to r⁶ (the next term is below 1.3e-7 for |r| ≤ ln2/2).
-    let p = 1.0
-        + r * (1.0
-            + r * (0.5
-                + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0))))));
-    // 2^k from k's bits in t's mantissa (k ≥ −126: a normal number).
-    let scale = f32::from_bits(t.to_bits().wrapping_add(127) << 23);
-    p * scale
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -172,19 +150,6 @@ mod tests {
                 .max((c as f64 - x.cos()).abs());
         }
         assert!(worst < 5e-7, "worst error {worst}");
-    }
-
-    #[test]
-    fn f32_exp_matches_std_on_its_range() {
-        let mut worst = 0.0f64;
-        for i in 0..=200_000 {
-            let x = -87.0 * i as f64 / 200_000.0;
-            let got = exp_f32_unit_range(x as f32) as f64;
-            let want = (x as f32 as f64).exp();
-            worst = worst.max((got - want).abs() / want);
-        }
-        assert!(worst < 5e-7, "worst relative error {worst}");
-        assert_eq!(exp_f32_unit_range(0.0), 1.0);
     }
 
     #[test]

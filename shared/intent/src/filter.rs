@@ -1,14 +1,12 @@
 //! The intent filter: evidence steps, commitment and the confidence ς.
 
 use crate::evidence::{DirectionalHint, EvidenceError, NamedGoal, PushIncrement};
-use crate::fastmath::exp_nonpositive;
 use crate::frames::{bearing_right, command_bearing, wrap_pi};
 use crate::kernels::{self, PushSample, MIN_SPEED};
 use crate::likelihood::named_goal_log_likelihood;
 use crate::params::FilterParams;
 use crate::particles::ParticleSet;
 use crate::scene::Scene;
-use crate::scene::MAX_GOALS;
 use crate::shape::Shape;
 use nalgebra::Matrix2;
 use rand::SeedableRng;
@@ -173,7 +171,7 @@ impl IntentFilter {
             scene,
         };
         // Before any evidence the belief is the prior: uniform weights.
-        f.weigh_and_estimate(Weighing::ByGoal([0.0; MAX_GOALS]));
+        f.weigh_and_estimate(0.0);
         f.committed = f.provisional;
         Ok(f)
     }
@@ -185,9 +183,9 @@ impl IntentFilter {
         FilterCheckpoint {
             format: FilterCheckpoint::FORMAT,
             fingerprint: fingerprint(&self.scene, &self.params),
-            theta1: theta1.iter().map(|&x| x as f64).collect(),
-            theta2: theta2.iter().map(|&x| x as f64).collect(),
-            r: r.iter().map(|&x| x as f64).collect(),
+            theta1: theta1.to_vec(),
+            theta2: theta2.to_vec(),
+            r: r.to_vec(),
             goal: goal.to_vec(),
             rng: self.rng.clone(),
             varsigma: self.varsigma,
@@ -340,20 +338,19 @@ impl IntentFilter {
             }));
         self.diffuse();
         mark(StepPhase::ProcessModel);
-        // A is built inside the likelihood pass (never stored): no time of its own.
+        self.particles.update_matrices();
         mark(StepPhase::Matrices);
         let scale = self.params.kappa_p / self.params.window_samples;
-        let mut goals = [[0.0; 2]; MAX_GOALS];
+        let mut goals = [[0.0; 2]; crate::scene::MAX_GOALS];
         for (goal, slot) in goals.iter_mut().enumerate().take(self.scene.len()) {
             let g = self.scene.position(goal);
             *slot = [g.x, g.y];
         }
-        self.particles.push_weights(
+        let max = self.particles.push_log_likelihood(
             &goals[..self.scene.len()],
             &self.samples,
             scale,
-            [&mut self.log_w, &mut self.weights],
-            &mut self.posterior,
+            &mut self.log_w,
         );
         mark(StepPhase::Likelihood);
 
@@ -361,7 +358,7 @@ impl IntentFilter {
             .samples
             .extend(self.samples.iter().map(|s| [s.x, s.y, s.vx, s.vy]));
         let last = inc.last;
-        let outcome = self.finish_step(last, Weighing::Weighed, mark);
+        let outcome = self.finish_step(last, Some(max), mark);
         self.varsigma = self.push_agreement();
         mark(StepPhase::Agreement);
         if last {
@@ -377,7 +374,8 @@ impl IntentFilter {
         if !self.push.active {
             return None;
         }
-        let outcome = self.finish_step(true, Weighing::ByGoal([0.0; MAX_GOALS]), &mut |_| {});
+        self.log_w.fill(0.0);
+        let outcome = self.finish_step(true, None, &mut |_| {});
         self.varsigma = self.push_agreement();
         self.push.active = false;
         Some(outcome)
@@ -418,15 +416,14 @@ impl IntentFilter {
         let alpha_cmd = command_bearing(hint.direction);
         let ln_kappa = self.params.kappa_d.ln();
         let two_var = 2.0 * self.params.sigma_d * self.params.sigma_d;
-        let mut goal_log_w = [0.0; MAX_GOALS];
-        for (goal, l) in goal_log_w.iter_mut().enumerate().take(self.scene.len()) {
+        for goal in 0..self.scene.len() {
             let alpha = bearing_right(hint.position, hint.heading, self.scene.position(goal));
             let d = wrap_pi(alpha_cmd - alpha);
             let gamma = (-d * d / two_var).exp().max(self.params.eps_d);
-            *l = gamma * ln_kappa;
+            self.log_w[self.particles.group(goal)].fill(gamma * ln_kappa);
         }
         mark(StepPhase::Likelihood);
-        Ok(self.finish_step(true, Weighing::ByGoal(goal_log_w), mark))
+        Ok(self.finish_step(true, None, mark))
     }
 
     /// A goal named (an answer to a question); commits at its own step.
@@ -436,11 +433,11 @@ impl IntentFilter {
         let k = self.scene.len();
         named.validate(k)?;
         self.diffuse();
-        let mut goal_log_w = [0.0; MAX_GOALS];
-        for (goal, l) in goal_log_w.iter_mut().enumerate().take(k) {
-            *l = named_goal_log_likelihood(goal, named.goal, k, named.confusion);
+        for goal in 0..k {
+            let l = named_goal_log_likelihood(goal, named.goal, k, named.confusion);
+            self.log_w[self.particles.group(goal)].fill(l);
         }
-        Ok(self.finish_step(true, Weighing::ByGoal(goal_log_w), &mut |_| {}))
+        Ok(self.finish_step(true, None, &mut |_| {}))
     }
 
     fn diffuse(&mut self) {
@@ -449,22 +446,23 @@ impl IntentFilter {
         self.particles.diffuse(&mut self.rng, st, sr, &self.params);
     }
 
-    /// Weights (from `log_w` or one per goal), posterior, commitment,
-    /// resampling.
+    /// Weights from `log_w` (whose maximum the caller may know), posterior,
+    /// commitment, resampling.
     fn finish_step(
         &mut self,
         commit: bool,
-        weighing: Weighing,
+        max: Option<f64>,
         mark: &mut dyn FnMut(StepPhase),
     ) -> StepOutcome {
-        self.weigh_and_estimate(weighing);
+        let max = max.unwrap_or_else(|| kernels::max(&self.log_w));
+        let total = self.weigh_and_estimate(max);
         if commit {
             self.committed = self.provisional;
             self.commitments += 1;
         }
         mark(StepPhase::Weights);
         self.particles
-            .resample(&mut self.rng, &self.weights, &self.params);
+            .resample(&mut self.rng, &self.weights, total, &self.params);
         mark(StepPhase::Resampling);
         self.step += 1;
         StepOutcome {
@@ -473,59 +471,27 @@ impl IntentFilter {
         }
     }
 
-    /// The weights (as running sums, `ParticleSet::exp_weights`), the
-    /// normalised `posterior` and the argmax into `provisional`.
-    fn weigh_and_estimate(&mut self, weighing: Weighing) {
-        let k = self.scene.len();
-        match weighing {
-            // `push_weights` filled `weights` and `posterior` already.
-            Weighing::Weighed => {}
-            Weighing::ByGoal(log_w) => {
-                let counts = self.particles.counts();
-                let max = (0..k)
-                    .filter(|&g| counts[g] > 0)
-                    .map(|g| log_w[g])
-                    .fold(f64::NEG_INFINITY, f64::max);
-                let goal_w: [f64; MAX_GOALS] = std::array::from_fn(|g| {
-                    if g < k && counts[g] > 0 {
-                        exp_nonpositive(log_w[g] - max)
-                    } else {
-                        0.0
-                    }
-                });
-                self.particles
-                    .goal_weights(&goal_w[..k], &mut self.weights, &mut self.posterior);
-            }
-        }
+    /// Normalised weights into `posterior` and the argmax into `provisional`
+    /// (`max` is the largest log-weight); returns the unnormalised weight total.
+    fn weigh_and_estimate(&mut self, max: f64) -> f64 {
+        self.particles
+            .exp_weights(&self.log_w, max, &mut self.weights, &mut self.posterior);
         let total: f64 = self.posterior.iter().sum();
         let mut best_goal = 0;
-        for goal in 0..k {
+        for goal in 0..self.scene.len() {
             self.posterior[goal] /= total;
             if self.posterior[goal] > self.posterior[best_goal] {
                 best_goal = goal;
             }
         }
         let range = self.particles.group(best_goal);
-        let best = match weighing {
-            Weighing::Weighed => range.start + kernels::first_argmax(&self.log_w[range]),
-            // Every particle of a goal has the same weight: the first.
-            Weighing::ByGoal(_) => range.start,
-        };
+        let best = range.start + kernels::first_argmax(&self.log_w[range]);
         self.provisional = Estimate {
             goal: best_goal,
             shape: self.particles.shape(best),
         };
+        total
     }
-}
-
-/// Where a step's log-weights are.
-#[derive(Debug, Clone, Copy)]
-enum Weighing {
-    /// One per particle in `log_w`, the weights and the goals' totals made
-    /// with them (`ParticleSet::push_weights`).
-    Weighed,
-    /// One per goal.
-    ByGoal([f64; MAX_GOALS]),
 }
 
 /// Room for one push window's samples (τ·f_m), so a push allocates nothing.

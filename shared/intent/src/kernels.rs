@@ -2,7 +2,7 @@
 //! vectorize, and compiled twice: for the baseline target and, where the CPU
 //! has it, for AVX2. No fused multiply-add is used, so both give the same bits.
 
-use crate::fastmath::{exp_f32_unit_range, exp_nonpositive};
+use crate::fastmath::exp_nonpositive;
 
 /// Speeds below this (m/s) give no direction: the sample contributes 0.
 pub const MIN_SPEED: f64 = 1e-6;
@@ -36,166 +36,108 @@ pub struct PushSample {
     pub inv_speed: f64,
 }
 
-/// A push increment's weights over a run of particles that all share goal
-/// `goal`: log_w[n] = scale · Σₜ cos(ẋₜ, Aₙ(xₜ − g)) and, when `shift` is
-/// given, the running sums of exp(min(log_w − shift, 0)) from zero into
-/// `prefix` (`prefix_in_place`), in one pass: A is built from the shapes and
-/// used a chunk at a time while it is in L1, never stored.
+/// The LDS matrices of a contiguous run of particles, row-major, one slice
+/// per entry, in f32: the push loop's working precision (see there).
+pub struct Matrices<'a> {
+    pub a11: &'a [f32],
+    pub a12: &'a [f32],
+    pub a21: &'a [f32],
+    pub a22: &'a [f32],
+}
+
+/// cos_sum[n] += Σₜ cos(ẋₜ, Aₙ(xₜ − g)) for particles that all share goal `g`.
 ///
 /// The cosines are computed in f32, eight lanes per AVX2 instruction instead
 /// of four: three times faster on the Zen-class CPUs HINT runs on, where f64
-/// square roots and divisions are slow. (A reciprocal square root by
-/// Newton's method, multiplications only, for one sample in three so that
-/// the divider and the multipliers work at once, measured 1.2× slower per
-/// sample here: the loop is bound by its instruction count, not the
-/// divider.) Each
-/// cosine is good to ~1e-6 (a few 1e-6 for the stiffest shapes, r = r_min
-/// with eigenvectors at min_sep), so an increment's log-likelihood ((κ_p/N_τ)·Σ
-/// cos, ~0.2 for 12 samples) is good to ~1e-6 — far below anything a push
-/// can tell apart. The sums over samples and everything downstream stay
-/// f64; ς uses the exact f64 path. IEEE f32 arithmetic, square root and
-/// division are correctly rounded and no fused multiply-add is used, so every
-/// CPU gives the same bits.
-pub fn push_weights(
-    shapes: [&[f32]; 3],
+/// square roots and divisions are slow (a Newton reciprocal square root,
+/// multiplications only, measured 1.7× slower than f32 sqrt and division here). Each cosine is then good to ~1e-6
+/// (a few 1e-6 for the stiffest shapes, r = r_min with eigenvectors at
+/// min_sep), so an increment's log-likelihood ((κ_p/N_τ)·Σ cos, ~0.2 for 12
+/// samples) is good to ~1e-6 — far below anything a push can tell apart. The sums over
+/// samples and everything downstream stay f64; ς uses the exact f64 path.
+/// IEEE f32 arithmetic, square root and division are correctly rounded and no
+/// fused multiply-add is used, so every CPU gives the same bits.
+///
+/// Writes log_w[n] = scale · Σₜ cos (the increment's log-likelihood) and
+/// returns the largest of them (−∞ for no particles).
+pub fn push_log_likelihood(
+    m: &Matrices,
     goal: [f64; 2],
     samples: &[PushSample],
     scale: f64,
-    shift: Option<f64>,
     log_w: &mut [f64],
-    prefix: &mut [f64],
-) {
+) -> f64 {
     dispatch!(
-        push_weights_generic,
-        push_weights_avx2(shapes, goal, samples, scale, shift, log_w, prefix)
+        push_log_likelihood_generic,
+        push_log_likelihood_avx2(m, goal, samples, scale, log_w)
     )
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn push_weights_avx2(
-    shapes: [&[f32]; 3],
+unsafe fn push_log_likelihood_avx2(
+    m: &Matrices,
     goal: [f64; 2],
     samples: &[PushSample],
     scale: f64,
-    shift: Option<f64>,
     log_w: &mut [f64],
-    prefix: &mut [f64],
-) {
-    push_weights_generic(shapes, goal, samples, scale, shift, log_w, prefix)
+) -> f64 {
+    push_log_likelihood_generic(m, goal, samples, scale, log_w)
 }
-
-/// A push sample relative to one goal, in the push loop's f32: x − g and
-/// the observed direction as a unit vector.
-#[derive(Debug, Clone, Copy, Default)]
-struct GoalSample {
-    dx: f32,
-    dy: f32,
-    ux: f32,
-    uy: f32,
-}
-
-/// Samples a pass of the push loop takes at once.
-const SAMPLE_BATCH: usize = 48;
 
 #[inline(always)]
-fn push_weights_generic(
-    [theta1, theta2, r]: [&[f32]; 3],
+fn push_log_likelihood_generic(
+    m: &Matrices,
     goal: [f64; 2],
     samples: &[PushSample],
     scale: f64,
-    shift: Option<f64>,
-    log_w: &mut [f64],
-    prefix: &mut [f64],
-) {
-    // Chunks of particles small enough to stay in L1 while every sample
-    // visits them: one pass over the particle arrays instead of one per sample.
-    const CHUNK: usize = 256;
-    let n = log_w.len();
-    let (theta1, theta2, r) = (&theta1[..n], &theta2[..n], &r[..n]);
-    let mut a = [[0.0f32; CHUNK]; 4];
-    let mut acc = [0.0f32; CHUNK];
-    let mut batch = [GoalSample::default(); SAMPLE_BATCH];
-    let mut base = 0.0;
+    cos_sum: &mut [f64],
+) -> f64 {
+    // Blocks of particles small enough to stay in L1 while every sample visits
+    // them: one pass over the particle arrays instead of one per sample.
+    const BLOCK: usize = 256;
+    const MIN_SPEED_SQ: f32 = (MIN_SPEED * MIN_SPEED) as f32;
+    let n = cos_sum.len();
+    let (a11, a12, a21, a22) = (&m.a11[..n], &m.a12[..n], &m.a21[..n], &m.a22[..n]);
+    let mut acc = [0.0f32; BLOCK];
+    let mut top = [f64::NEG_INFINITY; LANES];
     let mut start = 0;
     while start < n {
-        let end = (start + CHUNK).min(n);
+        let end = (start + BLOCK).min(n);
         let len = end - start;
-        {
-            let [a11, a12, a21, a22] = &mut a;
-            lds_chunk(
-                [&theta1[start..end], &theta2[start..end], &r[start..end]],
-                [
-                    &mut a11[..len],
-                    &mut a12[..len],
-                    &mut a21[..len],
-                    &mut a22[..len],
-                ],
-            );
-        }
+        let (a11, a12, a21, a22) = (
+            &a11[start..end],
+            &a12[start..end],
+            &a21[start..end],
+            &a22[start..end],
+        );
         let acc = &mut acc[..len];
         acc.fill(0.0);
-        for group in samples.chunks(SAMPLE_BATCH) {
-            let mut m = 0;
-            for s in group.iter().filter(|s| s.inv_speed != 0.0) {
-                batch[m] = GoalSample {
-                    dx: (s.x - goal[0]) as f32,
-                    dy: (s.y - goal[1]) as f32,
-                    ux: (s.vx * s.inv_speed) as f32,
-                    uy: (s.vy * s.inv_speed) as f32,
-                };
-                m += 1;
+        for s in samples {
+            if s.inv_speed == 0.0 {
+                continue;
             }
-            // Three samples per visit of the chunk: A is loaded once for them.
-            let triples = batch[..m].chunks_exact(3);
-            let rest = triples.remainder();
-            for t in triples {
-                add_cosines(&a, [t[0], t[1], t[2]], acc);
-            }
-            for &s in rest {
-                add_cosines(&a, [s], acc);
+            let dx = (s.x - goal[0]) as f32;
+            let dy = (s.y - goal[1]) as f32;
+            // The observed direction as a unit vector.
+            let ux = (s.vx * s.inv_speed) as f32;
+            let uy = (s.vy * s.inv_speed) as f32;
+            for i in 0..len {
+                let px = a11[i] * dx + a12[i] * dy;
+                let py = a21[i] * dx + a22[i] * dy;
+                let pp = px * px + py * py;
+                let cos = (px * ux + py * uy) / pp.sqrt();
+                acc[i] += if pp >= MIN_SPEED_SQ { cos } else { 0.0 };
             }
         }
-        let out = &mut log_w[start..end];
-        for (o, &c) in out.iter_mut().zip(acc.iter()) {
-            *o = c as f64 * scale;
-        }
-        if let Some(shift) = shift {
-            // The weights in f32 (eight lanes): the caller keeps log_w − shift
-            // within [−80, 0] (up to a cosine's rounding above 1).
-            let mut w32 = [0.0f32; CHUNK];
-            for (w, &l) in w32.iter_mut().zip(out.iter()) {
-                let x = (l - shift) as f32;
-                *w = exp_f32_unit_range(if x < 0.0 { x } else { 0.0 });
-            }
-            let w = &mut prefix[start..end];
-            for (w, &w32) in w.iter_mut().zip(w32.iter()) {
-                *w = w32 as f64;
-            }
-            base = prefix_in_place(base, w);
+        for (i, (out, &a)) in cos_sum[start..end].iter_mut().zip(acc.iter()).enumerate() {
+            *out = a as f64 * scale;
+            let t = &mut top[i % LANES];
+            *t = if *out > *t { *out } else { *t };
         }
         start = end;
     }
-}
-
-/// acc[i] += the cosines of the `samples` at particle i of the chunk.
-#[inline(always)]
-fn add_cosines<const S: usize>(a: &[[f32; 256]; 4], samples: [GoalSample; S], acc: &mut [f32]) {
-    const MIN_SPEED_SQ: f32 = (MIN_SPEED * MIN_SPEED) as f32;
-    let len = acc.len();
-    let [a11, a12, a21, a22] = a;
-    let (a11, a12, a21, a22) = (&a11[..len], &a12[..len], &a21[..len], &a22[..len]);
-    for i in 0..len {
-        let mut sum = 0.0f32;
-        for s in samples {
-            let px = a11[i] * s.dx + a12[i] * s.dy;
-            let py = a21[i] * s.dx + a22[i] * s.dy;
-            let pp = px * px + py * py;
-            let cos = (px * s.ux + py * s.uy) / pp.sqrt();
-            sum += if pp >= MIN_SPEED_SQ { cos } else { 0.0 };
-        }
-        acc[i] += sum;
-    }
+    max(&top)
 }
 
 /// Σₜ cos(ẋₜ, A(xₜ − g)) for a single matrix (the estimate ς is taken at), in
@@ -219,68 +161,46 @@ pub fn push_cosine_at(a: [f64; 4], goal: [f64; 2], samples: &[[f64; 4]]) -> f64 
         .sum()
 }
 
-/// out = the running sums of exp(log_w − max), from zero (`prefix_in_place`).
-pub fn exp_prefix(log_w: &[f64], max: f64, out: &mut [f64]) {
-    dispatch!(exp_prefix_generic, exp_prefix_avx2(log_w, max, out))
+/// weights[i] = exp(log_w[i] − max); returns their sum (as `sum` adds).
+pub fn exp_shifted_sum(log_w: &[f64], max: f64, weights: &mut [f64]) -> f64 {
+    dispatch!(
+        exp_shifted_sum_generic,
+        exp_shifted_sum_avx2(log_w, max, weights)
+    )
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn exp_prefix_avx2(log_w: &[f64], max: f64, out: &mut [f64]) {
-    exp_prefix_generic(log_w, max, out)
+unsafe fn exp_shifted_sum_avx2(log_w: &[f64], max: f64, weights: &mut [f64]) -> f64 {
+    exp_shifted_sum_generic(log_w, max, weights)
 }
 
 #[inline(always)]
-fn exp_prefix_generic(log_w: &[f64], max: f64, out: &mut [f64]) {
-    // A chunk at a time, so the weights are summed while still in L1.
-    const CHUNK: usize = 256;
+fn exp_shifted_sum_generic(log_w: &[f64], max: f64, weights: &mut [f64]) -> f64 {
     let n = log_w.len();
-    let out = &mut out[..n];
-    let mut base = 0.0;
-    let mut start = 0;
-    while start < n {
-        let end = (start + CHUNK).min(n);
-        let chunk = &mut out[start..end];
-        for (w, &l) in chunk.iter_mut().zip(&log_w[start..end]) {
-            *w = exp_nonpositive(l - max);
-        }
-        base = prefix_in_place(base, chunk);
-        start = end;
+    let weights = &mut weights[..n];
+    for (w, &l) in weights.iter_mut().zip(log_w) {
+        *w = exp_nonpositive(l - max);
     }
-}
-
-/// xs[i] = base + xs[0] + … + xs[i]; returns the last (base if empty). Four
-/// quarters of the slice are summed side by side (four dependency chains
-/// instead of one), then each is offset by the quarters before it.
-pub fn prefix_in_place(base: f64, xs: &mut [f64]) -> f64 {
-    let n = xs.len();
-    let q = n / 4;
-    let mut acc = [0.0f64; 4];
-    for i in 0..q {
-        for (k, a) in acc.iter_mut().enumerate() {
-            *a += xs[k * q + i];
-            xs[k * q + i] = *a;
-        }
-    }
-    // The tail beyond four whole quarters continues the last one.
-    for x in &mut xs[4 * q..] {
-        acc[3] += *x;
-        *x = acc[3];
-    }
-    let mut offset = base;
-    for (k, &total) in acc.iter().enumerate() {
-        let end = if k == 3 { n } else { (k + 1) * q };
-        for x in &mut xs[k * q..end] {
-            *x += offset;
-        }
-        offset += total;
-    }
-    offset
+    sum(weights)
 }
 
 /// Lanes of the reductions below: independent accumulators in a fixed order,
 /// so the result is the same whether or not the loop is vectorized.
 const LANES: usize = 8;
+
+/// Σ xs, summed in `LANES` interleaved partial sums.
+pub fn sum(xs: &[f64]) -> f64 {
+    let mut acc = [0.0; LANES];
+    let chunks = xs.chunks_exact(LANES);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for l in 0..LANES {
+            acc[l] += c[l];
+        }
+    }
+    acc.iter().sum::<f64>() + tail.iter().sum::<f64>()
+}
 
 /// max xs (−∞ for an empty slice; log-weights are never NaN).
 pub fn max(xs: &[f64]) -> f64 {
@@ -305,101 +225,97 @@ pub fn first_argmax(xs: &[f64]) -> usize {
     xs.iter().position(|&x| x == top).unwrap_or(0)
 }
 
-/// A of a chunk of particles from their shapes, in f32 (the push loop's
-/// working precision), eight lanes wide.
-#[inline(always)]
-fn lds_chunk([t1, t2, r]: [&[f32]; 3], [a11, a12, a21, a22]: [&mut [f32]; 4]) {
-    let len = t1.len();
-    let (t2, r) = (&t2[..len], &r[..len]);
-    let (a11, a12, a21, a22) = (
-        &mut a11[..len],
-        &mut a12[..len],
-        &mut a21[..len],
-        &mut a22[..len],
-    );
-    for i in 0..len {
-        let (s1, c1) = crate::fastmath::sin_cos_half_turn_f32(t1[i]);
-        let (s2, c2) = crate::fastmath::sin_cos_half_turn_f32(t2[i]);
-        // A = V diag(−1, −1/r) V⁻¹ with one division: q = 1/(r·det V).
-        let r = r[i];
-        let q = 1.0 / (r * (c1 * s2 - s1 * c2));
-        a11[i] = (c2 * s1 - c1 * s2 * r) * q;
-        a12[i] = c1 * c2 * (r - 1.0) * q;
-        a21[i] = s1 * s2 * (1.0 - r) * q;
-        a22[i] = (s1 * c2 * r - s2 * c1) * q;
-    }
-}
-
-/// The process model's update: ϑ += σ_ϑ·z wrapped into [0, π) (steps of π
-/// or more first folded to (−π, π) when `fold`: a whole half-turn is no move
-/// at all), r += σ_r·z_r clamped to [r_min, 1]; a particle whose move would
-/// bring its eigenvectors closer than `min_sep` (modulo π) keeps its old
-/// shape. `z` are standard normals. In f32, eight lanes wide, the half turn
-/// being `PI_BELOW` (stored angles stay below π); the separation is checked
-/// in f64 on the widened angles (their difference is exact there), as the
-/// invariant is stated.
-pub fn random_walk_shapes(
-    shape: [&mut [f32]; 3],
-    z: [&[f32]; 3],
-    sigma: [f32; 2],
-    fold: bool,
-    r_min: f32,
-    min_sep: f64,
-) {
-    if fold {
-        random_walk_dispatch::<true>(shape, z, sigma, r_min, min_sep)
-    } else {
-        random_walk_dispatch::<false>(shape, z, sigma, r_min, min_sep)
-    }
-}
-
-fn random_walk_dispatch<const FOLD: bool>(
-    shape: [&mut [f32]; 3],
-    z: [&[f32]; 3],
-    sigma: [f32; 2],
-    r_min: f32,
-    min_sep: f64,
-) {
-    let (generic, avx2) = (random_walk_generic::<FOLD>, random_walk_avx2::<FOLD>);
-    dispatch!(generic, avx2(shape, z, sigma, r_min, min_sep))
+/// Recompute A for every particle from its shape.
+pub fn lds_matrices(theta1: &[f64], theta2: &[f64], r: &[f64], a: [&mut [f32]; 4]) {
+    dispatch!(
+        lds_matrices_generic,
+        lds_matrices_avx2(theta1, theta2, r, a)
+    )
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn random_walk_avx2<const FOLD: bool>(
-    shape: [&mut [f32]; 3],
-    z: [&[f32]; 3],
-    sigma: [f32; 2],
-    r_min: f32,
-    min_sep: f64,
-) {
-    random_walk_generic::<FOLD>(shape, z, sigma, r_min, min_sep)
+unsafe fn lds_matrices_avx2(theta1: &[f64], theta2: &[f64], r: &[f64], a: [&mut [f32]; 4]) {
+    lds_matrices_generic(theta1, theta2, r, a)
 }
 
 #[inline(always)]
-fn random_walk_generic<const FOLD: bool>(
-    shape: [&mut [f32]; 3],
-    z: [&[f32]; 3],
-    [sigma_theta, sigma_r]: [f32; 2],
-    r_min: f32,
-    min_sep: f64,
-) {
-    use crate::particles::PI_BELOW;
-    #[inline(always)]
-    fn step<const FOLD: bool>(z: f32, sigma: f32) -> f32 {
-        let d = z * sigma;
-        if FOLD && d.abs() >= PI_BELOW {
-            d % PI_BELOW
-        } else {
-            d
+fn lds_matrices_generic(theta1: &[f64], theta2: &[f64], r: &[f64], a: [&mut [f32]; 4]) {
+    // In f32 throughout: the matrices are stored in f32 for the push loop.
+    // The shapes are narrowed a block at a time first, so the main loop is
+    // f32 only and runs eight lanes wide (mixed with f64 loads it ran four).
+    const BLOCK: usize = 256;
+    let n = theta1.len();
+    let [a11, a12, a21, a22] = a;
+    let mut narrow = [[0.0f32; BLOCK]; 3];
+    let mut start = 0;
+    while start < n {
+        let end = (start + BLOCK).min(n);
+        let len = end - start;
+        for (dst, src) in narrow.iter_mut().zip([theta1, theta2, r]) {
+            for (d, &s) in dst[..len].iter_mut().zip(&src[start..end]) {
+                *d = s as f32;
+            }
+        }
+        let [t1, t2, r] = &narrow;
+        let (t1, t2, r) = (&t1[..len], &t2[..len], &r[..len]);
+        let (a11, a12, a21, a22) = (
+            &mut a11[start..end],
+            &mut a12[start..end],
+            &mut a21[start..end],
+            &mut a22[start..end],
+        );
+        for i in 0..len {
+            let (s1, c1) = crate::fastmath::sin_cos_half_turn_f32(t1[i]);
+            let (s2, c2) = crate::fastmath::sin_cos_half_turn_f32(t2[i]);
+            // A = V diag(−1, −1/r) V⁻¹ with one division: q = 1/(r·det V).
+            let r = r[i];
+            let q = 1.0 / (r * (c1 * s2 - s1 * c2));
+            a11[i] = (c2 * s1 - c1 * s2 * r) * q;
+            a12[i] = c1 * c2 * (r - 1.0) * q;
+            a21[i] = s1 * s2 * (1.0 - r) * q;
+            a22[i] = (s1 * c2 * r - s2 * c1) * q;
+        }
+        start = end;
+    }
+}
+
+/// Random-walk steps of π or more folded to (−π, π) (a whole half-turn is
+/// no move at all), so one wrap in `random_walk_shapes` suffices.
+pub fn fold_steps(steps: &mut [f64]) {
+    use std::f64::consts::PI;
+    for d in steps {
+        if d.abs() >= PI {
+            *d %= PI;
         }
     }
+}
+
+/// The process model's update: ϑ += δ wrapped into [0, π) (|δ| < π), r += δ_r
+/// clamped to [r_min, 1]; a particle whose move would bring its eigenvectors
+/// closer than `min_sep` (modulo π) keeps its old shape.
+pub fn random_walk_shapes(shape: [&mut [f64]; 3], steps: [&[f64]; 3], r_min: f64, min_sep: f64) {
+    dispatch!(
+        random_walk_generic,
+        random_walk_avx2(shape, steps, r_min, min_sep)
+    )
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn random_walk_avx2(shape: [&mut [f64]; 3], steps: [&[f64]; 3], r_min: f64, min_sep: f64) {
+    random_walk_generic(shape, steps, r_min, min_sep)
+}
+
+#[inline(always)]
+fn random_walk_generic(shape: [&mut [f64]; 3], steps: [&[f64]; 3], r_min: f64, min_sep: f64) {
+    use std::f64::consts::PI;
     #[inline(always)]
-    fn wrap(t: f32) -> f32 {
-        let t = if t < 0.0 { t + PI_BELOW } else { t };
+    fn fold(t: f64) -> f64 {
+        let t = if t < 0.0 { t + PI } else { t };
         // Also catches t + π rounding up to π for a tiny negative t.
-        if t >= PI_BELOW {
-            t - PI_BELOW
+        if t >= PI {
+            t - PI
         } else {
             t
         }
@@ -407,13 +323,13 @@ fn random_walk_generic<const FOLD: bool>(
     let [theta1, theta2, r] = shape;
     let n = theta1.len();
     let (theta2, r) = (&mut theta2[..n], &mut r[..n]);
-    let (z1, z2, zr) = (&z[0][..n], &z[1][..n], &z[2][..n]);
+    let (d1, d2, dr) = (&steps[0][..n], &steps[1][..n], &steps[2][..n]);
     for i in 0..n {
-        let t1 = wrap(theta1[i] + step::<FOLD>(z1[i], sigma_theta));
-        let t2 = wrap(theta2[i] + step::<FOLD>(z2[i], sigma_theta));
-        let rn = (r[i] + zr[i] * sigma_r).max(r_min).min(1.0);
-        let d = (t1 as f64 - t2 as f64).abs();
-        let keep = d.min(std::f64::consts::PI - d) >= min_sep;
+        let t1 = fold(theta1[i] + d1[i]);
+        let t2 = fold(theta2[i] + d2[i]);
+        let rn = (r[i] + dr[i]).max(r_min).min(1.0);
+        let d = (t1 - t2).abs();
+        let keep = d.min(PI - d) >= min_sep;
         theta1[i] = if keep { t1 } else { theta1[i] };
         theta2[i] = if keep { t2 } else { theta2[i] };
         r[i] = if keep { rn } else { r[i] };
@@ -425,80 +341,53 @@ mod tests {
     use super::*;
 
     #[test]
-    fn running_sums_by_quarters_match_the_serial_sum() {
-        for n in (0..20).chain([255, 256, 257]) {
-            let w: Vec<f64> = (0..n).map(|i| ((i * 37 % 11) as f64 + 0.5) / 7.0).collect();
-            let mut sums = w.clone();
-            let last = prefix_in_place(2.5, &mut sums);
-            let mut serial = 2.5;
-            for i in 0..n {
-                serial += w[i];
-                assert!(
-                    (sums[i] - serial).abs() < 1e-12,
-                    "n {n}, i {i}: {} vs {serial}",
-                    sums[i]
-                );
-            }
-            assert!(
-                (last - serial).abs() < 1e-12,
-                "n {n}: total {last} vs {serial}"
-            );
-        }
-    }
-
-    #[test]
     fn the_avx2_and_baseline_push_loops_give_the_same_bits() {
         let n = 777;
-        let t1: Vec<f32> = (0..n).map(|i| (i as f32 * 0.004) % 3.1).collect();
-        // Eigenvectors 0.5 to 1.7 rad apart (a valid shape), any r.
-        let t2: Vec<f32> = (0..n)
-            .map(|i| (t1[i] + 0.5 + (i % 5) as f32 * 0.3) % std::f32::consts::PI)
-            .collect();
-        let r: Vec<f32> = (0..n).map(|i| 0.1 + (i % 9) as f32 * 0.1).collect();
-        // 14 samples (four triples and two alone), one of them standing still.
-        let samples: Vec<PushSample> = (0..14)
+        let f = |i: usize, k: f32| ((i as f32 * 0.37 + k).sin() * 3.0) - 1.0;
+        let (a11, a12, a21, a22): (Vec<f32>, Vec<f32>, Vec<f32>, Vec<f32>) = (
+            (0..n).map(|i| f(i, 0.1)).collect(),
+            (0..n).map(|i| f(i, 0.2)).collect(),
+            (0..n).map(|i| f(i, 0.3)).collect(),
+            (0..n).map(|i| f(i, 0.4)).collect(),
+        );
+        let m = Matrices {
+            a11: &a11,
+            a12: &a12,
+            a21: &a21,
+            a22: &a22,
+        };
+        let samples: Vec<PushSample> = (0..12)
             .map(|t| PushSample {
                 x: 0.02 * t as f64,
                 y: -0.01 * t as f64,
                 vx: 0.3,
                 vy: 0.1,
-                inv_speed: if t == 5 { 0.0 } else { 1.0 / 0.1f64.hypot(0.3) },
+                inv_speed: 1.0 / 0.1f64.hypot(0.3),
             })
             .collect();
-        let run = |avx2: bool| {
-            let (mut log_w, mut prefix) = (vec![0.5; n], vec![0.5; n]);
-            let shapes = [&t1[..], &t2[..], &r[..]];
-            let weigh: fn(
-                [&[f32]; 3],
-                [f64; 2],
-                &[PushSample],
-                f64,
-                Option<f64>,
-                &mut [f64],
-                &mut [f64],
-            ) = if avx2 {
-                push_weights
-            } else {
-                push_weights_generic
-            };
-            weigh(
-                shapes,
-                [1.0, 2.0],
-                &samples,
-                0.02,
-                Some(0.3),
-                &mut log_w,
-                &mut prefix,
-            );
-            (log_w, prefix)
-        };
-        assert_eq!(run(true), run(false));
+        let mut dispatched = vec![0.5; n];
+        let mut baseline = vec![0.5; n];
+        let top = push_log_likelihood(&m, [1.0, 2.0], &samples, 0.02, &mut dispatched);
+        let top_baseline =
+            push_log_likelihood_generic(&m, [1.0, 2.0], &samples, 0.02, &mut baseline);
+        assert_eq!(dispatched, baseline);
+        assert_eq!(top, top_baseline);
+        assert_eq!(top, max(&dispatched));
         let mut w = vec![0.0; n];
         let mut w_baseline = vec![0.0; n];
-        let (log_w, _) = run(true);
-        let top = max(&log_w);
-        exp_prefix(&log_w, top, &mut w);
-        exp_prefix_generic(&log_w, top, &mut w_baseline);
-        assert_eq!(w, w_baseline);
+        let total = exp_shifted_sum(&dispatched, top, &mut w);
+        let total_baseline = exp_shifted_sum_generic(&dispatched, top, &mut w_baseline);
+        assert_eq!((w.clone(), total), (w_baseline, total_baseline));
+        assert_eq!(total, sum(&w));
+        let mut a = vec![0.0f32; n];
+        let mut b = vec![0.0f32; n];
+        let (mut c, mut d, mut e) = (a.clone(), a.clone(), a.clone());
+        let (mut g, mut h, mut k) = (a.clone(), a.clone(), a.clone());
+        let t1: Vec<f64> = (0..n).map(|i| (i as f64 * 0.004) % 3.1).collect();
+        let t2: Vec<f64> = (0..n).map(|i| (i as f64 * 0.007 + 1.0) % 3.1).collect();
+        let r: Vec<f64> = (0..n).map(|i| 0.1 + (i % 9) as f64 * 0.1).collect();
+        lds_matrices(&t1, &t2, &r, [&mut a, &mut b, &mut c, &mut d]);
+        lds_matrices_generic(&t1, &t2, &r, [&mut e, &mut g, &mut h, &mut k]);
+        assert_eq!((a, b, c, d), (e, g, h, k));
     }
 }

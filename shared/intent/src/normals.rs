@@ -1,25 +1,18 @@
 //! Standard normal draws in bulk for the process model, vectorized: eight
 //! xoshiro128++ streams side by side (one per SIMD lane) feed the Box–Muller
-//! transform in f32, one 32-bit word per pair of normals. The ziggurat of
-//! `rand_distr` takes a branch and a table look-up per draw and cannot be
-//! vectorized; this path draws three normals per particle in a few
-//! nanoseconds.
+//! transform in f32. The ziggurat of `rand_distr` takes a branch and a table
+//! look-up per draw and cannot be vectorized; this path draws three normals
+//! per particle in a few nanoseconds.
 //!
 //! Each block of draws comes from its own stream, seeded from a key and the
 //! block's number, so a block's draws do not depend on which thread makes
 //! them or in what order. Integer operations and correctly rounded f32
 //! arithmetic (no fused multiply-add) give the same bits on every CPU.
 //!
-//! Precision: each word's high 16 bits are the radius's uniform and its low
-//! 16 the angle (14 bits of a quarter turn, two signs), so |z| ≤ 4.71
-//! (P(|z| > 4.71) ≈ 2.5·10⁻⁶ for a true normal) and the draws take 2¹⁶
-//! radii; the logarithm and the sine/cosine are good to a few f32 ulps.
-//! For random-walk steps that is the normal distribution: a step is one of
-//! hundreds a particle takes between commitments, the walk explores around
-//! where the likelihood already put the particles, and the floor's prior
-//! draws and resampling, not the step's tails, bring in distant shapes; a
-//! step beyond 4.71σ would come once in 4·10⁵ draws. Moments, a
-//! Kolmogorov–Smirnov test and P(|z| > 3) are checked below.
+//! Precision: the uniform behind the radius has 24 bits, so |z| ≤ 5.77
+//! (P(|z| > 5.77) ≈ 8·10⁻⁹ for a true normal); the logarithm and the
+//! sine/cosine are good to a few f32 ulps. For random-walk steps that is
+//! the normal distribution.
 
 const LANES: usize = 8;
 
@@ -103,39 +96,41 @@ fn cos_sin_quarter(psi: f32) -> (f32, f32) {
     )
 }
 
-/// Two standard normals from one 32-bit word: the high 16 bits for the
-/// radius's uniform, 14 of the low 16 for an angle in the first quadrant and
-/// the last two for the signs that spread it over the whole turn
+/// Two standard normals from two 32-bit words: 24 bits of `a` for the
+/// radius's uniform, 24 of `b` for an angle in the first quadrant, and one
+/// low bit of each for the signs that spread it over the whole turn
 /// (independent sign flips of (cos, sin) of a uniform quarter-turn angle
 /// give a uniform full-turn angle).
 #[inline(always)]
-fn box_muller(w: u32) -> (f32, f32) {
-    const UNIT: f32 = 1.0 / (1u32 << 16) as f32;
-    let u = ((w >> 16) + 1) as f32 * UNIT; // (0, 1]
-    let psi = ((w >> 2) & 0x3fff) as f32 * (4.0 * UNIT * std::f32::consts::FRAC_PI_2);
+fn box_muller(a: u32, b: u32) -> (f32, f32) {
+    const UNIT: f32 = 1.0 / (1u32 << 24) as f32;
+    let u = ((a >> 8) + 1) as f32 * UNIT; // (0, 1]
+    let psi = (b >> 8) as f32 * (UNIT * std::f32::consts::FRAC_PI_2);
     let radius = (-2.0 * ln_unit(u)).sqrt();
     let (c, s) = cos_sin_quarter(psi);
     (
-        f32::from_bits((radius * c).to_bits() ^ (w << 31)),
-        f32::from_bits((radius * s).to_bits() ^ ((w << 30) & 0x8000_0000)),
+        f32::from_bits((radius * c).to_bits() ^ (a << 31)),
+        f32::from_bits((radius * s).to_bits() ^ (b << 31)),
     )
 }
 
-/// Standard normal draws from one seeded stream.
+/// Normal draws times a scale, from one seeded stream.
 pub struct NormalStream {
     rng: LaneRng,
+    scale: f64,
 }
 
 impl NormalStream {
-    pub fn new(seed: u64) -> Self {
+    pub fn new(seed: u64, scale: f64) -> Self {
         Self {
             rng: LaneRng::new(seed),
+            scale,
         }
     }
 
     /// Fill `out` with the stream's next draws (whole steps of the lanes:
     /// a length that is not a multiple of 16 discards the rest of its last).
-    pub fn fill(&mut self, out: &mut [f32]) {
+    pub fn fill(&mut self, out: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx2") {
@@ -149,28 +144,32 @@ impl NormalStream {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn fill_avx2(stream: &mut NormalStream, out: &mut [f32]) {
+unsafe fn fill_avx2(stream: &mut NormalStream, out: &mut [f64]) {
     fill_generic(stream, out)
 }
 
-/// Draws made per pass: words, then the normals of their pairs.
+/// Draws made per pass: words, then normals in place, then f64 out.
 pub const PASS: usize = 512;
 
 #[inline(always)]
-fn fill_generic(stream: &mut NormalStream, out: &mut [f32]) {
-    let mut words = [0u32; PASS / 2];
-    let mut z = [0.0f32; PASS];
+fn fill_generic(stream: &mut NormalStream, out: &mut [f64]) {
+    let mut buf = [0u32; PASS];
     for chunk in out.chunks_mut(PASS) {
-        let half = chunk.len().div_ceil(2 * LANES) * LANES;
-        for step in words[..half].chunks_exact_mut(LANES) {
+        let words = chunk.len().div_ceil(2 * LANES) * 2 * LANES;
+        for step in buf[..words].chunks_exact_mut(LANES) {
             step.copy_from_slice(&stream.rng.next());
         }
-        // Word i gives normals i and half + i.
-        let (first, second) = z[..2 * half].split_at_mut(half);
-        for ((a, b), &w) in first.iter_mut().zip(second.iter_mut()).zip(&words[..half]) {
-            (*a, *b) = box_muller(w);
+        // Pair i is (word i, word half + i): the normals go back in place.
+        let half = words / 2;
+        let (first, second) = buf[..words].split_at_mut(half);
+        for (a, b) in first.iter_mut().zip(second.iter_mut()) {
+            let (z1, z2) = box_muller(*a, *b);
+            *a = z1.to_bits();
+            *b = z2.to_bits();
         }
-        chunk.copy_from_slice(&z[..chunk.len()]);
+        for (o, &z) in chunk.iter_mut().zip(buf.iter()) {
+            *o = f32::from_bits(z) as f64 * stream.scale;
+        }
     }
 }
 
@@ -184,9 +183,9 @@ mod tests {
     use super::*;
 
     fn draws(n: usize, seed: u64) -> Vec<f64> {
-        let mut z = vec![0.0f32; n];
-        NormalStream::new(seed).fill(&mut z);
-        z.into_iter().map(f64::from).collect()
+        let mut z = vec![0.0; n];
+        NormalStream::new(seed, 1.0).fill(&mut z);
+        z
     }
 
     /// Φ(x) by the Abramowitz–Stegun 7.1.26 erf (error < 1.5e-7).
@@ -235,7 +234,7 @@ mod tests {
     #[test]
     fn pairs_from_one_draw_are_uncorrelated_and_tails_are_normal() {
         let z = draws(1_600_000, 3);
-        // Draws i and i + 256 of each pass of 512 come from the same word.
+        // Draws i and i + 256 of each pass of 512 come from the same two words.
         let (mut sxy, mut count) = (0.0, 0.0);
         for c in z.chunks_exact(PASS) {
             for i in 0..PASS / 2 {
@@ -258,34 +257,27 @@ mod tests {
 
     #[test]
     fn the_same_seed_gives_the_same_draws_and_another_seed_others() {
+        let mut scaled = vec![0.0; 50];
+        NormalStream::new(9, 0.25).fill(&mut scaled);
+        assert!(scaled.iter().zip(draws(50, 9)).all(|(s, z)| *s == z * 0.25));
         assert_eq!(draws(1001, 9), draws(1001, 9));
         assert_ne!(draws(64, 9), draws(64, 10));
         // Fills of the same whole passes agree on their common prefix, and
         // one fill equals two that continue the stream.
         assert_eq!(draws(1024, 4)[..512], draws(512, 4)[..]);
-        let mut stream = NormalStream::new(4);
-        let mut two = vec![0.0f32; 1024];
+        let mut stream = NormalStream::new(4, 1.0);
+        let mut two = vec![0.0; 1024];
         stream.fill(&mut two[..512]);
         stream.fill(&mut two[512..]);
-        assert_eq!(
-            two.iter().map(|&z| z as f64).collect::<Vec<_>>(),
-            draws(1024, 4)
-        );
-    }
-
-    #[test]
-    fn draws_stay_within_the_radius_of_the_smallest_uniform() {
-        let z = draws(1_000_000, 8);
-        let top = z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        assert!(top <= 4.72 && top > 4.0, "largest |z| {top}");
+        assert_eq!(two, draws(1024, 4));
     }
 
     #[test]
     fn the_avx2_and_baseline_paths_give_the_same_bits() {
-        let mut a = vec![0.0f32; 4099];
-        let mut b = vec![0.0f32; 4099];
-        NormalStream::new(21).fill(&mut a);
-        fill_generic(&mut NormalStream::new(21), &mut b);
+        let mut a = vec![0.0; 4099];
+        let mut b = vec![0.0; 4099];
+        NormalStream::new(21, 0.3).fill(&mut a);
+        fill_generic(&mut NormalStream::new(21, 0.3), &mut b);
         assert_eq!(a, b);
     }
 }

@@ -2,7 +2,7 @@
 //! (particles of goal k occupy `group_start[k]..group_start[k+1]`), so the
 //! likelihood loops run over contiguous slices with the goal as a constant.
 
-use crate::kernels::{self, PushSample};
+use crate::kernels::{self, Matrices, PushSample};
 use crate::params::FilterParams;
 use crate::scene::{GoalPrior, Scene};
 use crate::shape::Shape;
@@ -13,58 +13,27 @@ use std::ops::Range;
 mod resample;
 mod walk;
 
-use resample::PICK_PAD;
+use resample::{PickRun, PICK_PAD};
 
-/// The particles' own fields: shape and goal. The shapes are stored in f32:
-/// half the bytes every pass moves, eight lanes per AVX2 instruction, and
-/// the push loop's working precision anyway; every stored value, widened to
-/// f64, keeps the shape's invariants (ϑ in [0, π), r in [r_min, 1], the
-/// separation), so `shape(i)` is a valid `Shape` (`narrow_shape`).
+/// The particles' own fields: shape and goal.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct Fields {
-    pub theta1: Vec<f32>,
-    pub theta2: Vec<f32>,
-    pub r: Vec<f32>,
+    pub theta1: Vec<f64>,
+    pub theta2: Vec<f64>,
+    pub r: Vec<f64>,
     pub goal: Vec<u16>,
 }
 
-/// The largest f32 below π: eigenvector angles are stored in [0, PI_BELOW].
-pub(crate) const PI_BELOW: f32 = 3.141_592_5;
-
-/// A shape narrowed to f32 within its invariants: the angles below π, r at
-/// least r_min; None when the narrowed angles fall closer than min_sep.
-pub(crate) fn narrow_shape(s: Shape, p: &FilterParams) -> Option<[f32; 3]> {
-    let angle = |x: f64| {
-        let y = x as f32;
-        if y as f64 >= PI {
-            PI_BELOW
-        } else {
-            y
-        }
-    };
-    let (t1, t2) = (angle(s.theta1), angle(s.theta2));
-    let r = (s.r as f32).max(r_min_f32(p)).min(1.0);
-    (crate::shape::separation(t1 as f64, t2 as f64) >= p.min_sep).then_some([t1, t2, r])
-}
-
-/// The smallest f32 at or above r_min.
-pub(crate) fn r_min_f32(p: &FilterParams) -> f32 {
-    let r = p.r_min as f32;
-    if (r as f64) < p.r_min {
-        r.next_up()
-    } else {
-        r
-    }
-}
-
-/// A draw from the shape prior, narrowed (drawn again in the rare case the
-/// narrowing breaks the separation).
-pub(crate) fn sample_prior_narrow<R: Rng>(rng: &mut R, p: &FilterParams) -> [f32; 3] {
-    loop {
-        if let Some(s) = narrow_shape(Shape::sample_prior(rng, p), p) {
-            return s;
-        }
-    }
+/// A = V diag(−1, −1/r) V⁻¹ of every particle, derived from the shapes and
+/// rebuilt only when a step needs it after the shapes changed (a directional
+/// step never does).
+#[derive(Debug, Clone, Default)]
+struct MatrixCache {
+    a11: Vec<f32>,
+    a12: Vec<f32>,
+    a21: Vec<f32>,
+    a22: Vec<f32>,
+    current: bool,
 }
 
 impl Fields {
@@ -81,10 +50,10 @@ impl Fields {
         self.goal.len()
     }
 
-    fn set_shape(&mut self, i: usize, [t1, t2, r]: [f32; 3]) {
-        self.theta1[i] = t1;
-        self.theta2[i] = t2;
-        self.r[i] = r;
+    fn set_shape(&mut self, i: usize, s: Shape) {
+        self.theta1[i] = s.theta1;
+        self.theta2[i] = s.theta2;
+        self.r[i] = s.r;
     }
 }
 
@@ -94,17 +63,18 @@ impl Fields {
 pub struct ParticleSet {
     pub(crate) f: Fields,
     spare: Fields,
+    matrices: MatrixCache,
     group_start: Vec<usize>,
     counts: Vec<usize>,
     /// Source index of each particle of the next set, grouped by goal.
     picks: Vec<usize>,
-    /// Positions among the picks the floor gives to needy goals (K·m slots).
+    /// Positions in `picks` the floor gives to needy goals (K·m slots).
     drops: Vec<usize>,
-    /// Where each goal's picks begin among the next set's picks (K + 1 entries).
+    /// The runs of picks the next set is copied from (K·(m + 1) slots: each
+    /// drop splits a run).
+    runs: Vec<PickRun>,
+    /// Where each goal's picks begin in `picks` (K + 1 entries).
     pick_start: Vec<usize>,
-    /// The goal groups cut at every `WALK_BLOCK` boundary: the units the
-    /// weights' running sums and the resampling copies are split into.
-    segments: Vec<Segment>,
     fresh: Vec<usize>,
     /// Threads a step's particle loops are split over (1: this thread only).
     threads: usize,
@@ -139,7 +109,7 @@ impl ParticleSet {
             }
         }
         for i in 0..n {
-            f.set_shape(i, sample_prior_narrow(rng, p));
+            f.set_shape(i, Shape::sample_prior(rng, p));
         }
         let mut set = Self::assemble(f, k, p.floor_m);
         set.rebuild(rng, p);
@@ -160,7 +130,6 @@ impl ParticleSet {
         if theta1.len() != n || theta2.len() != n || r.len() != n || n != p.particles {
             return Err(format!("{n} particles stored, {} configured", p.particles));
         }
-        let mut f = Fields::with_len(n);
         for i in 0..n {
             let s = Shape {
                 theta1: theta1[i],
@@ -172,19 +141,23 @@ impl ParticleSet {
                 && (p.r_min..=1.0).contains(&s.r)
                 && s.separation() >= p.min_sep
                 && (goal[i] as usize) < k;
-            // Stored by this build, a shape narrows to itself.
-            match narrow_shape(s, p).filter(|_| in_range) {
-                Some(narrow) => f.set_shape(i, narrow),
-                None => {
-                    return Err(format!(
-                        "particle {i} is out of range: {s:?}, goal {}",
-                        goal[i]
-                    ))
-                }
+            if !in_range {
+                return Err(format!(
+                    "particle {i} is out of range: {s:?}, goal {}",
+                    goal[i]
+                ));
             }
         }
-        f.goal = goal;
-        let mut set = Self::assemble(f, k, p.floor_m);
+        let mut set = Self::assemble(
+            Fields {
+                theta1,
+                theta2,
+                r,
+                goal,
+            },
+            k,
+            p.floor_m,
+        );
         let mut counts = vec![0usize; k];
         for &g in &set.f.goal {
             counts[g as usize] += 1;
@@ -204,12 +177,19 @@ impl ParticleSet {
         let mut set = Self {
             spare: Fields::with_len(n),
             f,
+            matrices: MatrixCache {
+                a11: vec![0.0; n],
+                a12: vec![0.0; n],
+                a21: vec![0.0; n],
+                a22: vec![0.0; n],
+                current: false,
+            },
             group_start: vec![0; k + 1],
             counts: vec![0; k],
             picks: vec![0; n + PICK_PAD],
             drops: vec![0; k * floor_m],
+            runs: vec![PickRun::default(); k * (floor_m + 1)],
             pick_start: vec![0; k + 1],
-            segments: Vec::with_capacity(k + n / WALK_BLOCK + 1),
             fresh: vec![0; k],
             threads: 1,
         };
@@ -232,7 +212,7 @@ impl ParticleSet {
     }
 
     /// The stored fields, in order: ϑ₁, ϑ₂, r, goal.
-    pub(crate) fn fields(&self) -> (&[f32], &[f32], &[f32], &[u16]) {
+    pub(crate) fn fields(&self) -> (&[f64], &[f64], &[f64], &[u16]) {
         (&self.f.theta1, &self.f.theta2, &self.f.r, &self.f.goal)
     }
 
@@ -250,9 +230,9 @@ impl ParticleSet {
 
     pub fn shape(&self, i: usize) -> Shape {
         Shape {
-            theta1: self.f.theta1[i] as f64,
-            theta2: self.f.theta2[i] as f64,
-            r: self.f.r[i] as f64,
+            theta1: self.f.theta1[i],
+            theta2: self.f.theta2[i],
+            r: self.f.r[i],
         }
     }
 
@@ -276,124 +256,123 @@ impl ParticleSet {
         self.threads = threads.max(1);
     }
 
-    /// A push increment's weights: each particle's log-likelihood into
-    /// `log_w` (`scale` times the sum of its cosines; `goals` holds each
-    /// goal's position), the weights as running sums into `prefix` and each
-    /// goal's total into `sums` (as `exp_weights`), in one pass over the
-    /// particles. The weights are exp(log_w − bound), bound = scale × the
-    /// samples with a direction (no cosine exceeds 1): the same up to a
-    /// factor as exp(log_w − max) without a pass for the maximum, and none
-    /// below e^−80 while 2·bound ≤ 80 (κ_p = 10, N_τ = 50: 4.8 for 12
-    /// samples); beyond that, the maximum's way in f64.
-    pub(crate) fn push_weights(
+    /// Bring the cached A matrices up to date with the shapes.
+    pub(crate) fn update_matrices(&mut self) {
+        let m = &mut self.matrices;
+        if m.current {
+            return;
+        }
+        let (t1, t2, r) = (&self.f.theta1, &self.f.theta2, &self.f.r);
+        #[cfg(feature = "parallel")]
+        if self.threads > 1 {
+            use rayon::prelude::*;
+            let chunk = part_len(t1.len(), self.threads);
+            (
+                t1.par_chunks(chunk),
+                t2.par_chunks(chunk),
+                r.par_chunks(chunk),
+                m.a11.par_chunks_mut(chunk),
+                m.a12.par_chunks_mut(chunk),
+                m.a21.par_chunks_mut(chunk),
+                m.a22.par_chunks_mut(chunk),
+            )
+                .into_par_iter()
+                .for_each(|(t1, t2, r, a11, a12, a21, a22)| {
+                    kernels::lds_matrices(t1, t2, r, [a11, a12, a21, a22])
+                });
+            m.current = true;
+            return;
+        }
+        kernels::lds_matrices(t1, t2, r, [&mut m.a11, &mut m.a12, &mut m.a21, &mut m.a22]);
+        m.current = true;
+    }
+
+    /// A push increment's log-likelihood of every particle into `log_w`
+    /// (`scale` times the sum of its cosines; `goals` holds each goal's
+    /// position); returns the largest. Call `update_matrices` first.
+    pub(crate) fn push_log_likelihood(
         &self,
         goals: &[[f64; 2]],
         samples: &[PushSample],
         scale: f64,
-        [log_w, prefix]: [&mut [f64]; 2],
-        sums: &mut [f64],
-    ) {
-        let directed = samples.iter().filter(|s| s.inv_speed != 0.0).count();
-        let bound = scale * directed as f64;
-        // The f32 weights of `kernels::push_weights` need log_w − bound ≥ −87.
-        let shift = (2.0 * bound <= 80.0).then_some(bound);
-        let (t1, t2, r) = (&self.f.theta1, &self.f.theta2, &self.f.r);
-        self.for_segment_parts([&mut *log_w, &mut *prefix], |seg, [l, w]| {
-            let p = seg.particles.clone();
-            kernels::push_weights(
-                [&t1[p.clone()], &t2[p.clone()], &r[p]],
-                goals[seg.goal],
-                samples,
-                scale,
-                shift,
-                l,
-                w,
-            )
-        });
-        if shift.is_some() {
-            self.goal_totals(prefix, sums);
-        } else {
-            self.exp_weights(log_w, kernels::max(log_w), prefix, sums);
+        log_w: &mut [f64],
+    ) -> f64 {
+        // The goal runs that fall in particles start..start + log_w.len().
+        let part = |start: usize, log_w: &mut [f64]| {
+            let mut top = f64::NEG_INFINITY;
+            let end = start + log_w.len();
+            for (g, &goal) in goals.iter().enumerate() {
+                let range = self.group(g);
+                let (a, b) = (range.start.max(start), range.end.min(end));
+                if a < b {
+                    let l = kernels::push_log_likelihood(
+                        &self.matrices(a..b),
+                        goal,
+                        samples,
+                        scale,
+                        &mut log_w[a - start..b - start],
+                    );
+                    top = top.max(l);
+                }
+            }
+            top
+        };
+        #[cfg(feature = "parallel")]
+        if self.threads > 1 {
+            use rayon::prelude::*;
+            let chunk = part_len(log_w.len(), self.threads);
+            return log_w
+                .par_chunks_mut(chunk)
+                .enumerate()
+                .map(|(i, w)| part(i * chunk, w))
+                .reduce(|| f64::NEG_INFINITY, f64::max);
         }
+        part(0, log_w)
     }
 
-    /// The weights exp(log_w − max) as running sums, each segment's from
-    /// zero, into `prefix`, and each goal's total into `sums` (the segments'
-    /// totals added in order, so any thread count gives the same bits).
+    /// weights = exp(log_w − max) and each goal's sum of them into `sums`.
+    /// Split over threads, the sums are still taken on this one, in the same
+    /// order, so they are the same bits.
     pub(crate) fn exp_weights(
         &self,
         log_w: &[f64],
         max: f64,
-        prefix: &mut [f64],
+        weights: &mut [f64],
         sums: &mut [f64],
     ) {
-        self.for_segment_parts([&mut *prefix], |seg, [out]| {
-            kernels::exp_prefix(&log_w[seg.particles.clone()], max, out)
-        });
-        self.goal_totals(prefix, sums);
-    }
-
-    /// `exp_weights` for weights that are one value per goal (`goal_w`).
-    pub(crate) fn goal_weights(&self, goal_w: &[f64], prefix: &mut [f64], sums: &mut [f64]) {
-        self.for_segment_parts([&mut *prefix], |seg, [out]| {
-            let w = goal_w[seg.goal];
-            for (i, o) in out.iter_mut().enumerate() {
-                *o = w * (i + 1) as f64;
-            }
-        });
-        self.goal_totals(prefix, sums);
-    }
-
-    fn goal_totals(&self, prefix: &[f64], sums: &mut [f64]) {
-        sums.fill(0.0);
-        for seg in &self.segments {
-            sums[seg.goal] += prefix[seg.particles.end - 1];
-        }
-    }
-
-    /// `part(segment, each of outs[segment])` for every segment, split over
-    /// threads in whole walk blocks.
-    fn for_segment_parts<const M: usize, F>(&self, outs: [&mut [f64]; M], part: F)
-    where
-        F: Fn(&Segment, [&mut [f64]; M]) + Sync,
-    {
-        let run = |start: usize, outs: [&mut [f64]; M]| {
-            let end = start + outs.first().map_or(0, |o| o.len());
-            let first = self.segments.partition_point(|s| s.particles.start < start);
-            let mut outs = outs;
-            for seg in self.segments[first..]
-                .iter()
-                .take_while(|s| s.particles.start < end)
-            {
-                let r = seg.particles.start - start..seg.particles.end - start;
-                let slices = outs.each_mut().map(|o| &mut o[r.clone()]);
-                part(seg, slices);
-            }
-        };
         #[cfg(feature = "parallel")]
         if self.threads > 1 {
-            let chunk = part_len(self.len(), self.threads);
-            split_outputs(0, self.len().div_ceil(chunk), chunk, outs, &run);
+            use rayon::prelude::*;
+            let chunk = part_len(log_w.len(), self.threads);
+            log_w
+                .par_chunks(chunk)
+                .zip(weights.par_chunks_mut(chunk))
+                .for_each(|(l, w)| {
+                    kernels::exp_shifted_sum(l, max, w);
+                });
+            for (g, sum) in sums.iter_mut().enumerate() {
+                *sum = kernels::sum(&weights[self.group(g)]);
+            }
             return;
         }
-        run(0, outs);
+        for (g, sum) in sums.iter_mut().enumerate() {
+            let range = self.group(g);
+            *sum = kernels::exp_shifted_sum(&log_w[range.clone()], max, &mut weights[range]);
+        }
     }
 
-    /// The goal groups cut at the walk blocks' boundaries.
-    fn cut_segments(&mut self) {
-        self.segments.clear();
-        for g in 0..self.counts.len() {
-            let (mut start, end) = (self.group_start[g], self.group_start[g + 1]);
-            while start < end {
-                let stop = ((start / WALK_BLOCK + 1) * WALK_BLOCK).min(end);
-                self.segments.push(Segment {
-                    particles: start..stop,
-                    goal: g,
-                    base: 0.0,
-                    picks: 0..0,
-                });
-                start = stop;
-            }
+    /// The A matrices of a run of particles; call `update_matrices` first.
+    pub(crate) fn matrices(&self, range: Range<usize>) -> Matrices<'_> {
+        let m = &self.matrices;
+        assert!(
+            m.current,
+            "update_matrices must run after the shapes change"
+        );
+        Matrices {
+            a11: &m.a11[range.clone()],
+            a12: &m.a12[range.clone()],
+            a21: &m.a21[range.clone()],
+            a22: &m.a22[range],
         }
     }
 }
@@ -401,101 +380,13 @@ impl ParticleSet {
 /// Particles per stream of random-walk draws: the unit of work a thread takes.
 const WALK_BLOCK: usize = 4096;
 
-/// The particles of one goal within one walk block.
-#[derive(Debug, Clone)]
-struct Segment {
-    particles: Range<usize>,
-    goal: usize,
-    /// The weights of the segments before this one (resampling).
-    base: f64,
-    /// The next set's picks this segment's particles take (resampling).
-    picks: Range<usize>,
-}
-
-/// `part(segments, first_slot, shapes[first_slot..])` over the segments cut
-/// into `threads` parts of whole walk blocks, each part's slice of the three
-/// shape arrays starting at `first_slot(its first segment)` (the first part
-/// at 0); one part on this thread when `threads` is 1 or without the
-/// `parallel` feature.
-fn split_parts<S, F>(
-    threads: usize,
-    segments: &[Segment],
-    first_slot: S,
-    shapes: [&mut [f32]; 3],
-    part: &F,
-) where
-    S: Fn(&Segment) -> usize + Sync,
-    F: Fn(&[Segment], usize, [&mut [f32]; 3]) + Sync,
-{
-    #[cfg(feature = "parallel")]
-    if threads > 1 && !segments.is_empty() {
-        let n = segments.last().map_or(0, |s| s.particles.end);
-        let chunk = part_len(n, threads);
-        let parts = n.div_ceil(chunk);
-        split_recursive(0, parts, chunk, segments, 0, &first_slot, shapes, part);
-        return;
-    }
-    let _ = (threads, &first_slot);
-    part(segments, 0, shapes);
-}
-
-/// Parts `lo..hi` (of `chunk` particles each) of `split_parts`, halved and
-/// run side by side by rayon.
-#[cfg(feature = "parallel")]
-#[allow(clippy::too_many_arguments)]
-fn split_recursive<S, F>(
-    lo: usize,
-    hi: usize,
-    chunk: usize,
-    segments: &[Segment],
-    slot: usize,
-    first_slot: &S,
-    shapes: [&mut [f32]; 3],
-    part: &F,
-) where
-    S: Fn(&Segment) -> usize + Sync,
-    F: Fn(&[Segment], usize, [&mut [f32]; 3]) + Sync,
-{
-    if hi - lo <= 1 {
-        part(segments, slot, shapes);
-        return;
-    }
-    let mid = (lo + hi) / 2;
-    let at = segments.partition_point(|s| s.particles.start < mid * chunk);
-    if at == segments.len() {
-        part(segments, slot, shapes);
-        return;
-    }
-    let mid_slot = first_slot(&segments[at]);
-    let [t1, t2, r] = shapes;
-    let (t1a, t1b) = t1.split_at_mut(mid_slot - slot);
-    let (t2a, t2b) = t2.split_at_mut(mid_slot - slot);
-    let (ra, rb) = r.split_at_mut(mid_slot - slot);
-    let (left, right) = segments.split_at(at);
-    rayon::join(
-        || split_recursive(lo, mid, chunk, left, slot, first_slot, [t1a, t2a, ra], part),
-        || {
-            split_recursive(
-                mid,
-                hi,
-                chunk,
-                right,
-                mid_slot,
-                first_slot,
-                [t1b, t2b, rb],
-                part,
-            )
-        },
-    );
-}
-
 /// `part(start, shapes)` over the three shape arrays (ϑ₁, ϑ₂, r) cut into
 /// `threads` runs of whole walk blocks, each run starting at particle
 /// `start`; one run on this thread when `threads` is 1 or without the
 /// `parallel` feature.
-fn for_shape_parts<F>(threads: usize, shapes: [&mut [f32]; 3], part: F)
+fn for_shape_parts<F>(threads: usize, shapes: [&mut [f64]; 3], part: F)
 where
-    F: Fn(usize, [&mut [f32]; 3]) + Sync,
+    F: Fn(usize, [&mut [f64]; 3]) + Sync,
 {
     #[cfg(feature = "parallel")]
     if threads > 1 {
@@ -514,37 +405,6 @@ where
     }
     let _ = threads;
     part(0, shapes);
-}
-
-/// `run(first particle, outs[part])` for parts `lo..hi` of `chunk`
-/// particles, halved and run side by side by rayon.
-#[cfg(feature = "parallel")]
-fn split_outputs<const M: usize, F>(
-    lo: usize,
-    hi: usize,
-    chunk: usize,
-    outs: [&mut [f64]; M],
-    run: &F,
-) where
-    F: Fn(usize, [&mut [f64]; M]) + Sync,
-{
-    if hi - lo <= 1 {
-        run(lo * chunk, outs);
-        return;
-    }
-    let mid = (lo + hi) / 2;
-    let mut outs = outs;
-    let mut right: [&mut [f64]; M] = std::array::from_fn(|_| &mut [][..]);
-    let left: [&mut [f64]; M] = std::array::from_fn(|i| {
-        let o = std::mem::take(&mut outs[i]);
-        let (a, b) = o.split_at_mut((mid - lo) * chunk);
-        right[i] = b;
-        a
-    });
-    rayon::join(
-        || split_outputs(lo, mid, chunk, left, run),
-        || split_outputs(mid, hi, chunk, right, run),
-    );
 }
 
 /// Particles per thread: n split evenly, in whole walk blocks, so the draws

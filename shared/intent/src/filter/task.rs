@@ -51,9 +51,9 @@ impl IntentFilter {
                 );
                 for _ in 0..n {
                     let j = self.rng.random_range(0..t1.len());
-                    theta1.push(t1[j] as f64);
-                    theta2.push(t2[j] as f64);
-                    rs.push(r[j] as f64);
+                    theta1.push(t1[j]);
+                    theta2.push(t2[j]);
+                    rs.push(r[j]);
                 }
                 // The fresh goals keep the floor, so this draws nothing more.
                 ParticleSet::restore(
@@ -70,7 +70,8 @@ impl IntentFilter {
         };
         // As a filter just built: uniform weights over the prior's particles.
         self.varsigma = 1.0;
-        self.weigh_and_estimate(super::Weighing::ByGoal([0.0; crate::scene::MAX_GOALS]));
+        self.log_w.fill(0.0);
+        self.weigh_and_estimate(0.0);
         true
     }
 }

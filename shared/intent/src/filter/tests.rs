@@ -583,37 +583,3 @@ fn a_bad_named_goal_is_refused_and_changes_nothing() {
     }
     assert_eq!(f, before);
 }
-
-#[cfg(feature = "parallel")]
-#[test]
-fn two_threads_give_the_same_bits_as_one() {
-    // Enough particles for several 4096-particle blocks per thread, and
-    // evidence that exercises the floor: pushes away from "left", hints, a name.
-    let one = IntentFilter::new(three_goals(), params(20_000), 3).unwrap();
-    let mut two = one.clone();
-    two.set_threads(2);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap();
-    let (xs, vs) = push_towards(Vector2::new(0.0, -2.0), 36);
-    let mut filters = [one, two];
-    pool.install(|| {
-        for f in filters.iter_mut() {
-            for (t, (x, v)) in xs.chunks(12).zip(vs.chunks(12)).enumerate() {
-                let inc = PushIncrement {
-                    positions: x,
-                    velocities: v,
-                    last: t == 2,
-                };
-                f.push(&inc).unwrap();
-            }
-            f.direction(&hint(0.0, -1.0)).unwrap();
-            f.named_goal(&named(1, NAME_CONFUSION)).unwrap();
-            f.direction(&hint(1.0, 0.0)).unwrap();
-        }
-    });
-    let [one, two] = filters;
-    assert_eq!(shapes(&one), shapes(&two));
-    assert!(one == two, "the filters differ");
-}

@@ -26,17 +26,14 @@ impl ParticleSet {
         // each block of particles has its own streams (see `normals`), drawn
         // a pass at a time into buffers that stay in L1.
         let key: u64 = rng.random();
-        // |z| ≤ 4.71 (`normals`): only a huge σ_ϑ can step π or more; such
-        // steps are folded to (−π, π), so one wrap in the walk suffices.
-        let fold = sigma_theta * 4.72 >= PI;
-        let sigma = [sigma_theta as f32, sigma_r as f32];
-        let r_min = super::r_min_f32(p);
-        let walk = |first_block: usize, [t1, t2, r]: [&mut [f32]; 3]| {
-            let mut z = [[0.0f32; normals::PASS]; 3];
+        let walk = |first_block: usize, [t1, t2, r]: [&mut [f64]; 3]| {
+            let mut z = [[0.0; normals::PASS]; 3];
             for (b, range) in blocks(t1.len()).enumerate() {
                 let block = 3 * (first_block + b) as u64;
                 let mut streams =
-                    [0, 1, 2].map(|i| NormalStream::new(normals::block_seed(key, block + i)));
+                    [(0, sigma_theta), (1, sigma_theta), (2, sigma_r)].map(|(i, sigma)| {
+                        NormalStream::new(normals::block_seed(key, block + i), sigma)
+                    });
                 let mut start = range.start;
                 while start < range.end {
                     let end = (start + normals::PASS).min(range.end);
@@ -44,13 +41,17 @@ impl ParticleSet {
                     for (stream, z) in streams.iter_mut().zip(z.iter_mut()) {
                         stream.fill(&mut z[..len]);
                     }
-                    let [z1, z2, zr] = &z;
+                    let [z1, z2, zr] = &mut z;
+                    // |z| ≤ 5.8: only a huge σ_ϑ can step π or more; fold such
+                    // steps to (−π, π), so one wrap in the walk suffices.
+                    if sigma_theta * 5.8 >= PI {
+                        kernels::fold_steps(&mut z1[..len]);
+                        kernels::fold_steps(&mut z2[..len]);
+                    }
                     kernels::random_walk_shapes(
                         [&mut t1[start..end], &mut t2[start..end], &mut r[start..end]],
                         [&z1[..len], &z2[..len], &zr[..len]],
-                        sigma,
-                        fold,
-                        r_min,
+                        p.r_min,
                         p.min_sep,
                     );
                     start = end;
@@ -63,6 +64,7 @@ impl ParticleSet {
             &mut self.f.r[..],
         ];
         for_shape_parts(self.threads, shapes, |start, s| walk(start / WALK_BLOCK, s));
+        self.matrices.current = false;
     }
 }
 
