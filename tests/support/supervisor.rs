@@ -100,19 +100,24 @@ pub const LABS_AT_ONCE: usize = 2;
 /// nextest the `labs` test group (.config/nextest.toml) is the same bound.
 pub fn lab_slot() -> std::fs::File {
     use std::os::fd::AsRawFd;
-    loop {
-        for slot in 0..LABS_AT_ONCE {
+    let mut slots: Vec<std::fs::File> = (0..LABS_AT_ONCE)
+        .map(|slot| {
             let path = std::env::temp_dir().join(format!("hint-lab-tests.{slot}.lock"));
-            let file = std::fs::OpenOptions::new()
+            std::fs::OpenOptions::new()
                 .create(true)
                 .truncate(false)
                 .write(true)
                 .open(&path)
-                .expect("opening a lab slot's lock file");
-            // SAFETY: flock(2) on a file descriptor this function owns.
-            if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } == 0 {
-                return file;
-            }
+                .expect("opening a lab slot's lock file")
+        })
+        .collect();
+    loop {
+        // SAFETY: flock(2) on file descriptors this function owns.
+        let free = slots.iter().position(
+            |f| unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } == 0,
+        );
+        if let Some(i) = free {
+            return slots.swap_remove(i);
         }
         std::thread::sleep(std::time::Duration::from_millis(100));
     }
