@@ -221,8 +221,9 @@ pub enum Beside {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MoonshineConfig {
-    /// The folder with encoder_model.ort, decoder_model_merged.ort and
-    /// tokenizer.bin (relative: under the voice cache, tools/voice/fetch.sh).
+    /// The folder with encoder_model and decoder_model_merged (`.onnx`,
+    /// dequantized by tools/voice/dequantize.sh, else the wheel's `.ort`)
+    /// and tokenizer.bin (relative: under the voice cache).
     pub model: PathBuf,
     /// ONNX Runtime's shared library, loaded at start (relative: under the
     /// voice cache).
@@ -248,7 +249,7 @@ impl Default for MoonshineConfig {
     fn default() -> Self {
         let dir = PathBuf::from("moonshine-cpp-0.1.4");
         Self {
-            model: dir.join("base-en"),
+            model: dir.join("base-en-float"),
             library: dir.join("libonnxruntime.so.1.22.1"),
             threads: 1,
             tokens_per_second: 6.0,

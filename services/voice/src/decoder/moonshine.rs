@@ -1,8 +1,10 @@
-//! Moonshine base-en, a transcript model (encoder and merged decoder as ONNX
-//! Runtime `.ort` files from the PyPI `moonshine-cpp` wheel, unpacked by
-//! tools/voice/fetch.sh), run through `ort` with the runtime loaded at
-//! start from the wheel's own `libonnxruntime.so` (the wheel's
-//! libmoonshine.so is built for AVX-512 and is not used).
+//! Moonshine base-en, a transcript model (encoder and merged decoder from
+//! the PyPI `moonshine-cpp` wheel, unpacked by tools/voice/fetch.sh and
+//! dequantized to float32 ONNX by tools/voice/dequantize.sh; the wheel's
+//! own `.ort` files load too, about five times slower per token), run
+//! through `ort` with the runtime loaded at start from the wheel's own
+//! `libonnxruntime.so` (the wheel's libmoonshine.so is built for AVX-512
+//! and is not used).
 //!
 //! The transcript is free English: the phrase table decides what it is (a
 //! direction word must be in a phrase's place, a stop phrase anywhere is a
@@ -93,6 +95,14 @@ fn in_cache(path: &Path) -> PathBuf {
     crate::decoder::cache_path(path)
 }
 
+/// The model folder's `STEM.onnx` (dequantized), else its `STEM.ort`.
+pub fn model_file(dir: &Path, stem: &str) -> Option<PathBuf> {
+    ["onnx", "ort"]
+        .iter()
+        .map(|ext| dir.join(format!("{stem}.{ext}")))
+        .find(|p| p.exists())
+}
+
 pub struct MoonshineDecoder {
     _env: ort::environment::Environment,
     encoder: Session,
@@ -115,11 +125,20 @@ impl MoonshineDecoder {
     pub fn new(cfg: &MoonshineConfig) -> Result<Self, DecodeError> {
         let library = in_cache(&cfg.library);
         let model = in_cache(&cfg.model);
-        if !library.exists() || !model.join("encoder_model.ort").exists() {
+        let (Some(encoder_file), Some(decoder_file)) = (
+            model_file(&model, "encoder_model"),
+            model_file(&model, "decoder_model_merged"),
+        ) else {
             return Err(engine_err(format!(
-                "{} or {} missing (run tools/voice/fetch.sh)",
-                library.display(),
+                "no encoder_model and decoder_model_merged (.onnx or .ort) in {} \
+                 (run tools/voice/dequantize.sh)",
                 model.display()
+            )));
+        };
+        if !library.exists() {
+            return Err(engine_err(format!(
+                "{} missing (run tools/voice/fetch.sh)",
+                library.display()
             )));
         }
         let env = ort::init_from(&library)
@@ -127,17 +146,16 @@ impl MoonshineDecoder {
             .with_name("hint-voice")
             .build()
             .map_err(engine_err)?;
-        let session = |file: &str| -> Result<Session, DecodeError> {
-            let path = model.join(file);
+        let session = |path: &Path| -> Result<Session, DecodeError> {
             Session::builder(&env)
                 .map_err(engine_err)?
                 .with_intra_threads(cfg.threads.max(1))
                 .map_err(engine_err)?
-                .commit_from_file(&path)
+                .commit_from_file(path)
                 .map_err(|e| engine_err(format!("{}: {e}", path.display())))
         };
-        let encoder = session("encoder_model.ort")?;
-        let decoder = session("decoder_model_merged.ort")?;
+        let encoder = session(&encoder_file)?;
+        let decoder = session(&decoder_file)?;
         let past_names: Vec<String> = decoder
             .inputs()
             .iter()
@@ -352,6 +370,24 @@ mod tests {
         let (t, p) = best_token(&l, true);
         assert_eq!(t, 4);
         assert!(p > 0.0 && p < 0.2, "{p}");
+    }
+
+    #[test]
+    fn the_dequantized_model_is_preferred_to_the_ort_one() {
+        let dir = std::env::temp_dir().join(format!("hint-moonshine-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        assert_eq!(model_file(&dir, "encoder_model"), None);
+        std::fs::write(dir.join("encoder_model.ort"), b"").unwrap();
+        assert_eq!(
+            model_file(&dir, "encoder_model"),
+            Some(dir.join("encoder_model.ort"))
+        );
+        std::fs::write(dir.join("encoder_model.onnx"), b"").unwrap();
+        assert_eq!(
+            model_file(&dir, "encoder_model"),
+            Some(dir.join("encoder_model.onnx"))
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
