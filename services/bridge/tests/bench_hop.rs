@@ -1,7 +1,7 @@
 //! Benchmark, not a test (ignored by default): the added latency and the
 //! throughput limit of a bridged hop against a local hop, in the same run.
 //!
-//!   cargo test --release -p hint-bridge --test bench_hop -- --ignored --nocapture
+//!   cargo test --release -p hint-bridge --test integration -- bench_hop --ignored --nocapture
 //!
 //! One publisher on domain B; one subscriber on B (the local hop) and one
 //! on domain A behind two hint-bridges over Zenoh on loopback (TLS with
@@ -10,7 +10,7 @@
 //! this process's monotonic clock (`source_stamp_ns` survives the bridge).
 //! Prints Markdown rows for BENCHMARKS.md.
 
-mod support;
+use crate::support;
 
 use hint_bus::testing;
 use hint_bus::{Bus, BusConfig, Domain};

@@ -2,7 +2,7 @@
 //! access control): each blimp's stream arrives on that blimp's topic only,
 //! and a blimp the configs do not name does not cross.
 
-mod support;
+use crate::support;
 
 use hint_bus::{Bus, BusConfig, Domain};
 use hint_msgs::{topics, BlimpId, Pose};

@@ -9,7 +9,7 @@
 //! all: it holds a count, no messages. So the lab runs every service as one
 //! user (supervisord's `user=`, systemd's `User=`).
 
-mod support;
+use crate::support;
 
 use hint_bus::{Bus, BusConfig};
 use hint_msgs::topics;

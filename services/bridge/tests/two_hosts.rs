@@ -17,7 +17,7 @@
 //! Network namespaces with veth pairs when possible, else loopback; the
 //! test prints which. One test, so the lab is started once.
 
-mod support;
+use crate::support;
 
 use hint_bus::{Bus, BusConfig};
 use hint_msgs::{topics, EStop, EvidenceKind, SetpointMode};

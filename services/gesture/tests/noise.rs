@@ -5,7 +5,7 @@
 //! 15 of 16 frames, σ 35: none), its direction within 10° of the clean
 //! photo's. The seeds here are not the ones the low-pass rule was explored on.
 
-mod support;
+use crate::support;
 
 use support::{angle_between, detector, fixture, noisy, open_hand};
 

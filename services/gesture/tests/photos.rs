@@ -2,7 +2,7 @@
 //! ../shared/fixtures/images, see SOURCE.md), with the models that
 //! tools/setup.d/60-gesture.sh produced.
 
-mod support;
+use crate::support;
 
 use support::{angle_between, angle_deg, detector, fixture, look, open_hand_direction};
 

@@ -5,7 +5,7 @@
 //! every one, and its direction is the original's turned (or mirrored)
 //! the same way, within 5°.
 
-mod support;
+use crate::support;
 
 use opencv::prelude::*;
 use support::{angle_between, detector, fixture, lit, mirrored, open_hand, scaled, turned};

@@ -3,7 +3,7 @@
 //! point different ways (further apart than the hold's spread) direct
 //! nowhere, and a hand that directs wins over one that does not.
 
-mod support;
+use crate::support;
 
 use hint_gesture::classify::Gesture;
 use hint_gesture::hold::HoldConfig;

@@ -2,7 +2,7 @@
 //! OpenCV's VideoWriter, poses published by the test, and the hints that
 //! come out (exactly one, in the direction the calibration implies).
 
-mod support;
+use crate::support;
 
 use support::{fixture, padded_to, side_by_side, turned};
 

@@ -3,7 +3,7 @@
 //! so its frames are edited: a second body (id 7, RaceQuad's bytes moved by
 //! a known offset) is added, or taken out again where a case needs it.
 
-mod support;
+use crate::support;
 
 use hint_mocap::config::{BodyConfig, MocapConfig};
 use hint_mocap::natnet::{id, split_header};

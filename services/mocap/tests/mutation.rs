@@ -5,7 +5,7 @@
 //! every frame is accounted for in the counters. Bounded (a few thousand
 //! cases), so it runs with the normal tests.
 
-mod support;
+use crate::support;
 
 use hint_mocap::config::{BodyConfig, MocapConfig, StreamMode};
 use hint_mocap::natnet::{decode, id, split_header, Version};

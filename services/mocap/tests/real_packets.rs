@@ -3,7 +3,7 @@
 //! packets from other sessions are checked against python_natnet's
 //! published expectations (its tests, "verified against SampleClient").
 
-mod support;
+use crate::support;
 
 use hint_mocap::natnet::frame::FrameOfData;
 use hint_mocap::natnet::{decode, id, split_header, DataDescription, Message, Version};

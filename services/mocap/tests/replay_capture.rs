@@ -8,7 +8,7 @@
 //! moved by a known offset, as body 7): each body's poses on its own
 //! blimp's topic, none on another's.
 
-mod support;
+use crate::support;
 
 use hint_bus::{Bus, BusConfig, Domain, DOMAIN_ENV};
 use hint_mocap::natnet::{id, split_header};

@@ -1,7 +1,7 @@
 //! The session without sockets: handshake, keep-alives, tracking loss,
 //! gaps and silence, on real packets (edited in place where a case needs it).
 
-mod support;
+use crate::support;
 
 use hint_mocap::config::{MocapConfig, StreamMode};
 use hint_mocap::natnet::{id, split_header};

@@ -4,7 +4,7 @@
 //! only `hint-radio estop --reset` lets it fly again. The command given the
 //! same file engages a radio that is down when the e-stop is pressed.
 
-mod support;
+use crate::support;
 
 use hint_bus::{Bus, BusConfig, Domain, TopicSubscriber, DOMAIN_ENV};
 use hint_msgs::{topics, Setpoint, SetpointMode};

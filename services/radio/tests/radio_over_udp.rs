@@ -4,7 +4,7 @@
 //! with the firmware's bytes, forwards every pose, obeys `hint-radio estop`,
 //! and on SIGTERM sends zero, then notify-setpoint-stop.
 
-mod support;
+use crate::support;
 
 use hint_bus::{Domain, DOMAIN_ENV};
 use hint_radio::crazyflie::fake::{Event, FakeCrazyflie, Record, Uplink};

@@ -3,7 +3,7 @@
 //! no tuning looked at, noise, people's phrasings, near-misses and recorded
 //! speech). The bounds are the README's figures, a little lower.
 
-mod support;
+use crate::support;
 
 use std::path::PathBuf;
 use std::process::{Command, Stdio};

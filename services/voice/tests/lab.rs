@@ -11,7 +11,7 @@
 
 #![cfg(feature = "pocketsphinx")]
 
-mod support;
+use crate::support;
 
 use hint_bus::{Bus, BusConfig};
 use hint_msgs::{monotonic_ns, topics, DirectionalHint, EvidenceKind, Transcript};

@@ -1,7 +1,7 @@
 //! hint-voice with the typed decoder on a private domain: the hint, the
 //! transcript and the e-stop as another service reads them off the bus.
 
-mod support;
+use crate::support;
 
 use hint_bus::{Bus, BusConfig};
 use hint_msgs::{topics, HintSource, Pose};

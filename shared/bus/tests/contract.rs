@@ -1,6 +1,6 @@
 //! The first creator of a service fixes its QoS: a mismatch fails at once, clearly.
 
-mod support;
+use crate::support;
 
 use hint_bus::{Bus, BusError};
 use hint_msgs::{topics, Message, Pose, Topic};

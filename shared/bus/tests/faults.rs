@@ -1,6 +1,6 @@
 //! Crashes: a SIGKILLed subscriber, a SIGKILLed publisher restarted, bad input.
 
-mod support;
+use crate::support;
 
 use hint_bus::{testing, BusError};
 use hint_msgs::topics;

@@ -1,6 +1,6 @@
 //! Every message type crosses between two real processes; history; isolation.
 
-mod support;
+use crate::support;
 
 use hint_bus::testing;
 use hint_msgs::{topics, Message};

@@ -13,7 +13,7 @@ use serde_json::Value;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-mod support;
+use crate::support;
 use support::{hop, topic};
 
 const MS: u64 = 1_000_000;

@@ -8,7 +8,7 @@ use hint_system_tests::lab::{Lab, LabOptions};
 use serde_json::Value;
 use std::process::Command;
 
-mod support;
+use crate::support;
 use support::{hop, topic};
 
 /// Typed hints hint-latency says itself (one per 300 ms, within the 8 s).

@@ -1,0 +1,9 @@
+//! hint-bus's integration tests as one test binary: one build and one link
+//! instead of one per file (each file is a module; nextest still runs
+//! every test in a process of its own).
+
+mod support;
+
+mod contract;
+mod faults;
+mod message_exchange;
