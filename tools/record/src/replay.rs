@@ -208,6 +208,18 @@ pub fn evidence_estimates(recording: &Recording) -> Vec<Estimate> {
         .collect()
 }
 
+/// How many of `recorded` belong to its first task. The filter begins a new
+/// task (the goals back to the prior) when the robot has settled at its
+/// goal, which it sees on the poses; a replay of the evidence alone does not
+/// carry them, so estimates after a task boundary cannot be recomputed.
+pub fn first_task_len(recorded: &[Estimate]) -> usize {
+    let first = recorded.first().map(|e| e.task);
+    recorded
+        .iter()
+        .position(|e| Some(e.task) != first)
+        .unwrap_or(recorded.len())
+}
+
 /// Where two estimates of the same evidence step differ.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Difference {
@@ -297,6 +309,16 @@ mod tests {
         assert_eq!(d[0].index, 1);
         assert!(d[0].what.contains("committed goal 1 → 0"), "{}", d[0].what);
         assert!(d[0].what.contains("posterior"), "{}", d[0].what);
+    }
+
+    #[test]
+    fn the_first_task_ends_where_the_task_number_changes() {
+        let mut a = vec![estimate(0, &[0.6, 0.4]); 4];
+        assert_eq!(first_task_len(&a), 4);
+        a[2].task = 1;
+        a[3].task = 1;
+        assert_eq!(first_task_len(&a), 2);
+        assert_eq!(first_task_len(&[]), 0);
     }
 
     #[test]

@@ -34,12 +34,24 @@ impl Recomputed {
 
     /// Waits up to `settle` for the filter's last estimates, prints every
     /// difference and a verdict line; whether they were identical.
+    /// Only the recording's first task is compared (`replay::first_task_len`:
+    /// a new task begins on the poses, which the evidence does not carry).
     pub fn report(mut self, recording: &Recording, tolerance: f64, settle: Duration) -> bool {
-        let recorded = replay::evidence_estimates(recording);
+        let mut recorded = replay::evidence_estimates(recording);
         let settle_until = Instant::now() + settle;
         while Instant::now() < settle_until && self.estimates.len() < recorded.len() {
             std::thread::sleep(Duration::from_millis(20));
             self.collect();
+        }
+        let first_task = replay::first_task_len(&recorded);
+        if first_task < recorded.len() {
+            println!(
+                "the recording's next task begins at estimate {} (the robot settled at its goal, seen on the poses): the {} estimates of its first task are compared",
+                first_task + 1,
+                first_task
+            );
+            recorded.truncate(first_task);
+            self.estimates.truncate(first_task);
         }
         let differences = replay::compare(&recorded, &self.estimates, tolerance);
         for d in &differences {
