@@ -497,8 +497,8 @@ fn latency_from_the_end_of_speech_to_the_hint_per_decoder() {
 /// hangover, with the decode inside it (it starts 150 ms into the quiet),
 /// then the bus; the room above is for CI's load. The target is 400 ms.
 const MEDIAN_LATENCY_MS: f64 = 450.0;
-/// Moonshine beside PocketSphinx: the transcript's decode (about 0.6 s of
-/// CPU for a short command on this machine) is past the 400 ms target; the
-/// bound holds what it measured (median 946 ms: services/voice/README.md),
-/// with room for CI's load.
-const MEDIAN_LATENCY_MOONSHINE_MS: f64 = 1300.0;
+/// Moonshine beside PocketSphinx: with the dequantized model
+/// (tools/voice/dequantize.sh) its decode also fits inside the hangover
+/// (median 309 ms, as PocketSphinx's: services/voice/README.md); the room
+/// above is for CI's load, a little more for its second decoder.
+const MEDIAN_LATENCY_MOONSHINE_MS: f64 = 500.0;
