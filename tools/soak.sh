@@ -10,6 +10,7 @@
 #
 #   bash tools/soak.sh [--minutes 60] [--kills N] [--seed N] [--out DIR]
 #                      [--max-rss-growth-mb MB] [--bin-dir DIR] [--no-build]
+#   bash tools/soak.sh --print-bins
 #
 #   --minutes   how long targets are drawn (the trial under way then ends)
 #   --kills     kill -9 this many times, at random moments, a random one of
@@ -19,6 +20,8 @@
 #   --max-rss-growth-mb  fail if a service that was not restarted grew more
 #               than this between the end of the warm-up and the end (default 2)
 #   --bin-dir   the hint-* binaries (default: the dev profile's, built here)
+#   --print-bins  the names of the binaries it runs, one a line (tools/test.sh
+#               builds those first and starts the short soak beside the rest)
 #
 # Exit code 0 when no trial was lost to a stall (timed out while the person
 # still had cues), no service outgrew the bound, and nothing of the domain is
@@ -34,6 +37,8 @@ out=
 max_growth_mb=2
 bin_dir=
 build=1
+# What the lab runs (deploy/supervisord/sim-lab.conf) and the sweep at the end.
+lab_bins=(hint-sim hint-filter hint-push hint-radio hint-attention hint-participant hint-bus)
 while [ $# -gt 0 ]; do
   case "$1" in
     --minutes) minutes=$2; shift 2 ;;
@@ -43,7 +48,8 @@ while [ $# -gt 0 ]; do
     --max-rss-growth-mb) max_growth_mb=$2; shift 2 ;;
     --bin-dir) bin_dir=$2; shift 2 ;;
     --no-build) build=0; shift ;;
-    -h|--help) sed -n '2,27p' "$0"; exit 0 ;;
+    --print-bins) printf '%s\n' "${lab_bins[@]}"; exit 0 ;;
+    -h|--help) sed -n '2,28p' "$0"; exit 0 ;;
     *) echo "soak.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -78,7 +84,7 @@ fi
 mkdir -p "$run_dir/log" "$run_dir/state" "$run_dir/bin"
 # A copy of the binaries: a rebuild in the shared tree during the soak must
 # not swap what supervisord restarts after a kill.
-for b in hint-sim hint-filter hint-push hint-radio hint-attention hint-participant hint-bus; do
+for b in "${lab_bins[@]}"; do
   cp "$bin_dir/$b" "$run_dir/bin/"
 done
 domain="soak-$(basename "$run_dir" | tr -c 'A-Za-z0-9\n' '-')"
