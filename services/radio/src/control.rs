@@ -51,6 +51,12 @@ pub struct ControlConfig {
     pub yaw_gain: f64,
     /// Yaw-rate limit (deg/s).
     pub max_yaw_rate_deg_s: f64,
+    /// Poll for the next pose from this long before it is due until as long
+    /// after (µs), instead of sleeping until it wakes the radio: the pose is
+    /// then steered on without an idle core's wake-up (0.1–0.2 ms on the
+    /// workstation), for about 2 · this / the pose period of a core (5 %
+    /// at 200 µs and 120 Hz). 0: sleep until it comes. At most 2000.
+    pub pose_poll_us: f64,
 }
 
 impl Default for ControlConfig {
@@ -64,6 +70,7 @@ impl Default for ControlConfig {
             yield_mode: YieldMode::Coast,
             yaw_gain: 1.0,
             max_yaw_rate_deg_s: 45.0,
+            pose_poll_us: 0.0,
         }
     }
 }
@@ -121,6 +128,12 @@ impl ControlConfig {
                 self.max_yaw_rate_deg_s >= 0.0,
                 ">= 0",
             ),
+            (
+                "control.pose_poll_us",
+                self.pose_poll_us,
+                (0.0..=2000.0).contains(&self.pose_poll_us),
+                "in [0, 2000]",
+            ),
         ])?;
         Ok(())
     }
@@ -146,6 +159,9 @@ mod tests {
         assert_eq!(refused("rate_hz = 5.0"), "control.rate_hz");
         assert_eq!(refused("max_speed_m_s = 0.0"), "control.max_speed_m_s");
         assert_eq!(refused("yaw_gain = -1.0"), "control.yaw_gain");
+        assert_eq!(refused("pose_poll_us = -1.0"), "control.pose_poll_us");
+        assert_eq!(refused("pose_poll_us = 2500.0"), "control.pose_poll_us");
+        assert_eq!(refused("pose_poll_us = nan"), "control.pose_poll_us");
     }
 
     #[test]

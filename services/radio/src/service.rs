@@ -12,7 +12,7 @@ use crate::inputs::{Deaths, EStopOrder, InputPorts};
 use crate::link::SetpointLink;
 use hint_bus::{Bus, BusError, TopicPublisher};
 use hint_msgs::{topics, Setpoint, SetpointMode};
-use hint_service::{Clock, Service, SystemClock};
+use hint_service::{Cadence, Clock, Service, SystemClock};
 use tracing::{info, warn};
 
 fn mode_of(reason: Reason) -> SetpointMode {
@@ -50,6 +50,9 @@ pub struct Radio {
     /// When it last decided, and the longest it waits to decide again.
     last_decided_ns: u64,
     heartbeat_ns: u64,
+    /// When the poses come (`control.pose_poll_us`): around the next one the
+    /// loop polls instead of sleeping.
+    poses: Cadence,
 }
 
 impl Radio {
@@ -65,6 +68,7 @@ impl Radio {
         let ports = InputPorts::open(bus)?;
         let mut radio = Radio {
             heartbeat_ns: (1e9 / cfg.rate_hz) as u64,
+            poses: Cadence::new((cfg.pose_poll_us * 1e3) as u64),
             cfg,
             link,
             latch,
@@ -152,6 +156,10 @@ impl Service for Radio {
         self.last_decided_ns + self.heartbeat_ns
     }
 
+    fn poll_window_ns(&self) -> Option<(u64, u64)> {
+        self.poses.window_ns()
+    }
+
     fn take_events(&mut self, ports: &InputPorts) -> Result<(), BusError> {
         ports.take_events(&mut self.deaths)
     }
@@ -159,11 +167,16 @@ impl Service for Radio {
     /// Every input that changed something is decided on at once.
     fn on_wake(&mut self, ports: &InputPorts, now_ns: u64) -> anyhow::Result<()> {
         let link = &mut self.link;
+        let mut poses = 0;
         let (changed, estop) = ports.drain(&mut self.inputs, &mut self.deaths, now_ns, |p| {
+            poses += 1;
             if let Err(err) = link.forward_pose(p) {
                 warn!(link = link.name(), error = %format!("{err:#}"), "link pose forward failed");
             }
         })?;
+        if poses > 0 {
+            self.poses.arrived(now_ns);
+        }
         if let Some(order) = &estop {
             self.on_estop(order);
         }

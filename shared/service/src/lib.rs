@@ -11,10 +11,12 @@
 //! sleeping.
 
 mod args;
+pub mod cadence;
 mod clock;
 mod serve;
 pub mod testing;
 
 pub use args::{ServiceArgs, ServiceConfig};
+pub use cadence::Cadence;
 pub use clock::{Clock, MockClock, SystemClock};
-pub use serve::{serve, turn, Harness, Ports, Service};
+pub use serve::{serve, turn, wait_ns, Harness, Ports, Service};

@@ -51,6 +51,14 @@ pub trait Service {
     /// Called on every wake-up, also when the deadline woke the loop.
     fn on_wake(&mut self, ports: &Self::Ports, now_ns: u64) -> anyhow::Result<()>;
 
+    /// When the next input is expected (ns on the service's clock, from and
+    /// until): inside it the loop polls its inputs instead of sleeping, so
+    /// that input is handled without a wake-up's latency (tens to hundreds of
+    /// µs on an idle core). None (the default): the loop only sleeps.
+    fn poll_window_ns(&self) -> Option<(u64, u64)> {
+        None
+    }
+
     /// Called after `on_wake` once `deadline_ns` has passed.
     fn on_tick(&mut self, _ports: &Self::Ports, _now_ns: u64) -> anyhow::Result<()> {
         Ok(())
@@ -84,7 +92,7 @@ pub fn serve<S: Service>(
     let waitset = bus.waitset()?;
     let guards = ports.attach(&waitset)?;
     loop {
-        let wait = Duration::from_nanos(service.deadline_ns().saturating_sub(clock.now_ns()));
+        let wait = Duration::from_nanos(wait_ns(service, clock.now_ns()));
         let go_on = if guards.is_empty() {
             // Nothing to wake on (a bridge whose every stream comes in): a
             // WaitSet without attachments refuses to wait, so sleep to the
@@ -102,6 +110,17 @@ pub fn serve<S: Service>(
     }
     info!(node = bus.node().name().as_str(), "stopping");
     service.on_stop(ports)
+}
+
+/// How long the loop may sleep at `now_ns`: to the deadline, or to the poll
+/// window's start, or not at all inside the window (each turn then looks at
+/// the inputs and goes round again).
+pub fn wait_ns<S: Service>(service: &S, now_ns: u64) -> u64 {
+    let to_deadline = service.deadline_ns().saturating_sub(now_ns);
+    match service.poll_window_ns() {
+        Some((from, until)) if now_ns < until => to_deadline.min(from.saturating_sub(now_ns)),
+        _ => to_deadline,
+    }
 }
 
 /// A service run in-process by a test: a [`turn`] whenever the test says,

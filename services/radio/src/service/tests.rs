@@ -20,10 +20,13 @@ struct World {
 
 /// A radio on a private domain, with the test's own ports beside it.
 fn radio(name: &str) -> (Harness<Radio>, World) {
+    radio_with(name, ControlConfig::default())
+}
+
+fn radio_with(name: &str, cfg: ControlConfig) -> (Harness<Radio>, World) {
     let bus = TestDomain::new("hint-radio", &format!("radio-{name}"));
     let clock = MockClock::default();
     let link = Box::new(crate::link::SimLink);
-    let cfg = ControlConfig::default();
     let (radio, ports) = Radio::open(bus.service(), cfg, link, None, clock.now_ns()).unwrap();
     let t = bus.test();
     let world = World {
@@ -100,6 +103,39 @@ fn streams_on_a_fresh_pose(h: &mut Harness<Radio>, w: &World) {
     w.poses.publish_stamped(pose, h.clock.now_ns()).unwrap();
     h.step(MS).unwrap();
     assert_eq!(mode(w), SetpointMode::Streaming);
+}
+
+#[test]
+fn with_pose_polling_the_loop_sleeps_only_to_just_before_the_next_pose() {
+    let cfg = ControlConfig {
+        pose_poll_us: 300.0,
+        ..ControlConfig::default()
+    };
+    let (mut h, w) = radio_with("poll", cfg);
+    let wait = |h: &Harness<Radio>| hint_service::wait_ns(&h.service, h.clock.now_ns());
+    // Poses every 8 ms: once two came, the loop sleeps to 0.3 ms before the
+    // third is due, then polls (no sleep) until 0.3 ms after it.
+    let pose = |h: &mut Harness<Radio>, w: &World| {
+        let p = hint_bus::testing::pose();
+        w.poses.publish_stamped(p, h.clock.now_ns()).unwrap();
+        h.step(MS).unwrap();
+        h.step(7 * MS).unwrap();
+    };
+    pose(&mut h, &w);
+    pose(&mut h, &w);
+    assert_eq!(wait(&h), 700_000);
+    h.step(Duration::from_micros(800)).unwrap();
+    assert_eq!(wait(&h), 0);
+    // Past the window (the pose did not come) it sleeps to the heartbeat.
+    h.step(Duration::from_micros(600)).unwrap();
+    assert!(wait(&h) > 1_000_000, "{}", wait(&h));
+    // Off by default: only the heartbeat.
+    let (mut h, w) = radio("no-poll");
+    for _ in 0..3 {
+        pose(&mut h, &w);
+    }
+    // The last pose steered at 17 ms; the heartbeat is 20 ms after.
+    assert_eq!(wait(&h), 13_000_000);
 }
 
 #[test]
