@@ -84,7 +84,7 @@ soak_rc=0
 wait "$soak_pid" || soak_rc=$?
 soak_pid=
 trap - EXIT
-echo "test.sh: the short soak took $((SECONDS - soak_t0)) s from its start, rc $soak_rc" >&2
+echo "test.sh: the short soak (begun $((soak_t0 - build_t0)) s into the build) ended with rc $soak_rc" >&2
 if [ "$soak_rc" -ne 0 ]; then
   cat "$soak_log" >&2
   rc=$soak_rc
