@@ -54,8 +54,9 @@ pub struct ControlConfig {
     /// Poll for the next pose from this long before it is due until as long
     /// after (µs), instead of sleeping until it wakes the radio: the pose is
     /// then steered on without an idle core's wake-up (0.1–0.2 ms on the
-    /// workstation), for about 2 · this / the pose period of a core (5 %
-    /// at 200 µs and 120 Hz). 0: sleep until it comes. At most 2000.
+    /// workstation), for at most 2 · this / the pose period of a core
+    /// (measured: 0.45 % at 300 µs and 120 Hz, most polls ending when the
+    /// pose comes). 0: sleep until it comes. At most 2000.
     pub pose_poll_us: f64,
 }
 

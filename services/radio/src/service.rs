@@ -167,14 +167,14 @@ impl Service for Radio {
     /// Every input that changed something is decided on at once.
     fn on_wake(&mut self, ports: &InputPorts, now_ns: u64) -> anyhow::Result<()> {
         let link = &mut self.link;
-        let mut poses = 0;
+        let mut pose_came = false;
         let (changed, estop) = ports.drain(&mut self.inputs, &mut self.deaths, now_ns, |p| {
-            poses += 1;
+            pose_came = true;
             if let Err(err) = link.forward_pose(p) {
                 warn!(link = link.name(), error = %format!("{err:#}"), "link pose forward failed");
             }
         })?;
-        if poses > 0 {
+        if pose_came {
             self.poses.arrived(now_ns);
         }
         if let Some(order) = &estop {
