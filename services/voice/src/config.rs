@@ -108,6 +108,29 @@ impl VoiceConfig {
                 self.min_confidence
             ));
         }
+        if let Some(s) = &self.moonshine.sounds_like {
+            for (name, v) in [("max_cost", s.max_cost), ("stop_max_cost", s.stop_max_cost)] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(format!(
+                        "moonshine.sounds_like.{name} {v} is not a cost (finite, 0 or more)"
+                    ));
+                }
+            }
+        }
+        if let Some(v) = &self.moonshine.veto {
+            if !(0.0..=1.0).contains(&v.confidence) {
+                return Err(format!(
+                    "moonshine.veto.confidence {} is not in [0, 1]",
+                    v.confidence
+                ));
+            }
+            if !(v.stop_cost.is_finite() && v.stop_cost >= 0.0) {
+                return Err(format!(
+                    "moonshine.veto.stop_cost {} is not a cost (finite, 0 or more)",
+                    v.stop_cost
+                ));
+            }
+        }
         self.vocabulary.validate()
     }
 }
@@ -243,6 +266,38 @@ pub struct MoonshineConfig {
     /// The decoder's attention heads and their size (base: 8 × 52).
     pub heads: usize,
     pub head_dim: usize,
+    /// Reading a transcript that is no command by how it sounds
+    /// (`src/phonetic.rs`); without the table, by its words only.
+    pub sounds_like: Option<SoundsLike>,
+    /// With `beside`: when the transcript's own answer overrules the other
+    /// decoder's (`decoder/paired.rs`); without the table, never.
+    pub veto: Option<Veto>,
+}
+
+/// The pair's veto (`decoder/paired.rs`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Veto {
+    /// A transcript that is no command, at least this confident (the
+    /// geometric mean of its token probabilities), drops the other
+    /// decoder's direction.
+    pub confidence: f32,
+    /// ... and its stop too, if the transcript's phonetic stop cost is at
+    /// least this (`[moonshine.sounds_like]`).
+    pub stop_cost: f32,
+}
+
+/// The phonetic reading of a transcript (`src/phonetic.rs`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SoundsLike {
+    /// A CMUdict pronouncing dictionary (Debian's pocketsphinx-en-us ships one).
+    pub dict: PathBuf,
+    /// A direction is read under this alignment cost per heard phone
+    /// (0: a phone-for-phone match; a phone wrong costs 1, half within a kind).
+    pub max_cost: f32,
+    /// A stop phrase is spotted anywhere under this cost per phone of the phrase.
+    pub stop_max_cost: f32,
 }
 
 impl Default for MoonshineConfig {
@@ -258,6 +313,8 @@ impl Default for MoonshineConfig {
             beside: Beside::None,
             heads: 8,
             head_dim: 52,
+            sounds_like: None,
+            veto: None,
         }
     }
 }

@@ -14,6 +14,8 @@ mod endpoint;
 mod input;
 mod listen;
 mod offline;
+#[cfg_attr(not(feature = "moonshine"), allow(dead_code))] // read by the transcript decoder
+mod phonetic;
 mod service;
 mod vocab;
 

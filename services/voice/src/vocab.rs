@@ -332,6 +332,17 @@ impl Vocabulary {
         Ok(())
     }
 
+    /// A leading blimp name (the word as said) and the rest, normalised.
+    pub fn split_addressee(&self, transcript: &str) -> (Option<String>, String) {
+        let text = normalise(transcript);
+        match text.split_once(' ') {
+            Some((first, rest)) if self.blimp_named(first).is_some() => {
+                (Some(first.to_string()), rest.to_string())
+            }
+            _ => (None, text),
+        }
+    }
+
     /// The command alone (a leading blimp name is allowed and ignored).
     pub fn classify(&self, transcript: &str) -> Result<Command, NotACommand> {
         self.parse(transcript).map(|u| u.command)

@@ -79,7 +79,7 @@ pub fn open(cfg: &crate::config::VoiceConfig) -> anyhow::Result<Box<dyn Decoder>
         #[cfg(feature = "moonshine")]
         Engine::Moonshine => {
             use crate::config::Beside;
-            let transcript = moonshine::MoonshineDecoder::new(&cfg.moonshine)?;
+            let transcript = moonshine::MoonshineDecoder::new(&cfg.moonshine, &cfg.vocabulary)?;
             match cfg.moonshine.beside {
                 Beside::None => Ok(Box::new(transcript)),
                 #[cfg(feature = "pocketsphinx")]
@@ -87,6 +87,7 @@ pub fn open(cfg: &crate::config::VoiceConfig) -> anyhow::Result<Box<dyn Decoder>
                     transcript,
                     pocketsphinx::PocketsphinxDecoder::new(&cfg.pocketsphinx, &cfg.vocabulary)?,
                     &cfg.vocabulary,
+                    cfg.moonshine.veto.clone(),
                 ))),
                 #[cfg(not(feature = "pocketsphinx"))]
                 Beside::Pocketsphinx => anyhow::bail!(

@@ -16,6 +16,8 @@
 
 use super::{DecodeError, Decoder, Heard, Utterance};
 use crate::config::MoonshineConfig;
+use crate::phonetic::{Lexicon, PhoneticReader};
+use crate::vocab::Vocabulary;
 use ort::session::{Session, SessionInputValue};
 use ort::value::{DynValue, Tensor};
 use std::borrow::Cow;
@@ -116,13 +118,16 @@ pub struct MoonshineDecoder {
     head_dim: usize,
     vocabulary: Vec<Vec<u8>>,
     cfg: MoonshineConfig,
+    /// The phrase table, and its phonetic reading if the config has one.
+    phrases: Vocabulary,
+    sounds_like: Option<PhoneticReader>,
 }
 
 // Used from one thread at a time.
 unsafe impl Send for MoonshineDecoder {}
 
 impl MoonshineDecoder {
-    pub fn new(cfg: &MoonshineConfig) -> Result<Self, DecodeError> {
+    pub fn new(cfg: &MoonshineConfig, phrases: &Vocabulary) -> Result<Self, DecodeError> {
         let library = in_cache(&cfg.library);
         let model = in_cache(&cfg.model);
         let (Some(encoder_file), Some(decoder_file)) = (
@@ -181,6 +186,15 @@ impl MoonshineDecoder {
                 Ok((o, own))
             })
             .collect::<Result<Vec<_>, _>>()?;
+        let sounds_like = match &cfg.sounds_like {
+            Some(s) => Some(PhoneticReader::new(
+                Lexicon::load(&s.dict).map_err(engine_err)?,
+                phrases,
+                s.max_cost,
+                s.stop_max_cost,
+            )),
+            None => None,
+        };
         let tokenizer = model.join("tokenizer.bin");
         let vocabulary = std::fs::read(&tokenizer)
             .map_err(|e| engine_err(format!("{}: {e}", tokenizer.display())))
@@ -195,6 +209,8 @@ impl MoonshineDecoder {
             head_dim: cfg.head_dim,
             vocabulary,
             cfg: cfg.clone(),
+            phrases: phrases.clone(),
+            sounds_like,
         })
     }
 
@@ -290,6 +306,39 @@ impl MoonshineDecoder {
     }
 }
 
+impl MoonshineDecoder {
+    /// How near the text sounds to a stop phrase (cost per phrase phone);
+    /// `None` without `[moonshine.sounds_like]` or without phones.
+    pub fn stop_cost(&self, text: &str) -> Option<f32> {
+        let (_, rest) = self.phrases.split_addressee(text);
+        Some(self.sounds_like.as_ref()?.costs(&rest)?.stop)
+    }
+
+    /// A transcript that is no command but sounds like one: the command's
+    /// first phrase (after the blimp's name, if it named one), and a note
+    /// of the costs (read or not).
+    fn read_by_sound(&self, text: &str) -> Option<(Option<String>, String)> {
+        let reader = self.sounds_like.as_ref()?;
+        if self.phrases.classify(text).is_ok() {
+            return None;
+        }
+        let (name, rest) = self.phrases.split_addressee(text);
+        let costs = reader.costs(&rest)?;
+        let read = reader
+            .read(&costs)
+            .and_then(|c| self.phrases.commands.get(&c)?.first())
+            .map(|phrase| match &name {
+                Some(n) => format!("{n} {phrase}"),
+                None => phrase.clone(),
+            });
+        let why = match &read {
+            Some(r) => format!("heard {text:?}, sounds like {r:?} ({costs})"),
+            None => format!("heard {text:?}, sounds like no command ({costs})"),
+        };
+        Some((read, why))
+    }
+}
+
 /// The most likely token and its probability (softmax of the logits); with
 /// `not_end`, the most likely one that is not the end of the transcript.
 fn best_token(logits: &[f32], not_end: bool) -> (usize, f32) {
@@ -326,6 +375,10 @@ impl Decoder for MoonshineDecoder {
         if text.trim().is_empty() {
             return Ok(None);
         }
+        let (text, note) = match self.read_by_sound(&text) {
+            Some((read, why)) => (read.unwrap_or(text), format!("{note}; {why}")),
+            None => (text, note),
+        };
         Ok(Some(Heard {
             text,
             confidence,

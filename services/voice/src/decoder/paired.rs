@@ -6,23 +6,31 @@
 //!   preferred to a missed one).
 //! - Else Moonshine's command, if its transcript is one.
 //! - Else PocketSphinx's answer, as PocketSphinx gave it (its garbage path
-//!   and quiet-word filter did the rejecting).
+//!   and quiet-word filter did the rejecting), unless Moonshine is sure of
+//!   a transcript that is no command (`[moonshine.veto]`: its confidence at
+//!   least `confidence`). A stop survives that veto unless the transcript
+//!   also sounds like no stop phrase (its phonetic stop cost at least
+//!   `stop_cost`; without `[moonshine.sounds_like]` a stop always survives).
 //!
 //! Fitted on the corpus's development half (services/voice/README.md):
 //! Moonshine alone misses directions in the synthetic voices ("ghost raid"
 //! for "go straight") but rejects what is no command; PocketSphinx's grammar
-//! hears the directions. A veto of PocketSphinx's direction by a Moonshine
-//! sentence was measured and lost more directions than it gained rejections.
+//! hears the directions, and also hears stops and directions in sentences
+//! Moonshine transcribes clearly ("turn on the lights", "go ahead and sit
+//! down"). A veto by the transcript's length lost more directions than it
+//! gained rejections; the veto by its confidence lost none.
 
 use super::moonshine::MoonshineDecoder;
 use super::pocketsphinx::PocketsphinxDecoder;
 use super::{DecodeError, Decoder, Heard, Utterance};
+use crate::config::Veto;
 use crate::vocab::{Command, Vocabulary};
 
 pub struct PairedDecoder {
     moonshine: MoonshineDecoder,
     pocketsphinx: PocketsphinxDecoder,
     vocabulary: Vocabulary,
+    veto: Option<Veto>,
 }
 
 impl PairedDecoder {
@@ -30,13 +38,38 @@ impl PairedDecoder {
         moonshine: MoonshineDecoder,
         pocketsphinx: PocketsphinxDecoder,
         vocabulary: &Vocabulary,
+        veto: Option<Veto>,
     ) -> Self {
         Self {
             moonshine,
             pocketsphinx,
             vocabulary: vocabulary.clone(),
+            veto,
         }
     }
+
+    /// Whether Moonshine is sure of a transcript that is no command, and if
+    /// so whether it also sounds like no stop.
+    fn sure(&self, transcript: &Option<Heard>) -> Option<Sure> {
+        let v = self.veto.as_ref()?;
+        let h = transcript.as_ref()?;
+        if h.confidence < v.confidence || command(&self.vocabulary, transcript).is_some() {
+            return None;
+        }
+        Some(Sure {
+            unlike_stop: self
+                .moonshine
+                .stop_cost(&h.text)
+                .is_some_and(|c| c >= v.stop_cost),
+        })
+    }
+}
+
+/// Moonshine is sure of a transcript that is no command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Sure {
+    /// ... and it sounds like no stop phrase either.
+    pub unlike_stop: bool,
 }
 
 /// What the phrase table makes of a decoder's answer (`None`: no command).
@@ -53,6 +86,7 @@ pub fn choose(
     vocabulary: &Vocabulary,
     transcript: Option<Heard>,
     grammar: Option<Heard>,
+    sure: Option<Sure>,
 ) -> Option<Heard> {
     let (t, g) = (
         command(vocabulary, &transcript),
@@ -75,11 +109,25 @@ pub fn choose(
     if t == Some(Command::Stop) {
         return with_note(transcript);
     }
+    let vetoed = |transcript: Option<Heard>| {
+        with_note(transcript).map(|mut h| {
+            h.note = h
+                .note
+                .map(|n| format!("{n}; pocketsphinx vetoed: moonshine is sure"));
+            h
+        })
+    };
     if g == Some(Command::Stop) {
+        if sure.is_some_and(|s| s.unlike_stop) {
+            return vetoed(transcript);
+        }
         return with_note(grammar);
     }
     if t.is_some() {
         return with_note(transcript);
+    }
+    if g.is_some() && sure.is_some() {
+        return vetoed(transcript);
     }
     match grammar {
         Some(_) => with_note(grammar),
@@ -103,7 +151,9 @@ impl Decoder for PairedDecoder {
             decoder: "pocketsphinx",
             why: "its thread panicked".into(),
         })??;
-        Ok(choose(&self.vocabulary, transcript?, grammar))
+        let transcript = transcript?;
+        let sure = self.sure(&transcript);
+        Ok(choose(&self.vocabulary, transcript, grammar, sure))
     }
 
     fn prepare(&mut self) -> Result<(), DecodeError> {
@@ -125,8 +175,40 @@ mod tests {
     }
 
     fn pick(t: Option<Heard>, g: Option<Heard>) -> Option<Command> {
+        pick_sure(t, g, None)
+    }
+
+    fn pick_sure(t: Option<Heard>, g: Option<Heard>, sure: Option<Sure>) -> Option<Command> {
         let v = Vocabulary::english();
-        choose(&v, t, g).and_then(|h| v.classify(&h.text).ok())
+        choose(&v, t, g, sure).and_then(|h| v.classify(&h.text).ok())
+    }
+
+    #[test]
+    fn a_sure_transcript_vetoes_the_grammars_direction() {
+        let sure = Some(Sure { unlike_stop: false });
+        assert_eq!(
+            pick_sure(heard("Turn on the lights."), heard("turn left"), sure),
+            None
+        );
+        // Its own command is no veto.
+        assert_eq!(
+            pick_sure(heard("Go left."), heard("right"), sure),
+            Some(Command::Left)
+        );
+    }
+
+    #[test]
+    fn a_stop_survives_a_sure_transcript_unless_it_sounds_like_no_stop() {
+        let t = || heard("How much does it cost?");
+        assert_eq!(
+            pick_sure(t(), heard("stop"), Some(Sure { unlike_stop: false })),
+            Some(Command::Stop)
+        );
+        assert_eq!(
+            pick_sure(t(), heard("stop"), Some(Sure { unlike_stop: true })),
+            None
+        );
+        assert_eq!(pick_sure(t(), heard("stop"), None), Some(Command::Stop));
     }
 
     #[test]
