@@ -75,6 +75,11 @@ ko_oog_eval=("만나서 반갑습니다" "점심을 먹었어요")
 voices_dev=(flite:kal16 flite:rms espeak:en-us espeak:en-gb espeak:en-us+f3 espeak:en-gb-x-rp espeak:en-us+m3)
 voices_eval=(flite:awb flite:slt espeak:en-us-nyc+f4 espeak:en-gb-x-gbclan+m2 espeak:en-029+m7
   espeak:en-gb-scotland+f2 espeak:en-gb-x-gbcwmd+m4)
+# Dev also has the regional accents of eval's voices, each in another
+# variant (a different speaker of that accent): a dev half of standard
+# accents alone could not tune the decoders for accents at all.
+accents_dev=(espeak:en-gb-scotland+m1 espeak:en-029+f2 espeak:en-us-nyc+m5 espeak:en-gb-x-gbclan+f1
+  espeak:en-gb-x-gbcwmd+f2)
 ko_dev=(espeak:ko espeak:ko+f3 espeak:ko+m7)
 ko_eval=(espeak:ko+f2 espeak:ko+m3 espeak:ko+klatt)
 speeds=(1.0 0.8 1.25) # duration factor: normal, fast, slow
@@ -92,14 +97,17 @@ job() { # job HALF LANG VOICE KIND EXPECT TEXT
   printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$f" "$h" "$l" "$v" "$c" "$k" "$e" "$s" "$p" "$t"
   n_job=$((n_job + 1))
 }
+english_jobs() { # english_jobs HALF VOICE
+  local h="$1" v="$2" ph s
+  local -n near="near_$h" oog="oog_$h"
+  for ph in "${commands[@]}"; do job "$h" en "$v" command "${ph%%|*}" "${ph#*|}"; done
+  for s in "${near_misses[@]}" "${near[@]}"; do job "$h" en "$v" near-miss none "$s"; done
+  for s in "${oog[@]}"; do job "$h" en "$v" oog none "$s"; done
+}
 jobs_for() { # jobs_for HALF
   local h="$1" v ph s
-  local -n vs="voices_$h" kos="ko_$h" near="near_$h" oog="oog_$h" kooog="ko_oog_$h"
-  for v in "${vs[@]}"; do
-    for ph in "${commands[@]}"; do job "$h" en "$v" command "${ph%%|*}" "${ph#*|}"; done
-    for s in "${near_misses[@]}" "${near[@]}"; do job "$h" en "$v" near-miss none "$s"; done
-    for s in "${oog[@]}"; do job "$h" en "$v" oog none "$s"; done
-  done
+  local -n vs="voices_$h" kos="ko_$h" kooog="ko_oog_$h"
+  for v in "${vs[@]}"; do english_jobs "$h" "$v"; done
   for v in "${kos[@]}"; do
     for ph in "${ko_commands[@]}"; do job "$h" ko "$v" command "${ph%%|*}" "${ph#*|}"; done
     for s in "${ko_near[@]}"; do job "$h" ko "$v" near-miss none "$s"; done
@@ -109,7 +117,13 @@ jobs_for() { # jobs_for HALF
 # Both halves always numbered the same way (a clip's speed, pitch and noise
 # do not depend on which half is made), then the ones asked for kept.
 case "$half" in dev|eval|both) ;; *) echo "corpus.sh: --half dev|eval|both, not $half" >&2; exit 2 ;; esac
-{ jobs_for dev; jobs_for eval; } | awk -F'\t' -v h="$half" 'h == "both" || $2 == h' >"$out/jobs/all.tsv"
+# The accents join dev last, so the eval clips' numbers (their speed, pitch
+# and noise) are what they were before dev had them.
+{
+  jobs_for dev
+  jobs_for eval
+  for v in "${accents_dev[@]}"; do english_jobs dev "$v"; done
+} | awk -F'\t' -v h="$half" 'h == "both" || $2 == h' >"$out/jobs/all.tsv"
 
 # --- Rendering ------------------------------------------------------------
 # Every clip: the voice at its speed and pitch (the synthesizer's own: sox's

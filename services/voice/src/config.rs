@@ -117,6 +117,14 @@ impl VoiceConfig {
                 }
             }
         }
+        if let Some(c) = &self.moonshine.constrained {
+            if !(0.0..=1.0).contains(&c.min_confidence) {
+                return Err(format!(
+                    "moonshine.constrained.min_confidence {} is not in [0, 1]",
+                    c.min_confidence
+                ));
+            }
+        }
         if let Some(v) = &self.moonshine.veto {
             if !(0.0..=1.0).contains(&v.confidence) {
                 return Err(format!(
@@ -269,9 +277,22 @@ pub struct MoonshineConfig {
     /// Reading a transcript that is no command by how it sounds
     /// (`src/phonetic.rs`); without the table, by its words only.
     pub sounds_like: Option<SoundsLike>,
+    /// Reading a transcript that is no command as the likeliest command the
+    /// model would write for the audio (`decoder/moonshine.rs`); without
+    /// the table, never.
+    pub constrained: Option<Constrained>,
     /// With `beside`: when the transcript's own answer overrules the other
     /// decoder's (`decoder/paired.rs`); without the table, never.
     pub veto: Option<Veto>,
+}
+
+/// The constrained reading (`decoder/moonshine.rs`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Constrained {
+    /// The command stands if the geometric mean of its tokens'
+    /// probabilities (the end included) is at least this.
+    pub min_confidence: f32,
 }
 
 /// The pair's veto (`decoder/paired.rs`).
@@ -314,6 +335,7 @@ impl Default for MoonshineConfig {
             heads: 8,
             head_dim: 52,
             sounds_like: None,
+            constrained: None,
             veto: None,
         }
     }

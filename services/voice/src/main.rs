@@ -7,6 +7,8 @@
 
 mod args;
 mod audio;
+#[cfg_attr(not(feature = "moonshine"), allow(dead_code))] // read by the transcript decoder
+mod command_prefix;
 mod config;
 mod corpus;
 mod decoder;

@@ -15,6 +15,7 @@
 //! about 6), so a hallucinated repetition ends.
 
 use super::{DecodeError, Decoder, Heard, Utterance};
+use crate::command_prefix::CommandPrefix;
 use crate::config::MoonshineConfig;
 use crate::phonetic::{Lexicon, PhoneticReader};
 use crate::vocab::Vocabulary;
@@ -121,6 +122,10 @@ pub struct MoonshineDecoder {
     /// The phrase table, and its phonetic reading if the config has one.
     phrases: Vocabulary,
     sounds_like: Option<PhoneticReader>,
+    /// The phrase table as prefixes, for the constrained reading.
+    prefix: Option<CommandPrefix>,
+    /// Each token's text (the word-start mark as a space; `None`: not UTF-8).
+    pieces: Vec<Option<String>>,
 }
 
 // Used from one thread at a time.
@@ -199,6 +204,14 @@ impl MoonshineDecoder {
         let vocabulary = std::fs::read(&tokenizer)
             .map_err(|e| engine_err(format!("{}: {e}", tokenizer.display())))
             .and_then(|b| read_tokenizer(&b).map_err(engine_err))?;
+        let pieces = vocabulary
+            .iter()
+            .map(|t| {
+                std::str::from_utf8(t)
+                    .ok()
+                    .map(|s| s.replace(WORD_START, " "))
+            })
+            .collect();
         Ok(Self {
             _env: env,
             encoder,
@@ -207,29 +220,37 @@ impl MoonshineDecoder {
             present_names,
             heads: cfg.heads,
             head_dim: cfg.head_dim,
-            vocabulary,
             cfg: cfg.clone(),
             phrases: phrases.clone(),
             sounds_like,
+            prefix: Some(CommandPrefix::new(phrases)),
+            pieces,
+            vocabulary,
         })
     }
 
-    /// The transcript, the geometric mean of its tokens' probabilities, and
-    /// where the time went (for `--decode`'s note).
-    pub fn transcribe(&mut self, audio: Vec<f32>) -> Result<(String, f32, String), DecodeError> {
-        let t0 = std::time::Instant::now();
-        let limit = token_limit(audio.len(), self.cfg.tokens_per_second);
+    /// The encoder's hidden states for the audio.
+    fn encode(&mut self, audio: Vec<f32>) -> Result<DynValue, DecodeError> {
         let n = audio.len();
         let input = Tensor::from_array(([1usize, n], audio)).map_err(engine_err)?;
-        let hidden: DynValue = {
-            let mut out = self
-                .encoder
-                .run(ort::inputs!["input_values" => input])
-                .map_err(engine_err)?;
-            out.remove("last_hidden_state")
-                .ok_or_else(|| engine_err("the encoder gave no last_hidden_state"))?
-        };
-        let encoder_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let mut out = self
+            .encoder
+            .run(ort::inputs!["input_values" => input])
+            .map_err(engine_err)?;
+        out.remove("last_hidden_state")
+            .ok_or_else(|| engine_err("the encoder gave no last_hidden_state"))
+    }
+
+    /// Greedy decoding from the start: at each step `pick` chooses the
+    /// token from the step's logits and the tokens so far (`None`: stop; the
+    /// end token stops too). The tokens, the sum of their log
+    /// probabilities, and the end token's probability if it ended them.
+    fn steps(
+        &mut self,
+        hidden: &DynValue,
+        limit: usize,
+        mut pick: impl FnMut(&[f32], &[usize]) -> Option<(usize, f32)>,
+    ) -> Result<(Vec<usize>, f64, Option<f32>), DecodeError> {
         let mut past: Vec<DynValue> = Vec::with_capacity(self.past_names.len());
         for _ in &self.past_names {
             let empty = Tensor::<f32>::from_array((
@@ -249,7 +270,7 @@ impl MoonshineDecoder {
                         .map_err(engine_err)?
                         .into(),
                 ),
-                ("encoder_hidden_states".into(), (&hidden).into()),
+                ("encoder_hidden_states".into(), hidden.into()),
                 (
                     "use_cache_branch".into(),
                     Tensor::from_array(([1usize], vec![step > 0]))
@@ -261,16 +282,15 @@ impl MoonshineDecoder {
                 inputs.push((name.as_str().into(), v.into()));
             }
             let mut out = self.decoder.run(inputs).map_err(engine_err)?;
-            let (best, p) = {
+            let chosen = {
                 let logits = out
                     .get("logits")
                     .ok_or_else(|| engine_err("the decoder gave no logits"))?;
                 // [1, 1, vocabulary]: one step's.
                 let (_, l) = logits.try_extract_tensor::<f32>().map_err(engine_err)?;
-                // Noise over speech often ends the transcript before it
-                // begins: the first token may be made not to be the end.
-                best_token(l, step < self.cfg.min_tokens)
+                pick(l, &ids)
             };
+            let Some((best, p)) = chosen else { break };
             let mut fresh = Vec::with_capacity(past.len());
             for (i, (name, own)) in self.present_names.iter().enumerate() {
                 if step == 0 || *own {
@@ -285,12 +305,33 @@ impl MoonshineDecoder {
                 past[i] = v;
             }
             if best == EOS {
-                break;
+                return Ok((ids, logp, Some(p)));
             }
             logp += (p as f64).ln();
             ids.push(best);
             token = best as i64;
         }
+        Ok((ids, logp, None))
+    }
+
+    /// The transcript, the geometric mean of its tokens' probabilities, and
+    /// where the time went (for `--decode`'s note); with the encoder's
+    /// states, for a constrained reading after it.
+    pub fn transcribe(
+        &mut self,
+        audio: Vec<f32>,
+    ) -> Result<(String, f32, String, DynValue), DecodeError> {
+        let t0 = std::time::Instant::now();
+        let limit = token_limit(audio.len(), self.cfg.tokens_per_second);
+        let hidden = self.encode(audio)?;
+        let encoder_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let min_tokens = self.cfg.min_tokens;
+        let (ids, logp, _) = self.steps(&hidden, limit, |l, ids| {
+            // Noise over speech often ends the transcript before it
+            // begins: the first token may be made not to be the end.
+            let (best, p) = best_token(l, ids.len() < min_tokens);
+            Some((best, p))
+        })?;
         let text = detokenize(&self.vocabulary, &ids);
         let confidence = if ids.is_empty() {
             0.0
@@ -302,8 +343,65 @@ impl MoonshineDecoder {
             "encoder {encoder_ms:.0} ms, {} tokens {steps_ms:.0} ms",
             ids.len()
         );
-        Ok((text, confidence, note))
+        Ok((text, confidence, note, hidden))
     }
+
+    /// The most likely command the model would write for this audio (each
+    /// token the likeliest that keeps the text a command's prefix, the end
+    /// only after a whole command): its text and the geometric mean of its
+    /// tokens' probabilities, end included. `None` if no command fits.
+    fn constrained(
+        &mut self,
+        hidden: &DynValue,
+        limit: usize,
+    ) -> Result<Option<(String, f32)>, DecodeError> {
+        let Some(prefix) = self.prefix.take() else {
+            return Ok(None);
+        };
+        let pieces = std::mem::take(&mut self.pieces);
+        let mut text = String::new();
+        let result = self.steps(hidden, limit, |l, ids| {
+            if let Some(&last) = ids.last() {
+                text.push_str(pieces[last].as_deref().unwrap_or(""));
+            }
+            let (max, sum) = softmax_parts(l);
+            let mut order: Vec<usize> = (0..l.len()).collect();
+            let top = CONSTRAINED_TOP.min(order.len());
+            order.select_nth_unstable_by(top - 1, |&a, &b| l[b].total_cmp(&l[a]));
+            order.truncate(top);
+            order.sort_unstable_by(|&a, &b| l[b].total_cmp(&l[a]));
+            let t = order.into_iter().find(|&t| {
+                if t == EOS {
+                    return prefix.complete(&text).is_some();
+                }
+                match &pieces[t] {
+                    Some(piece) => prefix.allows(&format!("{text}{piece}")),
+                    None => false,
+                }
+            })?;
+            Some((t, (((l[t] - max) as f64).exp() / sum) as f32))
+        });
+        let pieces_back = pieces;
+        self.pieces = pieces_back;
+        self.prefix = Some(prefix);
+        let (ids, logp, end) = result?;
+        let Some(end) = end else {
+            return Ok(None); // no command fitted, or it ran to the limit
+        };
+        let logp = logp + (end as f64).ln();
+        let text = detokenize(&self.vocabulary, &ids);
+        Ok(Some((text, (logp / (ids.len() + 1) as f64).exp() as f32)))
+    }
+}
+
+/// Tokens looked at per constrained step, likeliest first: a command's
+/// next token is among them or the audio is no command.
+const CONSTRAINED_TOP: usize = 2000;
+
+/// The logits' maximum and the sum of exp(logit - max).
+fn softmax_parts(logits: &[f32]) -> (f32, f64) {
+    let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    (max, logits.iter().map(|&v| ((v - max) as f64).exp()).sum())
 }
 
 impl MoonshineDecoder {
@@ -353,8 +451,7 @@ fn best_token(logits: &[f32], not_end: bool) -> (usize, f32) {
                 (bi, bm)
             }
         });
-    let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-    let sum: f64 = logits.iter().map(|&v| ((v - max) as f64).exp()).sum();
+    let (max, sum) = softmax_parts(logits);
     (best, (((logits[best] - max) as f64).exp() / sum) as f32)
 }
 
@@ -371,20 +468,36 @@ impl Decoder for MoonshineDecoder {
             });
         };
         let audio = model_input(samples, self.cfg.peak_dbfs);
-        let (text, confidence, note) = self.transcribe(audio)?;
+        let limit = token_limit(audio.len(), self.cfg.tokens_per_second);
+        let (text, confidence, mut note, hidden) = self.transcribe(audio)?;
         if text.trim().is_empty() {
             return Ok(None);
         }
-        let (text, note) = match self.read_by_sound(&text) {
-            Some((read, why)) => (read.unwrap_or(text), format!("{note}; {why}")),
-            None => (text, note),
+        let heard = |text, confidence, note| {
+            Ok(Some(Heard {
+                text,
+                confidence,
+                rejected: None,
+                note: Some(note),
+            }))
         };
-        Ok(Some(Heard {
-            text,
-            confidence,
-            rejected: None,
-            note: Some(note),
-        }))
+        if self.phrases.classify(&text).is_ok() {
+            return heard(text, confidence, note);
+        }
+        // No command as heard: the likeliest command the model would
+        // write instead, if likely enough; else how the transcript sounds.
+        if let Some(min) = self.cfg.constrained.as_ref().map(|c| c.min_confidence) {
+            if let Some((c, p)) = self.constrained(&hidden, limit)? {
+                note = format!("{note}; heard {text:?}, constrained {c:?} {p:.3}");
+                if p >= min && self.phrases.classify(&c).is_ok() {
+                    return heard(c, p, note);
+                }
+            }
+        }
+        match self.read_by_sound(&text) {
+            Some((read, why)) => heard(read.unwrap_or(text), confidence, format!("{note}; {why}")),
+            None => heard(text, confidence, note),
+        }
     }
 }
 
