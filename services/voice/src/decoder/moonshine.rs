@@ -18,7 +18,7 @@ use super::{DecodeError, Decoder, Heard, Utterance};
 use crate::command_prefix::CommandPrefix;
 use crate::config::MoonshineConfig;
 use crate::phonetic::{Lexicon, PhoneticReader};
-use crate::vocab::Vocabulary;
+use crate::vocab::{NotACommand, Vocabulary};
 use ort::session::{Session, SessionInputValue};
 use ort::value::{DynValue, Tensor};
 use std::borrow::Cow;
@@ -481,12 +481,16 @@ impl Decoder for MoonshineDecoder {
                 note: Some(note),
             }))
         };
-        if self.phrases.classify(&text).is_ok() {
-            return heard(text, confidence, note);
-        }
-        // No command as heard: the likeliest command the model would
-        // write instead, if likely enough; else how the transcript sounds.
-        if let Some(min) = self.cfg.constrained.as_ref().map(|c| c.min_confidence) {
+        let out_of_place = match self.phrases.classify(&text) {
+            Ok(_) => return heard(text, confidence, note),
+            Err(why) => matches!(why, NotACommand::OutOfPlace(_)),
+        };
+        // No command as heard: the likeliest command the model would write
+        // instead, if likely enough; else how the transcript sounds. Not
+        // when it heard a command word among others ("All right then."):
+        // the word was heard, and the words around it make it no command.
+        let min = self.cfg.constrained.as_ref().map(|c| c.min_confidence);
+        if let Some(min) = min.filter(|_| !out_of_place) {
             if let Some((c, p)) = self.constrained(&hidden, limit)? {
                 note = format!("{note}; heard {text:?}, constrained {c:?} {p:.3}");
                 if p >= min && self.phrases.classify(&c).is_ok() {
