@@ -92,13 +92,19 @@ n_job=0
 job() { # job HALF LANG VOICE KIND EXPECT TEXT
   local h="$1" l="$2" v="$3" k="$4" e="$5" t="$6"
   local s="${speeds[$((n_job % 3))]}" p="${pitches[$(((n_job / 3) % 3))]}"
-  local c="${conditions[$((n_job % 5))]}"
+  local c="${conditions[$(((n_job + cond_shift) % 5))]}"
   local f="$h/$l/${v//[:+]/_}/$(printf %03d "$n_job")_$c.wav"
   printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$f" "$h" "$l" "$v" "$c" "$k" "$e" "$s" "$p" "$t"
   n_job=$((n_job + 1))
 }
+# Every voice says 55 phrases, a multiple of the 5 conditions, so without a
+# shift each phrase would meet one condition in all of a half's voices (dev's
+# "stop" never in babble). Dev's English voices shift the conditions by one
+# each; eval's keep the numbering its figures were first measured on.
+cond_shift=0
 english_jobs() { # english_jobs HALF VOICE
   local h="$1" v="$2" ph s
+  if [ "$h" = dev ]; then cond_shift=$((cond_shift + 1)); else cond_shift=0; fi
   local -n near="near_$h" oog="oog_$h"
   for ph in "${commands[@]}"; do job "$h" en "$v" command "${ph%%|*}" "${ph#*|}"; done
   for s in "${near_misses[@]}" "${near[@]}"; do job "$h" en "$v" near-miss none "$s"; done
@@ -108,6 +114,7 @@ jobs_for() { # jobs_for HALF
   local h="$1" v ph s
   local -n vs="voices_$h" kos="ko_$h" kooog="ko_oog_$h"
   for v in "${vs[@]}"; do english_jobs "$h" "$v"; done
+  cond_shift=0
   for v in "${kos[@]}"; do
     for ph in "${ko_commands[@]}"; do job "$h" ko "$v" command "${ph%%|*}" "${ph#*|}"; done
     for s in "${ko_near[@]}"; do job "$h" ko "$v" near-miss none "$s"; done

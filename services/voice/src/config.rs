@@ -118,11 +118,13 @@ impl VoiceConfig {
             }
         }
         if let Some(c) = &self.moonshine.constrained {
-            if !(0.0..=1.0).contains(&c.min_confidence) {
-                return Err(format!(
-                    "moonshine.constrained.min_confidence {} is not in [0, 1]",
-                    c.min_confidence
-                ));
+            for (name, v) in [
+                ("min_confidence", c.min_confidence),
+                ("stop_min_confidence", c.stop_min_confidence),
+            ] {
+                if !(0.0..=1.0).contains(&v) {
+                    return Err(format!("moonshine.constrained.{name} {v} is not in [0, 1]"));
+                }
             }
         }
         if let Some(v) = &self.moonshine.veto {
@@ -293,6 +295,8 @@ pub struct Constrained {
     /// The command stands if the geometric mean of its tokens'
     /// probabilities (the end included) is at least this.
     pub min_confidence: f32,
+    /// A stop stands from this (the safety word: lower).
+    pub stop_min_confidence: f32,
 }
 
 /// The pair's veto (`decoder/paired.rs`).

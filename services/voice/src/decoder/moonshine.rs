@@ -18,7 +18,7 @@ use super::{DecodeError, Decoder, Heard, Utterance};
 use crate::command_prefix::CommandPrefix;
 use crate::config::MoonshineConfig;
 use crate::phonetic::{Lexicon, PhoneticReader};
-use crate::vocab::{NotACommand, Vocabulary};
+use crate::vocab::{Command, NotACommand, Vocabulary};
 use ort::session::{Session, SessionInputValue};
 use ort::value::{DynValue, Tensor};
 use std::borrow::Cow;
@@ -489,11 +489,16 @@ impl Decoder for MoonshineDecoder {
         // instead, if likely enough; else how the transcript sounds. Not
         // when it heard a command word among others ("All right then."):
         // the word was heard, and the words around it make it no command.
-        let min = self.cfg.constrained.as_ref().map(|c| c.min_confidence);
-        if let Some(min) = min.filter(|_| !out_of_place) {
+        let bounds = self.cfg.constrained.clone().filter(|_| !out_of_place);
+        if let Some(bounds) = bounds {
             if let Some((c, p)) = self.constrained(&hidden, limit)? {
                 note = format!("{note}; heard {text:?}, constrained {c:?} {p:.3}");
-                if p >= min && self.phrases.classify(&c).is_ok() {
+                let min = match self.phrases.classify(&c) {
+                    Ok(Command::Stop) => bounds.stop_min_confidence,
+                    Ok(_) => bounds.min_confidence,
+                    Err(_) => f32::INFINITY,
+                };
+                if p >= min {
                     return heard(c, p, note);
                 }
             }
