@@ -18,7 +18,8 @@
 //! hears the directions, and also hears stops and directions in sentences
 //! Moonshine transcribes clearly ("turn on the lights", "go ahead and sit
 //! down"). A veto by the transcript's length lost more directions than it
-//! gained rejections; the veto by its confidence lost none.
+//! gained rejections; the veto by its confidence (0.8) lost 1 direction and
+//! gained 4 rejections.
 
 use super::moonshine::MoonshineDecoder;
 use super::pocketsphinx::PocketsphinxDecoder;
