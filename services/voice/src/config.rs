@@ -373,6 +373,26 @@ mod tests {
     }
 
     #[test]
+    fn a_reading_bound_out_of_range_is_named() {
+        for (table, key) in [
+            ("[moonshine.veto]\nconfidence = 1.5\nstop_cost = 0.3", "veto.confidence"),
+            (
+                "[moonshine.constrained]\nmin_confidence = 0.1\nstop_min_confidence = -1",
+                "constrained.stop_min_confidence",
+            ),
+            (
+                "[moonshine.sounds_like]\ndict = \"d\"\nmax_cost = nan\nstop_max_cost = 0.1",
+                "sounds_like.max_cost",
+            ),
+        ] {
+            let c: VoiceConfig =
+                hint_runtime::parse_toml(&format!("engine = \"moonshine\"\n{table}")).unwrap();
+            let e = c.validate().unwrap_err();
+            assert!(e.contains(key), "{e}");
+        }
+    }
+
+    #[test]
     fn the_default_label_is_engine_and_language() {
         assert_eq!(VoiceConfig::typed().decoder_id(), "typed-en");
     }
