@@ -375,7 +375,10 @@ mod tests {
     #[test]
     fn a_reading_bound_out_of_range_is_named() {
         for (table, key) in [
-            ("[moonshine.veto]\nconfidence = 1.5\nstop_cost = 0.3", "veto.confidence"),
+            (
+                "[moonshine.veto]\nconfidence = 1.5\nstop_cost = 0.3",
+                "veto.confidence",
+            ),
             (
                 "[moonshine.constrained]\nmin_confidence = 0.1\nstop_min_confidence = -1",
                 "constrained.stop_min_confidence",
