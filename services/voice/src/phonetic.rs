@@ -260,6 +260,22 @@ impl PhoneticReader {
         }
     }
 
+    /// How near the transcript comes to a stop phrase anywhere in it (cost
+    /// per phone of the phrase; `None`: no phones).
+    pub fn stop_cost(&self, transcript: &str) -> Option<f32> {
+        let heard = self.lexicon.phones(transcript);
+        (!heard.is_empty()).then(|| self.stop_in(&heard))
+    }
+
+    fn stop_in(&self, heard: &[Phone]) -> f32 {
+        self.phrases
+            .iter()
+            .filter(|(c, _)| *c == Command::Stop)
+            .flat_map(|(_, ps)| ps)
+            .map(|p| spotted(heard, p) / p.len().max(1) as f32)
+            .fold(f32::INFINITY, f32::min)
+    }
+
     /// How far the transcript is from each command (`None`: no phones).
     pub fn costs(&self, transcript: &str) -> Option<Costs> {
         let heard = self.lexicon.phones(transcript);
@@ -267,13 +283,7 @@ impl PhoneticReader {
             return None;
         }
         let n = heard.len() as f32;
-        let stop = self
-            .phrases
-            .iter()
-            .filter(|(c, _)| *c == Command::Stop)
-            .flat_map(|(_, ps)| ps)
-            .map(|p| spotted(&heard, p) / p.len().max(1) as f32)
-            .fold(f32::INFINITY, f32::min);
+        let stop = self.stop_in(&heard);
         let mut directions: Vec<(Command, f32)> = self
             .phrases
             .iter()

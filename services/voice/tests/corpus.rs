@@ -11,16 +11,7 @@ use support::*;
 
 /// The evaluation half, made once per target dir.
 fn eval_corpus() -> PathBuf {
-    let out = voice_bin().parent().unwrap().join("voice-corpus-eval");
-    let status = Command::new("bash")
-        .arg(repo_root().join("tools/voice/corpus.sh"))
-        .args(["--half", "eval"])
-        .arg(&out)
-        .stdout(Stdio::null())
-        .status()
-        .expect("running tools/voice/corpus.sh");
-    assert!(status.success(), "tools/voice/corpus.sh failed");
-    out
+    made_by("corpus.sh", &["--half", "eval"], "voice-corpus-eval")
 }
 
 #[derive(Debug, serde::Deserialize)]

@@ -108,6 +108,20 @@ pub fn model_file(dir: &Path, stem: &str) -> Option<PathBuf> {
 
 pub struct MoonshineDecoder {
     _env: ort::environment::Environment,
+    model: Model,
+    vocabulary: Vec<Vec<u8>>,
+    cfg: MoonshineConfig,
+    /// The phrase table, and its phonetic reading if the config has one.
+    phrases: Vocabulary,
+    sounds_like: Option<PhoneticReader>,
+    /// The phrase table as prefixes, for the constrained reading.
+    prefix: CommandPrefix,
+    /// Each token's text (the word-start mark as a space; `None`: not UTF-8).
+    pieces: Vec<Option<String>>,
+}
+
+/// The two sessions and what running the decoder needs to know of them.
+struct Model {
     encoder: Session,
     decoder: Session,
     /// The decoder's cache inputs (`past_key_values.N.{decoder,encoder}.{key,value}`).
@@ -117,15 +131,6 @@ pub struct MoonshineDecoder {
     present_names: Vec<(String, bool)>,
     heads: usize,
     head_dim: usize,
-    vocabulary: Vec<Vec<u8>>,
-    cfg: MoonshineConfig,
-    /// The phrase table, and its phonetic reading if the config has one.
-    phrases: Vocabulary,
-    sounds_like: Option<PhoneticReader>,
-    /// The phrase table as prefixes, for the constrained reading.
-    prefix: Option<CommandPrefix>,
-    /// Each token's text (the word-start mark as a space; `None`: not UTF-8).
-    pieces: Vec<Option<String>>,
 }
 
 // Used from one thread at a time.
@@ -214,21 +219,25 @@ impl MoonshineDecoder {
             .collect();
         Ok(Self {
             _env: env,
-            encoder,
-            decoder,
-            past_names,
-            present_names,
-            heads: cfg.heads,
-            head_dim: cfg.head_dim,
+            model: Model {
+                encoder,
+                decoder,
+                past_names,
+                present_names,
+                heads: cfg.heads,
+                head_dim: cfg.head_dim,
+            },
             cfg: cfg.clone(),
             phrases: phrases.clone(),
             sounds_like,
-            prefix: Some(CommandPrefix::new(phrases)),
+            prefix: CommandPrefix::new(phrases),
             pieces,
             vocabulary,
         })
     }
+}
 
+impl Model {
     /// The encoder's hidden states for the audio.
     fn encode(&mut self, audio: Vec<f32>) -> Result<DynValue, DecodeError> {
         let n = audio.len();
@@ -313,20 +322,22 @@ impl MoonshineDecoder {
         }
         Ok((ids, logp, None))
     }
+}
 
+impl MoonshineDecoder {
     /// The transcript, the geometric mean of its tokens' probabilities, and
     /// where the time went (for `--decode`'s note); with the encoder's
     /// states, for a constrained reading after it.
     pub fn transcribe(
         &mut self,
         audio: Vec<f32>,
+        limit: usize,
     ) -> Result<(String, f32, String, DynValue), DecodeError> {
         let t0 = std::time::Instant::now();
-        let limit = token_limit(audio.len(), self.cfg.tokens_per_second);
-        let hidden = self.encode(audio)?;
+        let hidden = self.model.encode(audio)?;
         let encoder_ms = t0.elapsed().as_secs_f64() * 1e3;
         let min_tokens = self.cfg.min_tokens;
-        let (ids, logp, _) = self.steps(&hidden, limit, |l, ids| {
+        let (ids, logp, _) = self.model.steps(&hidden, limit, |l, ids| {
             // Noise over speech often ends the transcript before it
             // begins: the first token may be made not to be the end.
             let (best, p) = best_token(l, ids.len() < min_tokens);
@@ -355,12 +366,9 @@ impl MoonshineDecoder {
         hidden: &DynValue,
         limit: usize,
     ) -> Result<Option<(String, f32)>, DecodeError> {
-        let Some(prefix) = self.prefix.take() else {
-            return Ok(None);
-        };
-        let pieces = std::mem::take(&mut self.pieces);
+        let (prefix, pieces) = (&self.prefix, &self.pieces);
         let mut text = String::new();
-        let result = self.steps(hidden, limit, |l, ids| {
+        let (ids, logp, end) = self.model.steps(hidden, limit, |l, ids| {
             if let Some(&last) = ids.last() {
                 text.push_str(pieces[last].as_deref().unwrap_or(""));
             }
@@ -380,11 +388,7 @@ impl MoonshineDecoder {
                 }
             })?;
             Some((t, (((l[t] - max) as f64).exp() / sum) as f32))
-        });
-        let pieces_back = pieces;
-        self.pieces = pieces_back;
-        self.prefix = Some(prefix);
-        let (ids, logp, end) = result?;
+        })?;
         let Some(end) = end else {
             return Ok(None); // no command fitted, or it ran to the limit
         };
@@ -409,7 +413,7 @@ impl MoonshineDecoder {
     /// `None` without `[moonshine.sounds_like]` or without phones.
     pub fn stop_cost(&self, text: &str) -> Option<f32> {
         let (_, rest) = self.phrases.split_addressee(text);
-        Some(self.sounds_like.as_ref()?.costs(&rest)?.stop)
+        self.sounds_like.as_ref()?.stop_cost(&rest)
     }
 
     /// A transcript that is no command but sounds like one: the command's
@@ -417,9 +421,6 @@ impl MoonshineDecoder {
     /// of the costs (read or not).
     fn read_by_sound(&self, text: &str) -> Option<(Option<String>, String)> {
         let reader = self.sounds_like.as_ref()?;
-        if self.phrases.classify(text).is_ok() {
-            return None;
-        }
         let (name, rest) = self.phrases.split_addressee(text);
         let costs = reader.costs(&rest)?;
         let read = reader
@@ -469,7 +470,7 @@ impl Decoder for MoonshineDecoder {
         };
         let audio = model_input(samples, self.cfg.peak_dbfs);
         let limit = token_limit(audio.len(), self.cfg.tokens_per_second);
-        let (text, confidence, mut note, hidden) = self.transcribe(audio)?;
+        let (text, confidence, mut note, hidden) = self.transcribe(audio, limit)?;
         if text.trim().is_empty() {
             return Ok(None);
         }

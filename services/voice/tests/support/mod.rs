@@ -32,17 +32,24 @@ pub fn repo_root() -> PathBuf {
         .unwrap()
 }
 
-/// The espeak-ng clips, made once per target dir by tools/voice/clips.sh.
-pub fn clips() -> PathBuf {
-    let out = voice_bin().parent().unwrap().join("voice-clips");
+/// The folder `name` in the target dir, made (once: the scripts keep what
+/// they made) by `tools/voice/SCRIPT ARGS… FOLDER`.
+pub fn made_by(script: &str, args: &[&str], name: &str) -> PathBuf {
+    let out = voice_bin().parent().unwrap().join(name);
     let status = Command::new("bash")
-        .arg(repo_root().join("tools/voice/clips.sh"))
+        .arg(repo_root().join("tools/voice").join(script))
+        .args(args)
         .arg(&out)
         .stdout(Stdio::null())
         .status()
-        .expect("running tools/voice/clips.sh");
-    assert!(status.success(), "tools/voice/clips.sh failed");
+        .unwrap_or_else(|e| panic!("running tools/voice/{script}: {e}"));
+    assert!(status.success(), "tools/voice/{script} failed");
     out
+}
+
+/// The espeak-ng clips, made once per target dir by tools/voice/clips.sh.
+pub fn clips() -> PathBuf {
+    made_by("clips.sh", &[], "voice-clips")
 }
 
 pub fn wavs(dir: &Path) -> Vec<PathBuf> {
