@@ -96,6 +96,17 @@ impl VoiceConfig {
     }
 
     pub fn validate(&self) -> Result<(), String> {
+        if self.vosk.garbage_weight > 1000 {
+            return Err(format!(
+                "vosk.garbage_weight {} is over 1000 (each is a grammar entry)",
+                self.vosk.garbage_weight
+            ));
+        }
+        if let Some(w) = &self.vosk.garbage_word {
+            if w.is_empty() || w.contains(char::is_whitespace) {
+                return Err(format!("vosk.garbage_word {w:?} is not one word"));
+            }
+        }
         if !(0.0..1.0).contains(&self.pocketsphinx.garbage_prior) {
             return Err(format!(
                 "pocketsphinx.garbage_prior {} is not in [0, 1)",
@@ -229,6 +240,15 @@ pub struct VoskConfig {
     /// The model folder (has am/, graph/, conf/).
     pub model: Option<PathBuf>,
     pub rejection: Rejection,
+    /// The model's word for speech outside the grammar. None: the first of
+    /// `[unk]`, `<UNK>`, `<unk>` the model knows (models spell it
+    /// differently, and Vosk drops a grammar word it does not know with a
+    /// warning only).
+    pub garbage_word: Option<String>,
+    /// How many times the garbage word enters the grammar. Vosk makes a
+    /// bigram model of the grammar's phrases, so this is the garbage word's
+    /// count beside each phrase's one: its prior.
+    pub garbage_weight: u32,
 }
 
 impl Default for VoskConfig {
@@ -236,6 +256,8 @@ impl Default for VoskConfig {
         Self {
             model: None,
             rejection: Rejection::FreeVocabulary,
+            garbage_word: None,
+            garbage_weight: 1,
         }
     }
 }
@@ -390,6 +412,20 @@ mod tests {
         ] {
             let c: VoiceConfig =
                 hint_runtime::parse_toml(&format!("engine = \"moonshine\"\n{table}")).unwrap();
+            let e = c.validate().unwrap_err();
+            assert!(e.contains(key), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_bad_vosk_garbage_entry_is_named() {
+        for (table, key) in [
+            ("garbage_weight = 5000", "vosk.garbage_weight"),
+            ("garbage_word = \"two words\"", "vosk.garbage_word"),
+            ("garbage_word = \"\"", "vosk.garbage_word"),
+        ] {
+            let c: VoiceConfig =
+                hint_runtime::parse_toml(&format!("engine = \"vosk\"\n[vosk]\n{table}")).unwrap();
             let e = c.validate().unwrap_err();
             assert!(e.contains(key), "{e}");
         }

@@ -2,9 +2,9 @@
 //! (tools/voice/fetch.sh; build.rs links it with an rpath).
 //!
 //! The grammar recognizer knows only the command phrases, the fillers and
-//! `[unk]`, the model's garbage word: out-of-grammar speech comes out as
-//! `[unk]`, and a phrase beside `[unk]` is out of place, so the phrase
-//! table drops both. The confidence is the lowest word confidence.
+//! the model's garbage word (`[unk]` in most models, `<UNK>` in the Korean
+//! one): out-of-grammar speech comes out as it, an unknown word to the
+//! phrase table, which drops the transcript. The confidence is the lowest word confidence.
 //! `free-vocabulary` rejection also decodes with the model's full graph and
 //! wants the same command word.
 
@@ -46,6 +46,26 @@ fn text_and_confidence(r: CompleteResult) -> (String, f32) {
     }
 }
 
+/// The model's garbage word: the config's, else the first spelling the
+/// model knows. A word the model does not know would be dropped from the
+/// grammar with only Vosk's own warning, leaving no path for speech that is
+/// no command: refused instead.
+fn garbage_word(model: &mut Model, configured: Option<&str>) -> Result<String, DecodeError> {
+    let candidates: &[&str] = match configured {
+        Some(w) => &[w],
+        None => &["[unk]", "<UNK>", "<unk>"],
+    };
+    candidates
+        .iter()
+        .find(|w| model.find_word(w).is_some())
+        .map(|w| w.to_string())
+        .ok_or_else(|| {
+            engine_err(format!(
+                "the model knows none of {candidates:?} (vosk.garbage_word)"
+            ))
+        })
+}
+
 impl VoskDecoder {
     pub fn new(cfg: &VoskConfig, vocabulary: &Vocabulary) -> Result<Self, DecodeError> {
         let path = cfg
@@ -60,7 +80,7 @@ impl VoskDecoder {
             )));
         }
         vosk::set_log_level(vosk::LogLevel::Error);
-        let model = Model::new(path.to_string_lossy())
+        let mut model = Model::new(path.to_string_lossy())
             .ok_or_else(|| engine_err(format!("loading {}", path.display())))?;
         let mut phrases = vocabulary.phrases();
         phrases.extend(
@@ -69,7 +89,21 @@ impl VoskDecoder {
                 .iter()
                 .map(|f| crate::vocab::normalise(f)),
         );
-        phrases.push("[unk]".into());
+        // Vosk drops a word it does not know from the grammar with only its
+        // own warning: say which phrase loses it.
+        for phrase in &phrases {
+            for word in phrase.split_whitespace() {
+                if model.find_word(word).is_none() {
+                    tracing::warn!(
+                        word,
+                        phrase = phrase.as_str(),
+                        "not in the Vosk model: the grammar leaves it out"
+                    );
+                }
+            }
+        }
+        let garbage = garbage_word(&mut model, cfg.garbage_word.as_deref())?;
+        phrases.extend(std::iter::repeat_n(garbage, cfg.garbage_weight as usize));
         let mut grammar = Recognizer::new_with_grammar(&model, DECODER_RATE as f32, &phrases)
             .ok_or_else(|| engine_err("making the grammar recognizer"))?;
         grammar.set_words(true);
@@ -129,5 +163,25 @@ impl Decoder for VoskDecoder {
             rejected,
             note,
         }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Korean model (tools/voice/fetch.sh) spells its garbage word
+    /// `<UNK>`: a grammar with `[unk]` had no path for other speech.
+    #[test]
+    fn the_garbage_word_is_the_models_own_spelling() {
+        let path = super::super::cache_path(std::path::Path::new("models/vosk-model-ko"));
+        vosk::set_log_level(vosk::LogLevel::Error);
+        let mut model = Model::new(path.to_string_lossy()).expect("the Korean Vosk model");
+        assert_eq!(garbage_word(&mut model, None).unwrap(), "<UNK>");
+        assert_eq!(garbage_word(&mut model, Some("<UNK>")).unwrap(), "<UNK>");
+        let e = garbage_word(&mut model, Some("[unk]"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("vosk.garbage_word"), "{e}");
     }
 }
