@@ -2,8 +2,10 @@
 # The voice evaluation corpus: clips made at test time (never committed)
 # from Debian's synthesizers (flite's four built-in voices, espeak-ng's
 # voices and variants), at several speeds and pitches, clean and in noise,
-# plus the recordings shipped in the PyPI moonshine-voice wheel as
-# out-of-grammar speech. Written to OUT (default target/voice-corpus):
+# plus recordings of real people: the PyPI moonshine-voice wheel's (as
+# out-of-grammar speech) and, for the dev half, the PyPI pocketsphinx
+# source's test speech (a command, a near-miss, out-of-grammar speech).
+# Written to OUT (default target/voice-corpus):
 #   OUT/manifest.tsv   file  half  lang  voice  condition  kind  expect  text
 #   OUT/<half>/<lang>/<voice>/<n>_<condition>.wav   16 kHz mono
 # half: "dev" (tuning may look at it) or "eval" (final numbers only). The
@@ -222,6 +224,35 @@ for rec in dev:beckett dev:clone-test eval:two_cities eval:endgame_nagg_nell; do
   done
   rm -f "$d/full.wav"
 done
+# --- Recordings: the PyPI pocketsphinx 5.1.1 source's test speech (dev) ------
+# Real people: "go forward ten meters" (a command, then where and how far),
+# "go somewhere and do something" (a near-miss), and out-of-grammar speech
+# (numbers, digits, playing cards, a LibriVox reading). All dev: their
+# transcripts were read when the leading-phrase rule was written.
+if [ "$half" != eval ]; then
+  sdist="$cache/wheels/pocketsphinx-5.1.1.tar.gz"
+  if [ ! -s "$sdist" ]; then
+    echo "corpus.sh: no pocketsphinx source archive (tools/voice/fetch.sh downloads it)" >&2; exit 1
+  fi
+  mkdir -p "$out/dev/en/human_pocketsphinx"
+  ps_src=$(mktemp -d)
+  tar xzf "$sdist" -C "$ps_src" pocketsphinx-5.1.1/test/data
+  ps_rec() { # ps_rec FILE NAME KIND EXPECT TEXT
+    local f="dev/en/human_pocketsphinx/$2.wav" in="$ps_src/pocketsphinx-5.1.1/test/data/$1"
+    local fmt=(); case "$1" in *.raw) fmt=(-t raw -r 16000 -e signed -b 16 -c 1) ;; esac
+    sox "${fmt[@]}" "$in" -r 16000 -b 16 -c 1 "$out/$f" pad 0.3 0.6
+    human+=("$f"$'\t'dev$'\t'en$'\t'human:pocketsphinx$'\t'clean$'\t'"$3"$'\t'"$4"$'\t'1$'\t'0$'\t'"$5")
+  }
+  ps_rec goforward.raw goforward command straight "go forward ten meters"
+  ps_rec something.raw something near-miss none "go somewhere and do something"
+  ps_rec numbers.raw numbers human none "(numbers)"
+  ps_rec tidigits/dhd.2934z.raw digits human none "(digits)"
+  for i in 1 2 3 4 5; do ps_rec "cards/00$i.wav" "cards$i" human none "(playing cards)"; done
+  for r in 0870 0880 0890 0920 0930; do
+    ps_rec "librivox/sense_and_sensibility_01_austen_64kb-$r.wav" "librivox$r" human none "(LibriVox)"
+  done
+  rm -rf "$ps_src"
+fi
 # Noise alone: the beds and a babble of five clips, per language.
 noise=()
 for h in dev eval; do

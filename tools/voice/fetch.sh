@@ -11,7 +11,9 @@
 #                                 `moonshine` decoder (its libmoonshine.so,
 #                                 built for AVX-512, is not unpacked)
 # and `moonshine-voice` 0.1.5 (only its recorded English speech, which
-# tools/voice/corpus.sh reads from the wheel as out-of-grammar speech).
+# tools/voice/corpus.sh reads from the wheel as out-of-grammar speech), and
+# the `pocketsphinx` 5.1.1 source archive (only its test recordings of real
+# people, which corpus.sh reads for the dev half).
 # CACHE is $HINT_VOICE_CACHE, else ~/.cache/hint-voice (without HOME:
 # /var/cache/hint-voice), as services/voice/build.rs looks for it: per
 # machine, not per clone, so CI's fresh clone on a reused machine finds
@@ -41,6 +43,21 @@ moonshine_whl=$(ls "$cache/wheels"/moonshine_cpp-0.1.4-*.whl)
 if ! echo "$moonshine_sha  $moonshine_whl" | sha256sum --quiet -c -; then
   log "$moonshine_whl: sha256 is not $moonshine_sha; removed, run again"
   rm -f "$moonshine_whl"
+  exit 1
+fi
+
+# The source archive, not a wheel: its test data holds the recordings. pip
+# fetches scikit-build-core to read its metadata and builds nothing.
+ps_sdist="$cache/wheels/pocketsphinx-5.1.1.tar.gz"
+if [ ! -s "$ps_sdist" ]; then
+  log "pip download pocketsphinx==5.1.1 (source)"
+  "$hint_python" -m pip download -q --disable-pip-version-check --no-deps \
+    --no-binary pocketsphinx -d "$cache/wheels" "pocketsphinx==5.1.1"
+fi
+ps_sha=675778b309a22dfc9b7d37f7621976bba491d2a5f8c59696bd77fd6d07271355
+if ! echo "$ps_sha  $ps_sdist" | sha256sum --quiet -c -; then
+  log "$ps_sdist: sha256 is not $ps_sha; removed, run again"
+  rm -f "$ps_sdist"
   exit 1
 fi
 

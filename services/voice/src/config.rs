@@ -308,6 +308,10 @@ pub struct MoonshineConfig {
     /// With `beside`: when the transcript's own answer overrules the other
     /// decoder's (`decoder/paired.rs`); without the table, never.
     pub veto: Option<Veto>,
+    /// A transcript that is a command's carrier phrase and then words of no
+    /// command ("Go forward ten meters.") is that command
+    /// (`Vocabulary::leading_command`).
+    pub leading_phrase: bool,
 }
 
 /// The constrained reading (`decoder/moonshine.rs`).
@@ -363,6 +367,7 @@ impl Default for MoonshineConfig {
             sounds_like: None,
             constrained: None,
             veto: None,
+            leading_phrase: true,
         }
     }
 }

@@ -435,6 +435,32 @@ impl Vocabulary {
         }
     }
 
+    /// The command a transcript begins with, as the text that says it: a
+    /// command's words of at least two (a carrier phrase, "go forward",
+    /// "turn left at"), then words of no command ("ten meters", "at the
+    /// door"). People add where and how far; the robot takes the direction.
+    /// One word does not lead ("right now I am busy"), a command word after
+    /// the lead makes it no command ("go right, no, left"), and a stop
+    /// anywhere is a stop already (`parse`).
+    pub fn leading_command(&self, transcript: &str) -> Option<(Command, String)> {
+        let text = normalise(transcript);
+        let words: Vec<&str> = text.split_whitespace().collect();
+        let command_words = self.command_words();
+        let fillers = self.fillers_normalised();
+        (1..words.len()).rev().find_map(|i| {
+            let (lead, tail) = words.split_at(i);
+            let said = lead.iter().filter(|w| !fillers.contains(**w)).count();
+            if said < 2 || tail.iter().any(|w| command_words.contains(*w)) {
+                return None;
+            }
+            let lead = lead.join(" ");
+            match self.classify(&lead) {
+                Ok(c) if c != Command::Stop => Some((c, lead)),
+                _ => None,
+            }
+        })
+    }
+
     /// Every phrase alone, each also after each blimp name ("two go right").
     pub fn phrases(&self) -> Vec<String> {
         let bare: Vec<String> = self

@@ -486,6 +486,12 @@ impl Decoder for MoonshineDecoder {
             Ok(_) => return heard(text, confidence, note),
             Err(why) => matches!(why, NotACommand::OutOfPlace(_)),
         };
+        if self.cfg.leading_phrase {
+            if let Some((_, lead)) = self.phrases.leading_command(&text) {
+                let note = format!("{note}; heard {text:?}, its leading phrase read");
+                return heard(lead, confidence, note);
+            }
+        }
         // No command as heard: the likeliest command the model would write
         // instead, if likely enough; else how the transcript sounds. Not
         // when it heard a command word among others ("All right then."):

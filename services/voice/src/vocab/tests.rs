@@ -212,3 +212,33 @@ fn the_grammar_holds_every_phrase() {
     assert!(v.command_words().contains("left"));
     assert!(!v.command_words().contains("go"));
 }
+
+#[test]
+fn a_carrier_phrase_leads_a_sentence_of_where_and_how_far() {
+    let v = Vocabulary::english();
+    let lead = |t: &str| v.leading_command(t).map(|(c, _)| c);
+    assert_eq!(lead("Go forward ten meters."), Some(Command::Straight));
+    assert_eq!(lead("turn left at the door"), Some(Command::Left));
+    assert_eq!(lead("please go back to the desk"), Some(Command::Back));
+    assert_eq!(
+        v.leading_command("Go to the left of the chair").unwrap().1,
+        "go to the left"
+    );
+}
+
+#[test]
+fn one_word_or_a_second_command_word_leads_nothing() {
+    let v = Vocabulary::english();
+    for t in [
+        "right now I am busy",
+        "go right no left",
+        "I left my keys",
+        "all right then",
+        "go ahead and sit down",
+        "turn on the lights",
+        "stop the music",
+        "go left",
+    ] {
+        assert_eq!(v.leading_command(t), None, "{t}");
+    }
+}
