@@ -1,7 +1,8 @@
 //! The real decoders on the evaluation half of the voice corpus
 //! (tools/voice/corpus.sh makes it at test time: flite and espeak-ng voices
 //! no tuning looked at, noise, people's phrasings, near-misses and recorded
-//! speech). The bounds are the README's figures, a little lower.
+//! speech). The bounds are the README's figures, a little lower. And one
+//! behaviour on recordings of a real person (the dev half's).
 
 use crate::support;
 
@@ -108,6 +109,107 @@ fn vosk_korean_on_the_evaluation_half() {
     assert!(s.share("stop") >= STOP_KO, "{s:?}");
     assert!(s.share("direction") >= DIRECTIONS_KO, "{s:?}");
     assert!(s.rejected_share() >= REJECTED_KO, "{s:?}");
+}
+
+/// The voice cache, as tools/voice/fetch.sh fills it.
+#[allow(dead_code)]
+fn voice_cache() -> PathBuf {
+    match (
+        std::env::var_os("HINT_VOICE_CACHE"),
+        std::env::var_os("HOME"),
+    ) {
+        (Some(c), _) => c.into(),
+        (None, Some(h)) => PathBuf::from(h).join(".cache/hint-voice"),
+        (None, None) => "/var/cache/hint-voice".into(),
+    }
+}
+
+/// Real people from the PyPI pocketsphinx source's test data (fetch.sh
+/// downloads it): its 16 kHz raw recordings as WAV files in `dir`.
+#[allow(dead_code)]
+fn pocketsphinx_recordings(dir: &std::path::Path, names: &[&str]) -> Vec<PathBuf> {
+    let sdist = voice_cache().join("wheels/pocketsphinx-5.1.1.tar.gz");
+    let members: Vec<String> = names
+        .iter()
+        .map(|n| format!("pocketsphinx-5.1.1/test/data/{n}.raw"))
+        .collect();
+    let ok = Command::new("tar")
+        .arg("xzf")
+        .arg(&sdist)
+        .arg("-C")
+        .arg(dir)
+        .args(&members)
+        .status()
+        .expect("tar");
+    assert!(
+        ok.success(),
+        "unpacking {} (run tools/voice/fetch.sh)",
+        sdist.display()
+    );
+    members
+        .iter()
+        .zip(names)
+        .map(|(m, n)| {
+            let raw = std::fs::read(dir.join(m)).unwrap();
+            let wav = dir.join(format!("{n}.wav"));
+            let spec = hound::WavSpec {
+                channels: 1,
+                sample_rate: 16_000,
+                bits_per_sample: 16,
+                sample_format: hound::SampleFormat::Int,
+            };
+            let mut w = hound::WavWriter::create(&wav, spec).unwrap();
+            for s in raw.chunks_exact(2) {
+                w.write_sample(i16::from_le_bytes([s[0], s[1]])).unwrap();
+            }
+            w.finalize().unwrap();
+            wav
+        })
+        .collect()
+}
+
+/// A real person's "go forward ten meters" is straight (the carrier phrase
+/// leads; where and how far are not a hint's), and the same person's "go
+/// somewhere and do something" and numbers are no command.
+#[cfg(all(feature = "moonshine", feature = "pocketsphinx"))]
+#[test]
+fn a_real_persons_sentence_that_leads_with_a_command_is_that_command() {
+    let dir = std::env::temp_dir().join(format!("hint-voice-real-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let wavs = pocketsphinx_recordings(&dir, &["goforward", "something", "numbers"]);
+    let out = Command::new(voice_bin())
+        .arg("--config")
+        .arg(repo_root().join("deploy/lab/voice-moonshine-en.toml"))
+        .arg("--decode")
+        .args(&wavs)
+        .stderr(Stdio::inherit())
+        .output()
+        .expect("hint-voice --decode");
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(out.status.success());
+    let mut commands = std::collections::BTreeMap::new();
+    for line in String::from_utf8(out.stdout).unwrap().lines() {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        let file = v["file"]
+            .as_str()
+            .unwrap()
+            .rsplit('/')
+            .next()
+            .unwrap()
+            .to_string();
+        commands
+            .entry(file)
+            .or_insert_with(Vec::new)
+            .push(v["command"].as_str().map(str::to_string));
+    }
+    assert_eq!(
+        commands["goforward.wav"],
+        [Some("straight".to_string())],
+        "{commands:?}"
+    );
+    for f in ["something.wav", "numbers.wav"] {
+        assert!(commands[f].iter().all(Option::is_none), "{commands:?}");
+    }
 }
 
 // The bounds: the measured figures of services/voice/README.md (evaluation
