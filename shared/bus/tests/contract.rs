@@ -63,22 +63,23 @@ fn a_topic_created_with_another_payload_type_is_refused() {
 
 #[test]
 fn a_process_of_the_graph_may_open_only_the_ports_the_graph_lists_for_it() {
-    let domain = private_domain("graph");
-    let push = bus(&domain, "hint-push");
-    assert!(push.subscriber(&topics::POSE).is_ok());
-    assert!(push.publisher(&topics::PUSH_STATE).is_ok());
-    let err = match push.publisher(&topics::ESTIMATE) {
-        Ok(_) => panic!("hint-push published the filter's estimate"),
-        Err(e) => e,
-    };
-    assert!(matches!(err, BusError::PortNotInGraph { .. }), "{err}");
-    assert!(err.to_string().contains("hint/filter/estimate"), "{err}");
-    // The radio's node is both `hint-radio run` and `hint-radio estop`.
-    let radio = bus(&domain, "hint-radio");
-    assert!(radio.publisher(&topics::ESTOP).is_ok());
-    assert!(radio.subscriber(&topics::ESTIMATE).is_ok());
-    assert!(radio.publisher(&topics::ESTIMATE).is_err());
-    // A node the table does not know (a test's, a benchmark's) is not checked.
-    let other = bus(&domain, "test-anything");
-    assert!(other.publisher(&topics::ESTIMATE).is_ok());
+    in_private_domain("graph", |domain| {
+        let push = bus(domain, "hint-push");
+        assert!(push.subscriber(&topics::POSE).is_ok());
+        assert!(push.publisher(&topics::PUSH_STATE).is_ok());
+        let err = match push.publisher(&topics::ESTIMATE) {
+            Ok(_) => panic!("hint-push published the filter's estimate"),
+            Err(e) => e,
+        };
+        assert!(matches!(err, BusError::PortNotInGraph { .. }), "{err}");
+        assert!(err.to_string().contains("hint/filter/estimate"), "{err}");
+        // The radio's node is both `hint-radio run` and `hint-radio estop`.
+        let radio = bus(domain, "hint-radio");
+        assert!(radio.publisher(&topics::ESTOP).is_ok());
+        assert!(radio.subscriber(&topics::ESTIMATE).is_ok());
+        assert!(radio.publisher(&topics::ESTIMATE).is_err());
+        // A node the table does not know (a test's, a benchmark's) is not checked.
+        let other = bus(domain, "test-anything");
+        assert!(other.publisher(&topics::ESTIMATE).is_ok());
+    });
 }

@@ -10,8 +10,11 @@ use hint_bus::{Bus, BusConfig, Domain};
 /// not know). Keep it as the last field of the test's struct, after the
 /// ports.
 pub struct TestDomain {
-    service: Bus,
-    test: Bus,
+    // Options so that drop can close both nodes before the sweep: a sweep
+    // that sees a live node leaves the domain's management segment behind
+    // (a file in /dev/shm per test run).
+    service: Option<Bus>,
+    test: Option<Bus>,
     domain: Domain,
 }
 
@@ -20,8 +23,8 @@ impl TestDomain {
         let domain = Domain::new(&format!("{name}-{}", std::process::id()))
             .expect("a test's domain name is valid");
         Self {
-            service: Self::node(&domain, service_node),
-            test: Self::node(&domain, "test-world"),
+            service: Some(Self::node(&domain, service_node)),
+            test: Some(Self::node(&domain, "test-world")),
             domain,
         }
     }
@@ -32,12 +35,12 @@ impl TestDomain {
 
     /// The service's node.
     pub fn service(&self) -> &Bus {
-        &self.service
+        self.service.as_ref().expect("open until dropped")
     }
 
     /// The test's node, for its own ports.
     pub fn test(&self) -> &Bus {
-        &self.test
+        self.test.as_ref().expect("open until dropped")
     }
 
     /// Another node on the domain: a second process of a service (a
@@ -53,6 +56,8 @@ impl TestDomain {
 
 impl Drop for TestDomain {
     fn drop(&mut self) {
+        drop(self.service.take());
+        drop(self.test.take());
         let _ = Bus::sweep(&self.domain);
     }
 }
