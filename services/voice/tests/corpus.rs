@@ -111,58 +111,40 @@ fn vosk_korean_on_the_evaluation_half() {
     assert!(s.rejected_share() >= REJECTED_KO, "{s:?}");
 }
 
-/// The voice cache, as tools/voice/fetch.sh fills it.
-#[allow(dead_code)]
-fn voice_cache() -> PathBuf {
-    match (
-        std::env::var_os("HINT_VOICE_CACHE"),
-        std::env::var_os("HOME"),
-    ) {
-        (Some(c), _) => c.into(),
-        (None, Some(h)) => PathBuf::from(h).join(".cache/hint-voice"),
-        (None, None) => "/var/cache/hint-voice".into(),
-    }
-}
-
-/// Real people from the PyPI pocketsphinx source's test data (fetch.sh
-/// downloads it): its 16 kHz raw recordings as WAV files in `dir`.
+/// Real people from the PyPI pocketsphinx source's test data: its 16 kHz
+/// raw recordings as WAV files in `dir`, unpacked from the archive where
+/// tools/voice/fetch.sh keeps it (the script prints its cache).
 #[allow(dead_code)]
 fn pocketsphinx_recordings(dir: &std::path::Path, names: &[&str]) -> Vec<PathBuf> {
-    let sdist = voice_cache().join("wheels/pocketsphinx-5.1.1.tar.gz");
+    let fetch = Command::new("bash")
+        .arg(repo_root().join("tools/voice/fetch.sh"))
+        .output()
+        .expect("running tools/voice/fetch.sh");
+    assert!(fetch.status.success(), "tools/voice/fetch.sh failed");
+    let cache = String::from_utf8(fetch.stdout).unwrap();
+    let sdist = PathBuf::from(cache.trim()).join("wheels/pocketsphinx-5.1.1.tar.gz");
     let members: Vec<String> = names
         .iter()
         .map(|n| format!("pocketsphinx-5.1.1/test/data/{n}.raw"))
         .collect();
-    let ok = Command::new("tar")
+    let run = |cmd: &mut Command| assert!(cmd.status().unwrap().success(), "{cmd:?}");
+    run(Command::new("tar")
         .arg("xzf")
         .arg(&sdist)
         .arg("-C")
         .arg(dir)
-        .args(&members)
-        .status()
-        .expect("tar");
-    assert!(
-        ok.success(),
-        "unpacking {} (run tools/voice/fetch.sh)",
-        sdist.display()
-    );
+        .args(&members));
     members
         .iter()
         .zip(names)
         .map(|(m, n)| {
-            let raw = std::fs::read(dir.join(m)).unwrap();
             let wav = dir.join(format!("{n}.wav"));
-            let spec = hound::WavSpec {
-                channels: 1,
-                sample_rate: 16_000,
-                bits_per_sample: 16,
-                sample_format: hound::SampleFormat::Int,
-            };
-            let mut w = hound::WavWriter::create(&wav, spec).unwrap();
-            for s in raw.chunks_exact(2) {
-                w.write_sample(i16::from_le_bytes([s[0], s[1]])).unwrap();
-            }
-            w.finalize().unwrap();
+            run(Command::new("sox")
+                .args([
+                    "-t", "raw", "-r", "16000", "-e", "signed", "-b", "16", "-c", "1",
+                ])
+                .arg(dir.join(m))
+                .arg(&wav));
             wav
         })
         .collect()
