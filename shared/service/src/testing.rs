@@ -2,6 +2,7 @@
 //! the service and one for the test's own ports.
 
 use hint_bus::{Bus, BusConfig, Domain};
+use std::sync::{Mutex, Once};
 
 /// A private domain (`<name>-<pid>`), swept when dropped. The service
 /// opens its ports on [`TestDomain::service`], a node of its own name, so
@@ -22,6 +23,7 @@ impl TestDomain {
     pub fn new(service_node: &str, name: &str) -> Self {
         let domain = Domain::new(&format!("{name}-{}", std::process::id()))
             .expect("a test's domain name is valid");
+        sweep_again_at_exit(&domain);
         Self {
             service: Some(Self::node(&domain, service_node)),
             test: Some(Self::node(&domain, "test-world")),
@@ -60,4 +62,35 @@ impl Drop for TestDomain {
         drop(self.test.take());
         let _ = Bus::sweep(&self.domain);
     }
+}
+
+/// The domains this process made, swept once more when it exits: a test
+/// that drops its `TestDomain` before the harness holding the service's
+/// ports (`let (h, world) = ...` drops `world` first) sweeps while the
+/// service's node is still alive, which keeps the domain's management
+/// segment (a file in /dev/shm per test run). By exit every node is gone.
+static MADE: Mutex<Vec<Domain>> = Mutex::new(Vec::new());
+
+fn sweep_again_at_exit(domain: &Domain) {
+    static REGISTER: Once = Once::new();
+    REGISTER.call_once(|| {
+        // SAFETY: atexit takes a plain function that lives for the process.
+        unsafe { libc::atexit(sweep_made_domains) };
+    });
+    if let Ok(mut made) = MADE.lock() {
+        if !made.contains(domain) {
+            made.push(domain.clone());
+        }
+    }
+}
+
+extern "C" fn sweep_made_domains() {
+    // A panic must not unwind out of an atexit handler.
+    let _ = std::panic::catch_unwind(|| {
+        if let Ok(made) = MADE.lock() {
+            for d in made.iter() {
+                let _ = Bus::sweep(d);
+            }
+        }
+    });
 }
