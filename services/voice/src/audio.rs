@@ -123,6 +123,12 @@ pub fn read_wav(path: &Path) -> Result<Vec<i16>, AudioError> {
             .samples::<i16>()
             .collect::<Result<_, _>>()
             .map_err(|e| bad(e.to_string()))?,
+        // Recorders write 24 and 32 bits, old tools 8: the top 16 bits.
+        (hound::SampleFormat::Int, b @ (8 | 24 | 32)) => reader
+            .samples::<i32>()
+            .map(|s| s.map(|v| to_16_bits(v, b)))
+            .collect::<Result<_, _>>()
+            .map_err(|e| bad(e.to_string()))?,
         (hound::SampleFormat::Float, 32) => reader
             .samples::<f32>()
             .map(|s| s.map(|v| (v.clamp(-1.0, 1.0) * 32767.0) as i16))
@@ -136,6 +142,16 @@ pub fn read_wav(path: &Path) -> Result<Vec<i16>, AudioError> {
     // Flush the resampler's tail with silence.
     out.extend(r.push(&vec![0; spec.sample_rate as usize / 20]));
     Ok(out)
+}
+
+/// A `bits`-bit integer sample as 16 bits (hound gives 8-bit samples
+/// signed already).
+fn to_16_bits(v: i32, bits: u16) -> i16 {
+    if bits >= 16 {
+        (v >> (bits - 16)) as i16
+    } else {
+        (v << (16 - bits)) as i16
+    }
 }
 
 /// A WAV file, optionally paced at real time (as a microphone would give it).
@@ -377,6 +393,48 @@ mod tests {
         w.finalize().unwrap();
         let out = read_wav(&path).unwrap();
         assert!((out.len() as i64 - 8000).abs() < 900, "{}", out.len());
+        std::fs::remove_dir_all(dir).ok();
+    }
+
+    #[test]
+    fn a_wav_of_8_24_or_32_bits_reads_as_its_16_bit_twin() {
+        let dir = std::env::temp_dir().join(format!("hint-voice-bits-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let samples = tone(16_000, 300.0, 0.2);
+        let write = |bits: u16| {
+            let path = dir.join(format!("{bits}.wav"));
+            let spec = hound::WavSpec {
+                channels: 1,
+                sample_rate: 16_000,
+                bits_per_sample: bits,
+                sample_format: hound::SampleFormat::Int,
+            };
+            let mut w = hound::WavWriter::create(&path, spec).unwrap();
+            for &s in &samples {
+                let v = i32::from(s);
+                match bits {
+                    8 => w.write_sample((v >> 8) as i8).unwrap(),
+                    16 => w.write_sample(s).unwrap(),
+                    _ => w.write_sample(v << (bits - 16)).unwrap(),
+                }
+            }
+            w.finalize().unwrap();
+            read_wav(&path).unwrap()
+        };
+        let twin = write(16);
+        for bits in [24, 32] {
+            assert_eq!(write(bits), twin, "{bits} bits");
+        }
+        // 8 bits keep the top byte: within one step of 256.
+        let coarse = write(8);
+        assert_eq!(coarse.len(), twin.len());
+        let worst = coarse
+            .iter()
+            .zip(&twin)
+            .map(|(a, b)| (i32::from(*a) - i32::from(*b)).abs())
+            .max()
+            .unwrap();
+        assert!(worst <= 512, "{worst}");
         std::fs::remove_dir_all(dir).ok();
     }
 }

@@ -30,6 +30,15 @@ pub fn decode_file(
 ) -> Result<Vec<Decoded>> {
     let samples =
         crate::audio::read_wav(file).with_context(|| format!("reading {}", file.display()))?;
+    decode_samples(decoder, cfg, samples)
+}
+
+/// [`decode_file`] on audio already read (16 kHz mono).
+fn decode_samples(
+    decoder: &mut dyn Decoder,
+    cfg: &VoiceConfig,
+    samples: Vec<i16>,
+) -> Result<Vec<Decoded>> {
     let mut ep = Endpointer::new(cfg.endpoint.clone());
     let mut segments = ep.push(&samples);
     segments.extend(ep.push(&vec![0; 16_000]));
@@ -68,8 +77,19 @@ pub fn decode_file(
 pub fn decode_files(decoder: &mut dyn Decoder, cfg: &VoiceConfig, files: &[PathBuf]) -> Result<()> {
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
+    let mut unreadable = 0;
     for file in files {
-        let decoded = decode_file(decoder, cfg, file)?;
+        // A file it cannot read is a line of its own, not the end of the run.
+        let decoded = match crate::audio::read_wav(file) {
+            Err(e) => {
+                unreadable += 1;
+                tracing::warn!(file = %file.display(), cause = %e, "hint-voice: file skipped");
+                let line = serde_json::json!({"file": file, "segment": null, "command": null, "why": e.to_string()});
+                writeln!(out, "{line}")?;
+                continue;
+            }
+            Ok(samples) => decode_samples(decoder, cfg, samples)?,
+        };
         if decoded.is_empty() {
             let line = serde_json::json!({"file": file, "segment": null, "command": null, "why": "no speech"});
             writeln!(out, "{line}")?;
@@ -83,6 +103,9 @@ pub fn decode_files(decoder: &mut dyn Decoder, cfg: &VoiceConfig, files: &[PathB
             });
             writeln!(out, "{line}")?;
         }
+    }
+    if unreadable > 0 {
+        anyhow::bail!("{unreadable} of {} files could not be read", files.len());
     }
     Ok(())
 }

@@ -194,6 +194,58 @@ fn a_real_persons_sentence_that_leads_with_a_command_is_that_command() {
     }
 }
 
+/// A recorder's 24-bit WAV decodes as its 16-bit twin, and a file that
+/// cannot be read is a line of its own: the run goes on and exits with an
+/// error at the end.
+#[cfg(feature = "pocketsphinx")]
+#[test]
+fn offline_decoding_reads_24_bits_and_goes_past_an_unreadable_file() {
+    let dir = std::env::temp_dir().join(format!("hint-voice-bits-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let wav = pocketsphinx_recordings(&dir, &["goforward"]).remove(0);
+    let deep = dir.join("goforward-24.wav");
+    let sox = Command::new("sox")
+        .arg(&wav)
+        .args(["-b", "24"])
+        .arg(&deep)
+        .status()
+        .unwrap();
+    assert!(sox.success());
+    let missing = dir.join("missing.wav");
+    let out = Command::new(voice_bin())
+        .arg("--config")
+        .arg(repo_root().join("deploy/lab/voice-pocketsphinx-en.toml"))
+        .arg("--decode")
+        .args([&wav, &missing, &deep])
+        .stderr(Stdio::inherit())
+        .output()
+        .expect("hint-voice --decode");
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(!out.status.success(), "an unreadable file is an error");
+    let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let of = |f: &std::path::Path| -> Vec<&serde_json::Value> {
+        lines
+            .iter()
+            .filter(|v| v["file"].as_str() == f.to_str())
+            .collect()
+    };
+    let (sixteen, twenty_four) = (of(&wav), of(&deep));
+    assert!(!sixteen.is_empty(), "{lines:?}");
+    let texts =
+        |ls: &[&serde_json::Value]| ls.iter().map(|v| v["text"].clone()).collect::<Vec<_>>();
+    assert_eq!(texts(&sixteen), texts(&twenty_four), "{lines:?}");
+    let gone = of(&missing);
+    assert_eq!(gone.len(), 1, "{lines:?}");
+    assert!(
+        gone[0]["why"].as_str().unwrap().contains("missing.wav"),
+        "{lines:?}"
+    );
+}
+
 // The bounds: the measured figures of services/voice/README.md (evaluation
 // half), a little lower. They are below the targets (directions 95 %,
 // stops 100 %, out of grammar 90 %): they hold what the decoders do now,
