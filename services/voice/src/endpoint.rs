@@ -1,20 +1,52 @@
-//! Energy-based end-pointing: 10 ms frames above a level (absolute, and
-//! above the running noise floor) start an utterance; a stretch of quiet
+//! Energy-based end-pointing: 10 ms frames well above the noise floor
+//! (and above an absolute level) start an utterance; a stretch of quiet
 //! (the hangover) ends it. The pre-roll keeps the soft onset that crossed
-//! the threshold late.
+//! the threshold late. Two ways to find the floor ([`Floor`]): `running`
+//! (the default, what the corpus figures were measured with) and
+//! `minimum`, which does not depend on the microphone's level.
 
+use crate::highpass::HighPass;
 use serde::Deserialize;
 use std::collections::VecDeque;
 
 const FRAME: usize = 160; // 10 ms at 16 kHz
 
+/// How the end-pointer finds the noise floor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Floor {
+    /// Follows the frames that are not speech, quickly down and slowly up,
+    /// from -90 dBFS, over the whole band. A steady noise above
+    /// `threshold_dbfs` from the start is never floor (every frame is
+    /// speech): the input is then one `max_utterance_ms` cut after another,
+    /// and a quiet speaker under `threshold_dbfs` is not heard.
+    Running,
+    /// The quietest frame of the last `floor_window_ms` (speech has pauses
+    /// and closures; a fan or a crowd does not go away), measured above
+    /// `highpass_hz`: the level against the room, not against full scale,
+    /// so a person twice as far from the microphone (6 dB quieter) is as
+    /// much a speaker. `threshold_dbfs` then only keeps a silent room's
+    /// microphone hiss from being speech (-60 is the value to use).
+    Minimum,
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EndpointConfig {
+    /// How the floor is found.
+    pub floor: Floor,
     /// A frame is speech above this RMS level (dB full scale)...
     pub threshold_dbfs: f64,
-    /// ...and this far above the running noise floor.
+    /// ...and this far above the noise floor.
     pub above_floor_db: f64,
+    /// [`Floor::Minimum`]: the floor is the quietest frame of this much of
+    /// the recent input.
+    pub floor_window_ms: u32,
+    /// [`Floor::Minimum`]: levels are measured above this corner (Hz, an
+    /// eighth-order high-pass; 0: the whole band). 300 Hz is the telephone
+    /// band's lower edge: speech is understood above it, mains hum and a
+    /// fan's tones lie below.
+    pub highpass_hz: f64,
     /// Speech frames needed to start an utterance (ms).
     pub min_speech_ms: u32,
     /// Quiet that ends it (ms).
@@ -28,8 +60,11 @@ pub struct EndpointConfig {
 impl Default for EndpointConfig {
     fn default() -> Self {
         Self {
+            floor: Floor::Running,
             threshold_dbfs: -40.0,
             above_floor_db: 10.0,
+            floor_window_ms: 1500,
+            highpass_hz: 300.0,
             min_speech_ms: 60,
             hangover_ms: 300,
             preroll_ms: 200,
@@ -60,7 +95,11 @@ pub struct Endpointer {
     current: Option<Vec<i16>>,
     voiced_run: u32,
     quiet_run: u32,
+    /// [`Floor::Running`]'s floor (dB).
     floor_db: f64,
+    /// [`Floor::Minimum`]: the recent frames' levels (dB), the newest last.
+    recent_db: VecDeque<f64>,
+    highpass: Option<HighPass>,
     at: u64,
     start: u64,
     last_voiced_end: u64,
@@ -68,6 +107,10 @@ pub struct Endpointer {
     /// once the quiet after it is as long as the tail a closed one keeps.
     early: Option<Segment>,
 }
+
+/// Under one LSB RMS: exact digital silence (a file's padding, the pause
+/// between files, a muted input), not a room's level.
+const NO_SIGNAL_DBFS: f64 = -90.0;
 
 /// The quiet a closed utterance keeps after its last voiced frame.
 const TAIL_MS: u32 = 150;
@@ -79,13 +122,16 @@ fn frames(ms: u32) -> u32 {
 impl Endpointer {
     pub fn new(cfg: EndpointConfig) -> Self {
         Self {
+            highpass: (cfg.floor == Floor::Minimum && cfg.highpass_hz > 0.0)
+                .then(|| HighPass::steep(cfg.highpass_hz)),
+            floor_db: -90.0,
             cfg,
             pending: Vec::new(),
             preroll: VecDeque::new(),
             current: None,
             voiced_run: 0,
             quiet_run: 0,
-            floor_db: -90.0,
+            recent_db: VecDeque::new(),
             at: 0,
             start: 0,
             last_voiced_end: 0,
@@ -143,16 +189,45 @@ impl Endpointer {
         }
     }
 
-    fn frame(&mut self, frame: &[i16]) -> Option<Segment> {
-        let energy = frame.iter().map(|&s| (s as f64).powi(2)).sum::<f64>() / FRAME as f64;
-        let db = 10.0 * (energy / (32768.0f64 * 32768.0)).max(1e-12).log10();
-        let voiced = db > self.cfg.threshold_dbfs && db > self.floor_db + self.cfg.above_floor_db;
-        self.at += FRAME as u64;
-        if !voiced {
-            // The floor follows quiet frames quickly down, slowly up.
-            let rate = if db < self.floor_db { 0.2 } else { 0.01 };
-            self.floor_db += rate * (db - self.floor_db);
+    /// [`Floor::Minimum`]: whether a frame of `db` is speech, against the
+    /// frames before it; none yet (the start, or only digital silence so
+    /// far): the absolute level alone decides.
+    fn against_recent_minimum(&mut self, db: f64) -> bool {
+        let floor_db =
+            (self.recent_db.iter().copied().reduce(f64::min)).unwrap_or(f64::NEG_INFINITY);
+        // Padding and a muted input are no room to measure the floor in.
+        if db > NO_SIGNAL_DBFS {
+            self.recent_db.push_back(db);
+            while self.recent_db.len() > frames(self.cfg.floor_window_ms) as usize {
+                self.recent_db.pop_front();
+            }
         }
+        db > self.cfg.threshold_dbfs && db > floor_db + self.cfg.above_floor_db
+    }
+
+    fn frame(&mut self, frame: &[i16]) -> Option<Segment> {
+        let energy = match self.highpass.as_mut() {
+            Some(f) => frame
+                .iter()
+                .map(|&s| f.step(f64::from(s)).powi(2))
+                .sum::<f64>(),
+            None => frame.iter().map(|&s| f64::from(s).powi(2)).sum::<f64>(),
+        } / FRAME as f64;
+        let db = 10.0 * (energy / (32768.0f64 * 32768.0)).max(1e-12).log10();
+        let voiced = match self.cfg.floor {
+            Floor::Running => {
+                let voiced =
+                    db > self.cfg.threshold_dbfs && db > self.floor_db + self.cfg.above_floor_db;
+                if !voiced {
+                    // The floor follows quiet frames quickly down, slowly up.
+                    let rate = if db < self.floor_db { 0.2 } else { 0.01 };
+                    self.floor_db += rate * (db - self.floor_db);
+                }
+                voiced
+            }
+            Floor::Minimum => self.against_recent_minimum(db),
+        };
+        self.at += FRAME as u64;
         match self.current.as_mut() {
             None => {
                 self.preroll.extend(frame);
@@ -275,5 +350,77 @@ mod tests {
         assert!(e.in_speech());
         let s = e.finish().unwrap();
         assert!(s.samples.len() >= 200 * 16);
+    }
+
+    /// The minimum floor as a quiet microphone's config sets it.
+    fn minimum() -> EndpointConfig {
+        EndpointConfig {
+            floor: Floor::Minimum,
+            threshold_dbfs: -60.0,
+            ..EndpointConfig::default()
+        }
+    }
+
+    fn utterances(cfg: EndpointConfig, audio: &[i16]) -> Vec<(u64, u64)> {
+        let mut e = Endpointer::new(cfg);
+        let mut segs = Vec::new();
+        for c in audio.chunks(320) {
+            segs.extend(e.push(c));
+        }
+        segs.extend(e.finish());
+        segs.iter()
+            .map(|s| (s.speech_start / 16, s.speech_end / 16))
+            .collect()
+    }
+
+    #[test]
+    fn with_the_minimum_floor_the_same_words_30_db_quieter_are_the_same_utterances() {
+        let words = |gain: f64| {
+            bursts(&[
+                (500, 200.0 * gain),
+                (400, 8000.0 * gain),
+                (600, 200.0 * gain),
+                (300, 8000.0 * gain),
+                (600, 200.0 * gain),
+            ])
+        };
+        let near = utterances(minimum(), &words(1.0));
+        assert_eq!(near.len(), 2, "{near:?}");
+        let far = utterances(minimum(), &words(0.03));
+        // The running floor with its -40 dBFS does not hear them.
+        assert!(utterances(EndpointConfig::default(), &words(0.03)).is_empty());
+        assert_eq!(far.len(), 2, "{far:?}");
+        for (a, b) in near.iter().zip(&far) {
+            assert!(
+                a.0.abs_diff(b.0) <= 20 && a.1.abs_diff(b.1) <= 20,
+                "{near:?} {far:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn with_the_minimum_floor_digital_silence_is_not_the_rooms_floor() {
+        // A pause of zeros, then a room at -55 dBFS with a word in it: the
+        // room is the floor, not the zeros before it.
+        let mut audio = vec![0i16; 16_000];
+        audio.extend(bursts(&[(300, 80.0), (400, 8000.0), (800, 80.0)]));
+        let u = utterances(minimum(), &audio);
+        assert_eq!(u.len(), 1, "{u:?}");
+        assert!(
+            u[0].0.abs_diff(1300) <= 20 && u[0].1.abs_diff(1700) <= 20,
+            "{u:?}"
+        );
+    }
+
+    #[test]
+    fn with_the_minimum_floor_a_steady_noise_is_floor_and_speech_over_it_the_utterance() {
+        // A fan at -21 dBFS from the first sample, a word 20 dB over it.
+        let audio = bursts(&[(3000, 3000.0), (400, 30_000.0), (1000, 3000.0)]);
+        let u = utterances(minimum(), &audio);
+        assert_eq!(u.len(), 1, "{u:?}");
+        assert!(
+            u[0].0.abs_diff(3000) <= 20 && u[0].1.abs_diff(3400) <= 20,
+            "{u:?}"
+        );
     }
 }

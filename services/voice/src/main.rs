@@ -13,6 +13,7 @@ mod config;
 mod corpus;
 mod decoder;
 mod endpoint;
+mod highpass;
 mod input;
 mod listen;
 mod offline;

@@ -194,6 +194,45 @@ fn a_real_persons_sentence_that_leads_with_a_command_is_that_command() {
     }
 }
 
+/// `sox FROM [ARGS before TO] TO [EFFECTS]`, which must succeed.
+#[allow(dead_code)]
+fn sox(from: &std::path::Path, format: &[&str], to: &std::path::Path, effects: &[&str]) {
+    let status = Command::new("sox")
+        .arg(from)
+        .args(format)
+        .arg(to)
+        .args(effects)
+        .status()
+        .expect("running sox");
+    assert!(
+        status.success(),
+        "sox {from:?} {format:?} {to:?} {effects:?}"
+    );
+}
+
+/// `hint-voice --config CONFIG --decode FILES`: whether it succeeded, and
+/// its JSON lines.
+#[allow(dead_code)]
+fn decode_lines(
+    config: &std::path::Path,
+    files: &[&std::path::Path],
+) -> (bool, Vec<serde_json::Value>) {
+    let out = Command::new(voice_bin())
+        .arg("--config")
+        .arg(config)
+        .arg("--decode")
+        .args(files)
+        .stderr(Stdio::inherit())
+        .output()
+        .expect("hint-voice --decode");
+    let lines = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    (out.status.success(), lines)
+}
+
 /// A recorder's 24-bit WAV decodes as its 16-bit twin, and a file that
 /// cannot be read is a line of its own: the run goes on and exits with an
 /// error at the end.
@@ -204,29 +243,12 @@ fn offline_decoding_reads_24_bits_and_goes_past_an_unreadable_file() {
     std::fs::create_dir_all(&dir).unwrap();
     let wav = pocketsphinx_recordings(&dir, &["goforward"]).remove(0);
     let deep = dir.join("goforward-24.wav");
-    let sox = Command::new("sox")
-        .arg(&wav)
-        .args(["-b", "24"])
-        .arg(&deep)
-        .status()
-        .unwrap();
-    assert!(sox.success());
+    sox(&wav, &["-b", "24"], &deep, &[]);
     let missing = dir.join("missing.wav");
-    let out = Command::new(voice_bin())
-        .arg("--config")
-        .arg(repo_root().join("deploy/lab/voice-pocketsphinx-en.toml"))
-        .arg("--decode")
-        .args([&wav, &missing, &deep])
-        .stderr(Stdio::inherit())
-        .output()
-        .expect("hint-voice --decode");
+    let config = repo_root().join("deploy/lab/voice-pocketsphinx-en.toml");
+    let (ok, lines) = decode_lines(&config, &[&wav, &missing, &deep]);
     std::fs::remove_dir_all(&dir).ok();
-    assert!(!out.status.success(), "an unreadable file is an error");
-    let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    assert!(!ok, "an unreadable file is an error");
     let of = |f: &std::path::Path| -> Vec<&serde_json::Value> {
         lines
             .iter()
@@ -244,6 +266,47 @@ fn offline_decoding_reads_24_bits_and_goes_past_an_unreadable_file() {
         gone[0]["why"].as_str().unwrap().contains("missing.wav"),
         "{lines:?}"
     );
+}
+
+/// With the minimum floor (`[endpoint] floor = "minimum"`), a real person
+/// 20 dB quieter (farther from the microphone, a lower gain) is heard as at
+/// full level: the same utterance, the same words. (The running floor's
+/// -40 dBFS splits this recording 10 dB down and hears nothing 20 dB down.)
+#[cfg(feature = "pocketsphinx")]
+#[test]
+fn with_the_minimum_floor_a_person_20_db_quieter_is_heard_the_same() {
+    let dir = std::env::temp_dir().join(format!("hint-voice-level-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let wav = pocketsphinx_recordings(&dir, &["goforward"]).remove(0);
+    let quiet = dir.join("goforward-20db.wav");
+    sox(&wav, &[], &quiet, &["vol", "-20dB"]);
+    let shipped =
+        std::fs::read_to_string(repo_root().join("deploy/lab/voice-pocketsphinx-en.toml")).unwrap();
+    let line = "floor = \"running\"\nthreshold_dbfs = -40.0";
+    assert!(shipped.contains(line), "the shipped [endpoint] changed");
+    let config = dir.join("minimum-floor.toml");
+    std::fs::write(
+        &config,
+        shipped.replace(line, "floor = \"minimum\"\nthreshold_dbfs = -60.0"),
+    )
+    .unwrap();
+    let (ok, lines) = decode_lines(&config, &[&wav, &quiet]);
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(ok);
+    let texts = |f: &std::path::Path| -> Vec<serde_json::Value> {
+        lines
+            .iter()
+            .filter(|v| v["file"].as_str() == f.to_str())
+            .map(|v| v["text"].clone())
+            .collect()
+    };
+    let (loud, soft) = (texts(&wav), texts(&quiet));
+    assert_eq!(loud.len(), 1, "{lines:?}");
+    assert!(
+        loud[0].as_str().is_some_and(|t| t.contains("forward")),
+        "{lines:?}"
+    );
+    assert_eq!(loud, soft, "{lines:?}");
 }
 
 // The bounds: the measured figures of services/voice/README.md (evaluation

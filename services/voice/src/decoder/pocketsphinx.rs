@@ -15,6 +15,7 @@
 
 use super::{DecodeError, Decoder, Heard, Utterance};
 use crate::config::{PocketsphinxConfig, Rejection};
+use crate::highpass::highpassed;
 use crate::vocab::Vocabulary;
 use std::ffi::{c_char, CStr, CString};
 use std::path::Path;
@@ -371,35 +372,6 @@ fn loud_words(words: &[(String, usize, usize)], samples: &[i16], within_db: f64)
         .join(" ")
 }
 
-/// A fourth-order Butterworth high-pass (two biquads) at `hz`: a fan's
-/// hum and rumble lie below speech's formants; the decoder's batch
-/// cepstral mean takes the filter's tilt out again.
-fn highpassed(samples: &[i16], hz: f64) -> Vec<i16> {
-    let w = 2.0 * std::f64::consts::PI * hz / 16_000.0;
-    let mut x: Vec<f64> = samples.iter().map(|&s| f64::from(s)).collect();
-    // Q of the two sections of a fourth-order Butterworth.
-    for q in [0.541_196_1, 1.306_563] {
-        let alpha = w.sin() / (2.0 * q);
-        let a0 = 1.0 + alpha;
-        let b = [
-            (1.0 + w.cos()) / 2.0,
-            -(1.0 + w.cos()),
-            (1.0 + w.cos()) / 2.0,
-        ]
-        .map(|v| v / a0);
-        let a = [-2.0 * w.cos() / a0, (1.0 - alpha) / a0];
-        let (mut x1, mut x2, mut y1, mut y2) = (0.0, 0.0, 0.0, 0.0);
-        for v in x.iter_mut() {
-            let y = b[0] * *v + b[1] * x1 + b[2] * x2 - a[0] * y1 - a[1] * y2;
-            (x2, x1, y2, y1) = (x1, *v, y1, y);
-            *v = y;
-        }
-    }
-    x.iter()
-        .map(|v| v.round().clamp(-32768.0, 32767.0) as i16)
-        .collect()
-}
-
 /// A WAV's exact digital silence (a synthesizer's padding) makes the
 /// search fail ("final result does not match the grammar"), which no
 /// microphone gives: a seeded dither of ±2 LSB, as a microphone's floor.
@@ -505,26 +477,7 @@ impl Decoder for PocketsphinxDecoder {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn tone(hz: f64, amp: f64, ms: usize) -> Vec<i16> {
-        (0..ms * 16)
-            .map(|i| (amp * (2.0 * std::f64::consts::PI * hz * i as f64 / 16_000.0).sin()) as i16)
-            .collect()
-    }
-
-    fn rms(x: &[i16]) -> f64 {
-        (x.iter().map(|&s| f64::from(s).powi(2)).sum::<f64>() / x.len() as f64).sqrt()
-    }
-
-    #[test]
-    fn the_high_pass_takes_a_hum_out_and_leaves_speech_band_tones() {
-        let hum = highpassed(&tone(100.0, 8000.0, 500), 250.0);
-        let voice = highpassed(&tone(1000.0, 8000.0, 500), 250.0);
-        // After the filter's first 100 ms.
-        assert!(rms(&hum[1600..]) < 0.1 * rms(&tone(100.0, 8000.0, 400)));
-        let kept = rms(&voice[1600..]) / rms(&tone(1000.0, 8000.0, 400));
-        assert!((0.9..1.1).contains(&kept), "{kept}");
-    }
+    use crate::highpass::tests::tone;
 
     #[test]
     fn words_far_quieter_than_the_loudest_are_dropped() {
