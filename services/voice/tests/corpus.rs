@@ -233,6 +233,26 @@ fn decode_lines(
     (out.status.success(), lines)
 }
 
+/// The shipped PocketSphinx config with the end-pointer's minimum floor
+/// (`floor = "minimum"`, as services/voice/README.md says to set it), in `dir`.
+#[allow(dead_code)]
+fn minimum_floor_config(dir: &std::path::Path) -> PathBuf {
+    let shipped =
+        std::fs::read_to_string(repo_root().join("deploy/lab/voice-pocketsphinx-en.toml")).unwrap();
+    let lines = "floor = \"running\"\nthreshold_dbfs = -40.0\npreroll_ms = 200";
+    assert!(shipped.contains(lines), "the shipped [endpoint] changed");
+    let config = dir.join("minimum-floor.toml");
+    std::fs::write(
+        &config,
+        shipped.replace(
+            lines,
+            "floor = \"minimum\"\nthreshold_dbfs = -60.0\npreroll_ms = 500",
+        ),
+    )
+    .unwrap();
+    config
+}
+
 /// A recorder's 24-bit WAV decodes as its 16-bit twin, and a file that
 /// cannot be read is a line of its own: the run goes on and exits with an
 /// error at the end.
@@ -280,16 +300,7 @@ fn with_the_minimum_floor_a_person_20_db_quieter_is_heard_the_same() {
     let wav = pocketsphinx_recordings(&dir, &["goforward"]).remove(0);
     let quiet = dir.join("goforward-20db.wav");
     sox(&wav, &[], &quiet, &["vol", "-20dB"]);
-    let shipped =
-        std::fs::read_to_string(repo_root().join("deploy/lab/voice-pocketsphinx-en.toml")).unwrap();
-    let line = "floor = \"running\"\nthreshold_dbfs = -40.0";
-    assert!(shipped.contains(line), "the shipped [endpoint] changed");
-    let config = dir.join("minimum-floor.toml");
-    std::fs::write(
-        &config,
-        shipped.replace(line, "floor = \"minimum\"\nthreshold_dbfs = -60.0"),
-    )
-    .unwrap();
+    let config = minimum_floor_config(&dir);
     let (ok, lines) = decode_lines(&config, &[&wav, &quiet]);
     std::fs::remove_dir_all(&dir).ok();
     assert!(ok);
@@ -307,6 +318,77 @@ fn with_the_minimum_floor_a_person_20_db_quieter_is_heard_the_same() {
         "{lines:?}"
     );
     assert_eq!(loud, soft, "{lines:?}");
+}
+
+/// With the minimum floor, a fan runs all through the input (the corpus's
+/// hum: brown noise and 100 and 200 Hz tones) and the lab's 20 clips are
+/// said 4 s apart: each is an utterance of its own, every stop is heard, and no stop is heard
+/// where none was said. (A floor that follows only the frames that are not
+/// speech never learns a noise that is there from the start: the input
+/// became one 5 s cut after another.)
+#[cfg(feature = "pocketsphinx")]
+#[test]
+fn with_the_minimum_floor_in_a_fans_hum_each_command_is_an_utterance_and_every_stop_is_heard() {
+    let dir = std::env::temp_dir().join(format!("hint-voice-fan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let clips = wavs(&clips().join("en"));
+    assert_eq!(clips.len(), 20, "{clips:?}");
+    let secs = 4 * clips.len() + 2;
+    let hum = dir.join("hum.wav");
+    let n = secs.to_string();
+    let bed = Command::new("sox")
+        .args(["-R", "-n", "-r", "16000", "-b", "16", "-c", "1"])
+        .arg(&hum)
+        .args([
+            "synth",
+            &n,
+            "brownnoise",
+            "vol",
+            "0.2",
+            "synth",
+            &n,
+            "sine",
+            "mix",
+            "100",
+        ])
+        .args([
+            "synth", &n, "sine", "mix", "200", "lowpass", "500", "vol", "0.35",
+        ])
+        .status()
+        .unwrap();
+    assert!(bed.success());
+    let stream = dir.join("stream.wav");
+    let mut mix = Command::new("sox");
+    mix.args(["-m", "-v", "1"]).arg(&hum);
+    for (i, c) in clips.iter().enumerate() {
+        mix.args(["-v", "1"]).arg(format!(
+            "|sox {} -r 16000 -p norm -3 pad {}",
+            c.display(),
+            2 + 4 * i
+        ));
+    }
+    assert!(mix
+        .arg(&stream)
+        .args(["trim", "0", &n])
+        .status()
+        .unwrap()
+        .success());
+    let config = minimum_floor_config(&dir);
+    let (ok, lines) = decode_lines(&config, &[&stream]);
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(ok);
+    assert_eq!(lines.len(), clips.len(), "{lines:?}");
+    for (line, clip) in lines.iter().zip(&clips) {
+        let said_stop = clip
+            .file_name()
+            .unwrap()
+            .to_str()
+            .unwrap()
+            .starts_with("stop");
+        let heard_stop = line["command"].as_str() == Some("stop");
+        assert_eq!(said_stop, heard_stop, "{clip:?}: {line}");
+        assert!(line["speech_ms"].as_u64().unwrap() < 2000, "{line}");
+    }
 }
 
 // The bounds: the measured figures of services/voice/README.md (evaluation
