@@ -40,9 +40,13 @@ pub struct VoiceConfig {
     /// `<engine>-<language>`.
     #[serde(default)]
     pub decoder_id: Option<String>,
-    /// Transcripts below this confidence are logged and dropped.
+    /// Directions below this confidence are logged and dropped.
     #[serde(default = "default_min_confidence")]
     pub min_confidence: f32,
+    /// A stop below this confidence is logged and dropped (the safety
+    /// word: a false stop is preferred to a missed one).
+    #[serde(default)]
+    pub stop_min_confidence: f32,
     #[serde(default)]
     pub endpoint: EndpointConfig,
     #[serde(default = "Vocabulary::english")]
@@ -68,6 +72,14 @@ fn default_min_confidence() -> f32 {
 }
 
 impl VoiceConfig {
+    /// The confidences a command needs.
+    pub fn acceptance(&self) -> crate::acceptance::Acceptance {
+        crate::acceptance::Acceptance {
+            min_confidence: self.min_confidence,
+            stop_min_confidence: self.stop_min_confidence,
+        }
+    }
+
     pub fn typed() -> Self {
         Self {
             engine: Engine::Typed,
@@ -75,6 +87,7 @@ impl VoiceConfig {
             raw_rate_hz: default_raw_rate(),
             decoder_id: None,
             min_confidence: default_min_confidence(),
+            stop_min_confidence: 0.0,
             endpoint: EndpointConfig::default(),
             vocabulary: Vocabulary::english(),
             pocketsphinx: PocketsphinxConfig::default(),
@@ -113,11 +126,13 @@ impl VoiceConfig {
                 self.pocketsphinx.garbage_prior
             ));
         }
-        if !(0.0..=1.0).contains(&self.min_confidence) {
-            return Err(format!(
-                "min_confidence {} is not in [0, 1]",
-                self.min_confidence
-            ));
+        for (name, v) in [
+            ("min_confidence", self.min_confidence),
+            ("stop_min_confidence", self.stop_min_confidence),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(format!("{name} {v} is not in [0, 1]"));
+            }
         }
         if let Some(s) = &self.moonshine.sounds_like {
             for (name, v) in [("max_cost", s.max_cost), ("stop_max_cost", s.stop_max_cost)] {
@@ -433,6 +448,18 @@ mod tests {
                 hint_runtime::parse_toml(&format!("engine = \"vosk\"\n[vosk]\n{table}")).unwrap();
             let e = c.validate().unwrap_err();
             assert!(e.contains(key), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_confidence_out_of_range_is_named() {
+        for (line, key) in [
+            ("min_confidence = 1.5", "min_confidence"),
+            ("stop_min_confidence = -0.1", "stop_min_confidence"),
+        ] {
+            let c: VoiceConfig = hint_runtime::parse_toml(line).unwrap();
+            let e = c.validate().unwrap_err();
+            assert!(e.starts_with(key), "{e}");
         }
     }
 

@@ -145,7 +145,7 @@ pub fn serve(
         &label,
         choice.hint_source(),
         cfg.vocabulary.clone(),
-        cfg.min_confidence,
+        cfg.acceptance(),
         role,
         SystemClock.now_ns(),
     )?;

@@ -5,6 +5,7 @@
 //! published with the pose at its end (`service.rs`). `--decode` runs WAV
 //! files offline and prints JSON lines; `--corpus` scores the decoder.
 
+mod acceptance;
 mod args;
 mod audio;
 #[cfg_attr(not(feature = "moonshine"), allow(dead_code))] // read by the transcript decoder

@@ -52,13 +52,9 @@ fn decode_samples(
         decoder.prepare()?;
         let (command, why) = match &heard {
             None => (None, Some("nothing heard".to_string())),
-            Some(h) if h.rejected.is_some() => (None, h.rejected.clone()),
-            Some(h) if h.confidence < cfg.min_confidence => {
-                (None, Some(format!("confidence {:.2}", h.confidence)))
-            }
-            Some(h) => match cfg.vocabulary.classify(&h.text) {
-                Ok(c) => (Some(c), None),
-                Err(e) => (None, Some(e.to_string())),
+            Some(h) => match cfg.acceptance().judge(&cfg.vocabulary, h) {
+                Ok(u) => (Some(u.command), None),
+                Err(why) => (None, Some(why)),
             },
         };
         out.push(Decoded {

@@ -15,6 +15,7 @@
 //! saw from it; a standby alone on the bus (no other transcript publisher
 //! after 2 s) is active at once.
 
+use crate::acceptance::Acceptance;
 use crate::decoder::Heard;
 use crate::vocab::{Command, Vocabulary};
 use anyhow::{Context, Result};
@@ -46,7 +47,7 @@ pub struct VoicePublisher {
     label: Label,
     source: HintSource,
     vocabulary: Vocabulary,
-    min_confidence: f32,
+    acceptance: Acceptance,
     role: Role,
     next_id: u64,
     hints: TopicPublisher<DirectionalHint>,
@@ -71,7 +72,7 @@ impl VoicePublisher {
         label: &str,
         source: HintSource,
         vocabulary: Vocabulary,
-        min_confidence: f32,
+        acceptance: Acceptance,
         role: Role,
         now_ns: u64,
     ) -> Result<Self> {
@@ -79,7 +80,7 @@ impl VoicePublisher {
             label: Label::new("decoder id", label).context("the decoder id")?,
             source,
             vocabulary,
-            min_confidence,
+            acceptance,
             role,
             next_id: 1,
             hints: bus.publisher(&topics::DIRECTIONAL_HINT)?,
@@ -169,18 +170,7 @@ impl VoicePublisher {
             debug!(utterance = id, "nothing heard");
             return Ok(None);
         };
-        let verdict = if let Some(why) = &heard.rejected {
-            Err(why.clone())
-        } else if heard.confidence < self.min_confidence {
-            Err(format!(
-                "confidence {:.2} below {:.2}",
-                heard.confidence, self.min_confidence
-            ))
-        } else {
-            self.vocabulary
-                .parse(&heard.text)
-                .map_err(|e| e.to_string())
-        };
+        let verdict = self.acceptance.judge(&self.vocabulary, &heard);
         let mut addressee = None;
         let command = match verdict {
             Ok(u) => {

@@ -46,7 +46,7 @@ fn listener(name: &str, decoder: Box<dyn Decoder>, source: HintSource) -> (Lab, 
         "test-en",
         source,
         cfg.vocabulary.clone(),
-        cfg.min_confidence,
+        cfg.acceptance(),
         Role::Active,
         clock.now_ns(),
     )

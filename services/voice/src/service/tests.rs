@@ -42,7 +42,10 @@ impl Lab {
             label,
             HintSource::Voice,
             Vocabulary::english(),
-            0.5,
+            Acceptance {
+                min_confidence: 0.5,
+                stop_min_confidence: 0.0,
+            },
             role,
             self.clock.now_ns(),
         )
