@@ -457,7 +457,8 @@ mod tests {
             ("min_confidence = 1.5", "min_confidence"),
             ("stop_min_confidence = -0.1", "stop_min_confidence"),
         ] {
-            let c: VoiceConfig = hint_runtime::parse_toml(line).unwrap();
+            let c: VoiceConfig =
+                hint_runtime::parse_toml(&format!("engine = \"typed\"\n{line}")).unwrap();
             let e = c.validate().unwrap_err();
             assert!(e.starts_with(key), "{e}");
         }
