@@ -169,9 +169,7 @@ wait
 for h in dev eval; do
   [ "$half" = both ] || [ "$half" = "$h" ] || continue
   mkdir -p "$out/$h"
-  sox -R -n -r 16000 -b 16 -c 1 "$out/$h/white.wav" synth 12 whitenoise vol 0.03
-  sox -R -n -r 16000 -b 16 -c 1 "$out/$h/hum.wav" synth 12 brownnoise vol 0.2 \
-    synth 12 sine mix 100 synth 12 sine mix 200 lowpass 500 vol 0.35
+  for k in white hum; do bash "$here/bed.sh" "$k" 12 "$out/$h/$k.wav"; done
 done
 
 finish() { # finish JOBFILE: the condition on each base clip

@@ -95,11 +95,7 @@ pub struct Endpointer {
     current: Option<Vec<i16>>,
     voiced_run: u32,
     quiet_run: u32,
-    /// [`Floor::Running`]'s floor (dB).
-    floor_db: f64,
-    /// [`Floor::Minimum`]: the recent frames' levels (dB), the newest last.
-    recent_db: VecDeque<f64>,
-    highpass: Option<HighPass>,
+    floor: FloorState,
     at: u64,
     start: u64,
     last_voiced_end: u64,
@@ -119,19 +115,87 @@ fn frames(ms: u32) -> u32 {
     (ms / 10).max(1)
 }
 
+/// What each [`Floor`] keeps between frames.
+enum FloorState {
+    /// The floor (dB), learnt from the frames that are not speech.
+    Running { floor_db: f64 },
+    /// The recent frames' levels (dB, the newest last) and the filter they
+    /// are measured through.
+    Minimum {
+        recent_db: VecDeque<f64>,
+        highpass: Option<HighPass>,
+    },
+}
+
+impl FloorState {
+    fn new(cfg: &EndpointConfig) -> Self {
+        match cfg.floor {
+            Floor::Running => Self::Running { floor_db: -90.0 },
+            Floor::Minimum => Self::Minimum {
+                recent_db: VecDeque::new(),
+                highpass: (cfg.highpass_hz > 0.0).then(|| HighPass::steep(cfg.highpass_hz)),
+            },
+        }
+    }
+
+    /// Whether a frame is speech: above `threshold_dbfs` and `above_floor_db`
+    /// over the floor; then the floor learns from it.
+    fn voiced(&mut self, cfg: &EndpointConfig, frame: &[i16]) -> bool {
+        // dBFS of a frame's summed squares.
+        let power = |energy: f64| {
+            10.0 * (energy / FRAME as f64 / (32768.0f64 * 32768.0))
+                .max(1e-12)
+                .log10()
+        };
+        let speech =
+            |db: f64, floor_db: f64| db > cfg.threshold_dbfs && db > floor_db + cfg.above_floor_db;
+        match self {
+            Self::Running { floor_db } => {
+                let db = power(frame.iter().map(|&s| f64::from(s).powi(2)).sum());
+                let voiced = speech(db, *floor_db);
+                if !voiced {
+                    // The floor follows quiet frames quickly down, slowly up.
+                    let rate = if db < *floor_db { 0.2 } else { 0.01 };
+                    *floor_db += rate * (db - *floor_db);
+                }
+                voiced
+            }
+            Self::Minimum {
+                recent_db,
+                highpass,
+            } => {
+                let db = power(match highpass {
+                    Some(f) => frame.iter().map(|&s| f.step(f64::from(s)).powi(2)).sum(),
+                    None => frame.iter().map(|&s| f64::from(s).powi(2)).sum(),
+                });
+                // The floor of the frames before this one; none yet (the
+                // start, or only digital silence so far): the absolute
+                // level alone decides.
+                let floor_db = recent_db.iter().copied().reduce(f64::min);
+                let voiced = speech(db, floor_db.unwrap_or(f64::NEG_INFINITY));
+                // Padding and a muted input are no room to measure the floor in.
+                if db > NO_SIGNAL_DBFS {
+                    recent_db.push_back(db);
+                    while recent_db.len() > frames(cfg.floor_window_ms) as usize {
+                        recent_db.pop_front();
+                    }
+                }
+                voiced
+            }
+        }
+    }
+}
+
 impl Endpointer {
     pub fn new(cfg: EndpointConfig) -> Self {
         Self {
-            highpass: (cfg.floor == Floor::Minimum && cfg.highpass_hz > 0.0)
-                .then(|| HighPass::steep(cfg.highpass_hz)),
-            floor_db: -90.0,
+            floor: FloorState::new(&cfg),
             cfg,
             pending: Vec::new(),
             preroll: VecDeque::new(),
             current: None,
             voiced_run: 0,
             quiet_run: 0,
-            recent_db: VecDeque::new(),
             at: 0,
             start: 0,
             last_voiced_end: 0,
@@ -189,44 +253,8 @@ impl Endpointer {
         }
     }
 
-    /// [`Floor::Minimum`]: whether a frame of `db` is speech, against the
-    /// frames before it; none yet (the start, or only digital silence so
-    /// far): the absolute level alone decides.
-    fn against_recent_minimum(&mut self, db: f64) -> bool {
-        let floor_db =
-            (self.recent_db.iter().copied().reduce(f64::min)).unwrap_or(f64::NEG_INFINITY);
-        // Padding and a muted input are no room to measure the floor in.
-        if db > NO_SIGNAL_DBFS {
-            self.recent_db.push_back(db);
-            while self.recent_db.len() > frames(self.cfg.floor_window_ms) as usize {
-                self.recent_db.pop_front();
-            }
-        }
-        db > self.cfg.threshold_dbfs && db > floor_db + self.cfg.above_floor_db
-    }
-
     fn frame(&mut self, frame: &[i16]) -> Option<Segment> {
-        let energy = match self.highpass.as_mut() {
-            Some(f) => frame
-                .iter()
-                .map(|&s| f.step(f64::from(s)).powi(2))
-                .sum::<f64>(),
-            None => frame.iter().map(|&s| f64::from(s).powi(2)).sum::<f64>(),
-        } / FRAME as f64;
-        let db = 10.0 * (energy / (32768.0f64 * 32768.0)).max(1e-12).log10();
-        let voiced = match self.cfg.floor {
-            Floor::Running => {
-                let voiced =
-                    db > self.cfg.threshold_dbfs && db > self.floor_db + self.cfg.above_floor_db;
-                if !voiced {
-                    // The floor follows quiet frames quickly down, slowly up.
-                    let rate = if db < self.floor_db { 0.2 } else { 0.01 };
-                    self.floor_db += rate * (db - self.floor_db);
-                }
-                voiced
-            }
-            Floor::Minimum => self.against_recent_minimum(db),
-        };
+        let voiced = self.floor.voiced(&self.cfg, frame);
         self.at += FRAME as u64;
         match self.current.as_mut() {
             None => {

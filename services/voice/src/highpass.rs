@@ -1,6 +1,7 @@
-//! A fourth-order Butterworth high-pass (two biquads): a fan's hum and
-//! rumble lie below speech's formants. The end-pointer measures levels
-//! through it, and PocketSphinx decodes through it.
+//! Butterworth high-passes as cascaded biquads: a fan's hum and rumble lie
+//! below speech's formants. PocketSphinx decodes through the fourth-order
+//! one; the end-pointer's minimum floor measures levels through the
+//! eighth-order one.
 
 /// One biquad section's coefficients and state (direct form I).
 #[derive(Debug, Clone)]

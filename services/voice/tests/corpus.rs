@@ -159,37 +159,29 @@ fn a_real_persons_sentence_that_leads_with_a_command_is_that_command() {
     let dir = std::env::temp_dir().join(format!("hint-voice-real-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let wavs = pocketsphinx_recordings(&dir, &["goforward", "something", "numbers"]);
-    let out = Command::new(voice_bin())
-        .arg("--config")
-        .arg(repo_root().join("deploy/lab/voice-moonshine-en.toml"))
-        .arg("--decode")
-        .args(&wavs)
-        .stderr(Stdio::inherit())
-        .output()
-        .expect("hint-voice --decode");
+    let files: Vec<&std::path::Path> = wavs.iter().map(PathBuf::as_path).collect();
+    let config = repo_root().join("deploy/lab/voice-moonshine-en.toml");
+    let (ok, lines) = decode_lines(&config, &files);
     std::fs::remove_dir_all(&dir).ok();
-    assert!(out.status.success());
-    let mut commands = std::collections::BTreeMap::new();
-    for line in String::from_utf8(out.stdout).unwrap().lines() {
-        let v: serde_json::Value = serde_json::from_str(line).unwrap();
-        let file = v["file"]
-            .as_str()
-            .unwrap()
-            .rsplit('/')
-            .next()
-            .unwrap()
-            .to_string();
-        commands
-            .entry(file)
-            .or_insert_with(Vec::new)
-            .push(v["command"].as_str().map(str::to_string));
-    }
+    assert!(ok);
+    let commands: std::collections::BTreeMap<&str, Vec<Option<String>>> =
+        ["goforward", "something", "numbers"]
+            .iter()
+            .zip(&wavs)
+            .map(|(name, wav)| {
+                let said = for_file(&lines, wav)
+                    .iter()
+                    .map(|v| v["command"].as_str().map(str::to_string))
+                    .collect();
+                (*name, said)
+            })
+            .collect();
     assert_eq!(
-        commands["goforward.wav"],
+        commands["goforward"],
         [Some("straight".to_string())],
         "{commands:?}"
     );
-    for f in ["something.wav", "numbers.wav"] {
+    for f in ["something", "numbers"] {
         assert!(commands[f].iter().all(Option::is_none), "{commands:?}");
     }
 }
@@ -233,6 +225,18 @@ fn decode_lines(
     (out.status.success(), lines)
 }
 
+/// The lines of `decode_lines` about one file.
+#[allow(dead_code)]
+fn for_file<'a>(
+    lines: &'a [serde_json::Value],
+    file: &std::path::Path,
+) -> Vec<&'a serde_json::Value> {
+    lines
+        .iter()
+        .filter(|v| v["file"].as_str() == file.to_str())
+        .collect()
+}
+
 /// The shipped PocketSphinx config with the end-pointer's minimum floor
 /// (`floor = "minimum"`, as services/voice/README.md says to set it), in `dir`.
 #[allow(dead_code)]
@@ -269,18 +273,12 @@ fn offline_decoding_reads_24_bits_and_goes_past_an_unreadable_file() {
     let (ok, lines) = decode_lines(&config, &[&wav, &missing, &deep]);
     std::fs::remove_dir_all(&dir).ok();
     assert!(!ok, "an unreadable file is an error");
-    let of = |f: &std::path::Path| -> Vec<&serde_json::Value> {
-        lines
-            .iter()
-            .filter(|v| v["file"].as_str() == f.to_str())
-            .collect()
-    };
-    let (sixteen, twenty_four) = (of(&wav), of(&deep));
+    let (sixteen, twenty_four) = (for_file(&lines, &wav), for_file(&lines, &deep));
     assert!(!sixteen.is_empty(), "{lines:?}");
     let texts =
         |ls: &[&serde_json::Value]| ls.iter().map(|v| v["text"].clone()).collect::<Vec<_>>();
     assert_eq!(texts(&sixteen), texts(&twenty_four), "{lines:?}");
-    let gone = of(&missing);
+    let gone = for_file(&lines, &missing);
     assert_eq!(gone.len(), 1, "{lines:?}");
     assert!(
         gone[0]["why"].as_str().unwrap().contains("missing.wav"),
@@ -305,9 +303,8 @@ fn with_the_minimum_floor_a_person_20_db_quieter_is_heard_the_same() {
     std::fs::remove_dir_all(&dir).ok();
     assert!(ok);
     let texts = |f: &std::path::Path| -> Vec<serde_json::Value> {
-        lines
+        for_file(&lines, f)
             .iter()
-            .filter(|v| v["file"].as_str() == f.to_str())
             .map(|v| v["text"].clone())
             .collect()
     };
@@ -321,7 +318,7 @@ fn with_the_minimum_floor_a_person_20_db_quieter_is_heard_the_same() {
 }
 
 /// With the minimum floor, a fan runs all through the input (the corpus's
-/// hum: brown noise and 100 and 200 Hz tones) and the lab's 20 clips are
+/// hum, `tools/voice/bed.sh`) and the lab's 20 clips are
 /// said 4 s apart: each is an utterance of its own, every stop is heard, and no stop is heard
 /// where none was said. (A floor that follows only the frames that are not
 /// speech never learns a noise that is there from the start: the input
@@ -336,24 +333,10 @@ fn with_the_minimum_floor_in_a_fans_hum_each_command_is_an_utterance_and_every_s
     let secs = 4 * clips.len() + 2;
     let hum = dir.join("hum.wav");
     let n = secs.to_string();
-    let bed = Command::new("sox")
-        .args(["-R", "-n", "-r", "16000", "-b", "16", "-c", "1"])
+    let bed = Command::new("bash")
+        .arg(repo_root().join("tools/voice/bed.sh"))
+        .args(["hum", &n])
         .arg(&hum)
-        .args([
-            "synth",
-            &n,
-            "brownnoise",
-            "vol",
-            "0.2",
-            "synth",
-            &n,
-            "sine",
-            "mix",
-            "100",
-        ])
-        .args([
-            "synth", &n, "sine", "mix", "200", "lowpass", "500", "vol", "0.35",
-        ])
         .status()
         .unwrap();
     assert!(bed.success());
