@@ -49,6 +49,12 @@ commands=(
   "stop|stop" "stop|stop now" "stop|stop stop" "stop|stop please" "stop|please stop"
   "stop|stop it" "stop|okay stop" "stop|stop right there"
 )
+# Phrasings added later, after every clip above (so those keep their
+# numbers, speeds, pitches and noise): in both halves, said by every voice.
+commands_more=(
+  "left|a little to the left" "right|right a bit" "left|slightly left" "straight|go forwards"
+  "back|back up" "back|turn around" "stop|hey, stop"
+)
 # Command words used otherwise: in both halves (they are the named hazards).
 near_misses=(
   "all right then" "I left my keys" "where is it going" "okay" "turn on the lights"
@@ -132,7 +138,20 @@ case "$half" in dev|eval|both) ;; *) echo "corpus.sh: --half dev|eval|both, not 
   jobs_for dev
   jobs_for eval
   for v in "${accents_dev[@]}"; do english_jobs dev "$v"; done
-} | awk -F'\t' -v h="$half" 'h == "both" || $2 == h' >"$out/jobs/all.tsv"
+} >"$out/jobs/first.tsv"
+n_first=$(wc -l <"$out/jobs/first.tsv")
+n_job=$n_first cond_shift=0
+{
+  for v in "${voices_dev[@]}" "${accents_dev[@]}"; do
+    for ph in "${commands_more[@]}"; do job dev en "$v" command "${ph%%|*}" "${ph#*|}"; done
+  done
+  for v in "${voices_eval[@]}"; do
+    for ph in "${commands_more[@]}"; do job eval en "$v" command "${ph%%|*}" "${ph#*|}"; done
+  done
+} >"$out/jobs/more.tsv"
+keep() { awk -F'\t' -v h="$half" 'h == "both" || $2 == h' "$@"; }
+keep "$out/jobs/first.tsv" >"$out/jobs/talkers.tsv"
+keep "$out/jobs/first.tsv" "$out/jobs/more.tsv" >"$out/jobs/all.tsv"
 
 # --- Rendering ------------------------------------------------------------
 # Every clip: the voice at its speed and pitch (the synthesizer's own: sox's
@@ -183,8 +202,10 @@ finish() { # finish JOBFILE: the condition on each base clip
         local d; d=$(soxi -D "$b")
         sox -m "$b" -v 1 "|sox $out/$h/$c.wav -p trim $((i % 5)) $d" "$o" ;;
       babble)
-        # Three other clips of the same half and language (their base or final file).
-        local others; others=$(awk -F'\t' -v h="$h" -v l="$l" -v f="$f" '$2==h && $3==l && $1!=f {print $1}' "$out/jobs/all.tsv" | awk -v i="$i" 'NR%37==i%37' | head -3)
+        # Three other clips of the same half and language (their base or final
+        # file), of the first phrasings only: a phrasing added later changes
+        # no earlier clip's babble.
+        local others; others=$(awk -F'\t' -v h="$h" -v l="$l" -v f="$f" '$2==h && $3==l && $1!=f {print $1}' "$out/jobs/talkers.tsv" | awk -v i="$i" 'NR%37==i%37' | head -3)
         local args=() x
         for x in $others; do args+=(-v 0.1 "$out/$x.base.wav"); done
         local d; d=$(soxi -D "$b")
@@ -259,7 +280,7 @@ for h in dev eval; do
     mkdir -p "$out/$h/$l/noise"
     sox "$out/$h/white.wav" "$out/$h/$l/noise/white.wav" trim 0 2.5
     sox "$out/$h/hum.wav" "$out/$h/$l/noise/hum.wav" trim 3 2.5
-    mapfile -t some < <(awk -F'\t' -v h="$h" -v l="$l" '$2==h && $3==l && $5=="clean" {print $1}' "$out/jobs/all.tsv" | awk 'NR%11==3' | head -5)
+    mapfile -t some < <(awk -F'\t' -v h="$h" -v l="$l" '$2==h && $3==l && $5=="clean" {print $1}' "$out/jobs/talkers.tsv" | awk 'NR%11==3' | head -5)
     args=(); for x in "${some[@]}"; do args+=(-v 0.3 "$out/$x"); done
     sox -m "${args[@]}" "$out/$h/$l/noise/babble.wav"
     for k in white hum babble; do

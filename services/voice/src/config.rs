@@ -126,6 +126,10 @@ impl VoiceConfig {
                 self.pocketsphinx.garbage_prior
             ));
         }
+        let share = self.pocketsphinx.stop_share;
+        if !(share > 0.0 && share < 1.0) {
+            return Err(format!("pocketsphinx.stop_share {share} is not in (0, 1)"));
+        }
         for (name, v) in [
             ("min_confidence", self.min_confidence),
             ("stop_min_confidence", self.stop_min_confidence),
@@ -215,10 +219,12 @@ pub struct PocketsphinxConfig {
     /// [`Rejection::Garbage`]: the probability of the garbage path against
     /// the phrases' (fitted on the corpus's development half).
     pub garbage_prior: f64,
-    /// [`Rejection::Garbage`]: how many times a stop phrase's share of a
-    /// step is an other phrase's (the safety word: a false stop is
-    /// better than a missed one). 1: no preference.
-    pub stop_boost: f64,
+    /// [`Rejection::Garbage`]: the stop phrases' share of each step's
+    /// phrase mass, the rest split evenly among the other phrases and the
+    /// fillers (the safety word: a false stop is better than a missed one).
+    /// A share, not a weight per phrase, so phrases added to the vocabulary
+    /// (goal names, more ways to say a direction) leave the stop its place.
+    pub stop_share: f64,
     /// Words of the transcript quieter than the loudest by more than this
     /// (dB) are dropped before the phrase table sees it: background speech
     /// and noise decoded as words. 0: keep every word; above 0 the
@@ -241,7 +247,7 @@ impl Default for PocketsphinxConfig {
             rejection: Rejection::Garbage,
             garbage_words: 300,
             garbage_prior: 3e-3,
-            stop_boost: 20.0,
+            stop_share: 0.52,
             quiet_word_db: 10.0,
             highpass_hz: 250.0,
             args: Default::default(),
@@ -448,6 +454,18 @@ mod tests {
                 hint_runtime::parse_toml(&format!("engine = \"vosk\"\n[vosk]\n{table}")).unwrap();
             let e = c.validate().unwrap_err();
             assert!(e.contains(key), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_stop_share_out_of_range_is_named() {
+        for share in ["0.0", "1.0", "-0.5", "nan"] {
+            let c: VoiceConfig = hint_runtime::parse_toml(&format!(
+                "engine = \"pocketsphinx\"\n[pocketsphinx]\nstop_share = {share}"
+            ))
+            .unwrap();
+            let e = c.validate().unwrap_err();
+            assert!(e.starts_with("pocketsphinx.stop_share"), "{share}: {e}");
         }
     }
 

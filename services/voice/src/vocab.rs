@@ -132,6 +132,10 @@ const ENGLISH: &[(Command, &[&str])] = &[
             "move left",
             "a bit left",
             "a bit to the left",
+            "a little left",
+            "a little to the left",
+            "left a bit",
+            "slightly left",
         ],
     ),
     (
@@ -146,6 +150,10 @@ const ENGLISH: &[(Command, &[&str])] = &[
             "move right",
             "a bit right",
             "a bit to the right",
+            "a little right",
+            "a little to the right",
+            "right a bit",
+            "slightly right",
         ],
     ),
     (
@@ -159,6 +167,8 @@ const ENGLISH: &[(Command, &[&str])] = &[
             "forward",
             "go forward",
             "move forward",
+            "forwards",
+            "go forwards",
         ],
     ),
     (
@@ -172,6 +182,11 @@ const ENGLISH: &[(Command, &[&str])] = &[
             "backward",
             "backwards",
             "go backwards",
+            "go backward",
+            "move backward",
+            "back up",
+            // The hint is a direction in the heading frame: the way back.
+            "turn around",
         ],
     ),
     (Command::Stop, &["stop", "stop it"]),

@@ -7,7 +7,7 @@
 //! n-gram model, less any whose pronunciation holds a command word's
 //! ("stopped", "write", "alright"): the garbage path never gets a command's
 //! own sound for free. `garbage_prior` is an ordinary word's share of each
-//! step and `stop_boost` a stop phrase's weight against another phrase's,
+//! step and `stop_share` the stop phrases' share of the rest,
 //! both fitted on the corpus's development half (measured: this mixed
 //! grammar kept more stops than phrases and garbage as two separate
 //! branches).
@@ -149,21 +149,38 @@ pub fn fsg(
     vocabulary: &Vocabulary,
     garbage: &[String],
     garbage_prior: f64,
-    stop_boost: f64,
+    stop_share: f64,
 ) -> String {
     // After a word: end, or go on.
     const END: f64 = 0.3;
-    // Each alternative: its words and its weight.
-    let mut alts: Vec<(Vec<String>, f64)> = vocabulary
+    // Each alternative: its words, and whether it is a stop phrase.
+    let mut alts: Vec<(Vec<String>, bool)> = vocabulary
         .phrases()
         .iter()
         .map(|p| {
             let stop = vocabulary.classify(p) == Ok(crate::vocab::Command::Stop);
-            let w = if stop { stop_boost } else { 1.0 };
-            (p.split_whitespace().map(str::to_string).collect(), w)
+            (p.split_whitespace().map(str::to_string).collect(), stop)
         })
         .collect();
-    alts.extend(vocabulary.fillers.iter().map(|f| (vec![normalise(f)], 1.0)));
+    alts.extend(
+        vocabulary
+            .fillers
+            .iter()
+            .map(|f| (vec![normalise(f)], false)),
+    );
+    // Each alternative's weight: 1 for the others, and the stop phrases
+    // together `stop_share` of the whole.
+    let stops = alts.iter().filter(|a| a.1).count() as f64;
+    let others = alts.len() as f64 - stops;
+    let stop_weight = if stops == 0.0 || others == 0.0 {
+        1.0
+    } else {
+        stop_share / (1.0 - stop_share) * others / stops
+    };
+    let alts: Vec<(Vec<String>, f64)> = alts
+        .into_iter()
+        .map(|(ws, stop)| (ws, if stop { stop_weight } else { 1.0 }))
+        .collect();
     let total: f64 = alts.iter().map(|a| a.1).sum();
     let prior = if garbage.is_empty() {
         0.0
@@ -206,6 +223,7 @@ pub fn fsg(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::vocab::Command;
 
     #[test]
     fn every_phrase_is_a_path_and_ordinary_words_share_the_prior() {
@@ -237,20 +255,34 @@ mod tests {
     }
 
     #[test]
-    fn the_stop_boost_multiplies_a_stop_phrase_s_share() {
-        let v = Vocabulary::english();
-        let g = fsg(&v, &["hello".into()], 1e-3, 20.0);
-        let first = |word: &str| -> f64 {
-            g.lines()
-                .find_map(|l| {
-                    l.strip_prefix("TRANSITION 0 2 ")?
-                        .strip_suffix(&format!(" {word}"))
-                })
-                .unwrap()
-                .parse()
-                .unwrap()
+    fn the_stop_phrases_hold_their_share_whatever_else_is_added() {
+        // The first step's probabilities of the stop phrases, and of all.
+        let shares = |v: &Vocabulary| -> (f64, f64) {
+            let g = fsg(v, &["hello".into()], 1e-3, 0.52);
+            let mut stop = 0.0;
+            let mut all = 0.0;
+            for l in g.lines().filter_map(|l| l.strip_prefix("TRANSITION 0 ")) {
+                let f: Vec<&str> = l.split(' ').collect();
+                let p: f64 = f[1].parse().unwrap();
+                if f[2] == "hello" {
+                    continue;
+                }
+                all += p;
+                if f[2] == "stop" {
+                    stop += p;
+                }
+            }
+            (stop, all)
         };
-        assert!((first("stop") / first("left") - 20.0).abs() < 1e-9, "{g}");
+        let mut v = Vocabulary::english();
+        let (stop, all) = shares(&v);
+        assert!((stop / all - 0.52).abs() < 1e-9, "{stop} of {all}");
+        assert!((all - (1.0 - 1e-3)).abs() < 1e-9, "{all}");
+        // Ten more ways to say left: the stop keeps its share.
+        let left = v.commands.get_mut(&Command::Left).unwrap();
+        left.extend((0..10).map(|i| format!("left number{i}")));
+        let (stop, all) = shares(&v);
+        assert!((stop / all - 0.52).abs() < 1e-9, "{stop} of {all}");
     }
 
     #[test]

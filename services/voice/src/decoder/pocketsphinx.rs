@@ -267,7 +267,7 @@ impl PocketsphinxDecoder {
                 ));
                 std::fs::write(
                     &path,
-                    super::garbage::fsg(vocabulary, &words, cfg.garbage_prior, cfg.stop_boost),
+                    super::garbage::fsg(vocabulary, &words, cfg.garbage_prior, cfg.stop_share),
                 )
                 .map_err(|e| engine_err(format!("writing {}: {e}", path.display())))?;
                 Search::Fsg(path)

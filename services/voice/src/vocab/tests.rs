@@ -43,9 +43,22 @@ fn carrier_phrases_politeness_and_repetition_are_commands() {
         ("a bit left", Command::Left),
         ("keep going straight please", Command::Straight),
         ("come back now", Command::Back),
+        ("a little to the left", Command::Left),
+        ("right a bit please", Command::Right),
+        ("slightly left", Command::Left),
+        ("go forwards", Command::Straight),
+        ("back up", Command::Back),
+        ("turn around", Command::Back),
     ] {
         assert_eq!(v.classify(said), Ok(meant), "{said}");
     }
+    // "Turn" is no command by itself (it turns left, right or around).
+    assert_eq!(
+        v.classify("turn on the lights"),
+        Err(NotACommand::UnknownWord("lights".into()))
+    );
+    // Nor is "up" ("back up"): the hint steers in the plane, not in height.
+    assert_eq!(v.classify("go up"), Err(NotACommand::NoCommandWord));
 }
 
 #[test]
