@@ -6,8 +6,9 @@ use crate::support;
 
 use support::{fixture, padded_to, side_by_side, turned};
 
-use hint_bus::{Bus, BusConfig, Domain};
+use hint_bus::{Bus, BusConfig};
 use hint_msgs::{topics, DirectionalHint, HintSource, Pose};
+use hint_service::testing::ScratchDomain;
 use opencv::core::{Mat, Size};
 use opencv::prelude::*;
 use opencv::videoio;
@@ -54,14 +55,6 @@ fn write_video(path: &Path) -> usize {
     write_frames(path, &frames)
 }
 
-struct TestDomain(Domain);
-
-impl Drop for TestDomain {
-    fn drop(&mut self) {
-        let _ = Bus::sweep(&self.0);
-    }
-}
-
 struct Proc(Child);
 
 impl Drop for Proc {
@@ -81,8 +74,8 @@ struct VideoRun {
 /// publishing `pose` as the robot's, until the video ends; `debug_dir`
 /// gets the annotated hint frames.
 fn run_video(tag: &str, video: &Path, config: &str, pose: Pose, debug_dir: &Path) -> VideoRun {
-    let domain = TestDomain(Domain::new(&format!("g{tag}{}", std::process::id())).unwrap());
-    let bus = Bus::open(&BusConfig::with_fixed_domain("test", &domain.0)).unwrap();
+    let domain = ScratchDomain::new(&format!("g{tag}"));
+    let bus = Bus::open(&BusConfig::with_fixed_domain("test", domain.domain())).unwrap();
     let hints = bus.subscriber(&topics::DIRECTIONAL_HINT).unwrap();
     let poses = bus.publisher(&topics::POSE).unwrap();
     let config_path = video.with_extension("toml");
@@ -97,7 +90,7 @@ fn run_video(tag: &str, video: &Path, config: &str, pose: Pose, debug_dir: &Path
             .arg("--debug-dir")
             .arg(debug_dir)
             .arg("--realtime")
-            .env("HINT_DOMAIN", domain.0.name())
+            .env("HINT_DOMAIN", domain.name())
             .stderr(Stdio::piped())
             .spawn()
             .unwrap(),
@@ -220,12 +213,12 @@ fn run_briefly(tag: &str, config: &str, secs: u64) -> (bool, bool, String) {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("gesture.toml");
     std::fs::write(&path, config.replace("@DIR@", &dir.display().to_string())).unwrap();
-    let domain = TestDomain(Domain::new(&format!("g{tag}{}", std::process::id())).unwrap());
+    let domain = ScratchDomain::new(&format!("g{tag}"));
     let mut p = Proc(
         Command::new(env!("CARGO_BIN_EXE_hint-gesture"))
             .arg("--config")
             .arg(&path)
-            .env("HINT_DOMAIN", domain.0.name())
+            .env("HINT_DOMAIN", domain.name())
             .stderr(Stdio::piped())
             .spawn()
             .unwrap(),

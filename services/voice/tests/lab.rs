@@ -113,14 +113,14 @@ impl Drop for Mic {
 }
 
 struct SimLab {
-    domain: TestDomain,
+    domain: ScratchDomain,
     dir: PathBuf,
     procs: Vec<(String, Proc)>,
 }
 
 impl SimLab {
     fn start(tag: &str) -> Self {
-        let domain = TestDomain::new(tag);
+        let domain = ScratchDomain::new(&format!("v{tag}"));
         let dir = std::env::temp_dir().join(format!("hint-voice-lab-{tag}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let root = repo_root();
@@ -226,10 +226,10 @@ impl Drop for SimLab {
 
 /// Every hint and transcript of the domain, with its receive time.
 fn probe(
-    domain: &TestDomain,
+    domain: &ScratchDomain,
     stop: Arc<AtomicBool>,
 ) -> std::thread::JoinHandle<(Vec<(u64, DirectionalHint)>, Vec<Transcript>)> {
-    let d = domain.0.clone();
+    let d = domain.domain().clone();
     let (tx, rx) = std::sync::mpsc::channel();
     let h = std::thread::spawn(move || {
         let bus = Bus::open(&BusConfig::with_fixed_domain("voice-probe", &d)).unwrap();
@@ -259,7 +259,7 @@ fn clip(name: &str) -> PathBuf {
 #[test]
 fn a_spoken_go_right_commits_the_goal_on_the_robots_right() {
     let mut lab = SimLab::start("right");
-    let bus = Bus::open(&BusConfig::with_fixed_domain("test", &lab.domain.0)).unwrap();
+    let bus = Bus::open(&BusConfig::with_fixed_domain("test", lab.domain.domain())).unwrap();
     let estimates = bus.subscriber(&topics::ESTIMATE).unwrap();
     lab.wait_log("filter", "waiting for evidence", 20);
     let wav = clip("right__en-us_150.wav");

@@ -12,8 +12,8 @@ use support::*;
 
 #[test]
 fn a_typed_go_right_is_a_hint_to_the_right_with_the_pose_and_a_stop_is_an_estop() {
-    let domain = TestDomain::new("typed");
-    let bus = Bus::open(&BusConfig::with_fixed_domain("test", &domain.0)).unwrap();
+    let domain = ScratchDomain::new("vtyped");
+    let bus = Bus::open(&BusConfig::with_fixed_domain("test", domain.domain())).unwrap();
     let hints = bus.subscriber(&topics::DIRECTIONAL_HINT).unwrap();
     let transcripts = bus.subscriber(&topics::TRANSCRIPT).unwrap();
     let estops = bus.subscriber(&topics::ESTOP).unwrap();
@@ -96,8 +96,8 @@ fn a_typed_go_right_is_a_hint_to_the_right_with_the_pose_and_a_stop_is_an_estop(
 
 #[test]
 fn a_standby_alone_on_the_bus_becomes_active() {
-    let domain = TestDomain::new("alone");
-    let bus = Bus::open(&BusConfig::with_fixed_domain("test", &domain.0)).unwrap();
+    let domain = ScratchDomain::new("valone");
+    let bus = Bus::open(&BusConfig::with_fixed_domain("test", domain.domain())).unwrap();
     let hints = bus.subscriber(&topics::DIRECTIONAL_HINT).unwrap();
     let poses = bus.publisher(&topics::POSE).unwrap();
     let mut voice = Proc::spawn(

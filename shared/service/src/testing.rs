@@ -1,5 +1,6 @@
-//! For a service's in-process tests: a private domain with a node named as
-//! the service and one for the test's own ports.
+//! For a service's tests: a private domain with a node named as the service
+//! and one for the test's own ports (in-process tests), or a private domain
+//! alone for the processes a test spawns.
 
 use hint_bus::{Bus, BusConfig, Domain};
 use std::sync::{Mutex, Once};
@@ -61,6 +62,36 @@ impl Drop for TestDomain {
         drop(self.service.take());
         drop(self.test.take());
         let _ = Bus::sweep(&self.domain);
+    }
+}
+
+/// A private domain (`<prefix><pid>`) for the processes a test spawns
+/// (`HINT_DOMAIN`), on which the test may open nodes of its own: swept when
+/// dropped, and again when the test's process exits (a child still alive
+/// at the first sweep keeps the domain's management segment).
+pub struct ScratchDomain(Domain);
+
+impl ScratchDomain {
+    pub fn new(prefix: &str) -> Self {
+        let domain = Domain::new(&format!("{prefix}{}", std::process::id()))
+            .expect("a test's domain name is valid");
+        sweep_again_at_exit(&domain);
+        Self(domain)
+    }
+
+    pub fn domain(&self) -> &Domain {
+        &self.0
+    }
+
+    /// For `HINT_DOMAIN` and `--domain`.
+    pub fn name(&self) -> &str {
+        self.0.name()
+    }
+}
+
+impl Drop for ScratchDomain {
+    fn drop(&mut self) {
+        let _ = Bus::sweep(&self.0);
     }
 }
 

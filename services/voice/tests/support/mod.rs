@@ -3,7 +3,6 @@
 
 #![allow(dead_code)]
 
-use hint_bus::{Bus, Domain};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
@@ -62,24 +61,8 @@ pub fn wavs(dir: &Path) -> Vec<PathBuf> {
     v
 }
 
-/// A domain of this test alone, swept when dropped.
-pub struct TestDomain(pub Domain);
-
-impl TestDomain {
-    pub fn new(tag: &str) -> Self {
-        let name = format!("v{tag}{}", std::process::id());
-        Self(Domain::new(&name).unwrap())
-    }
-    pub fn name(&self) -> &str {
-        self.0.name()
-    }
-}
-
-impl Drop for TestDomain {
-    fn drop(&mut self) {
-        let _ = Bus::sweep(&self.0);
-    }
-}
+/// A domain of this test alone, swept when dropped and at exit.
+pub use hint_service::testing::ScratchDomain;
 
 /// A child process killed (SIGTERM, then SIGKILL) when dropped.
 pub struct Proc(pub Child);
