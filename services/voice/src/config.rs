@@ -138,6 +138,13 @@ impl VoiceConfig {
                 return Err(format!("{name} {v} is not in [0, 1]"));
             }
         }
+        for &speed in &self.moonshine.again_at_speeds {
+            if !(0.5..=2.0).contains(&speed) || speed == 1.0 {
+                return Err(format!(
+                    "moonshine.again_at_speeds: {speed} is not a speed in [0.5, 2] other than 1"
+                ));
+            }
+        }
         if let Some(s) = &self.moonshine.sounds_like {
             for (name, v) in [("max_cost", s.max_cost), ("stop_max_cost", s.stop_max_cost)] {
                 if !(v.is_finite() && v >= 0.0) {
@@ -333,6 +340,11 @@ pub struct MoonshineConfig {
     /// command ("Go forward ten meters.") is that command
     /// (`Vocabulary::leading_command`).
     pub leading_phrase: bool,
+    /// With `beside`: an utterance the pair hears as no command is decoded
+    /// again at each of these speeds (tempo and pitch together, as sox's
+    /// `speed`); if every copy is the same command, that command stands
+    /// (`decoder/paired.rs`). Empty: never.
+    pub again_at_speeds: Vec<f64>,
 }
 
 /// The constrained reading (`decoder/moonshine.rs`).
@@ -389,6 +401,7 @@ impl Default for MoonshineConfig {
             constrained: None,
             veto: None,
             leading_phrase: true,
+            again_at_speeds: Vec::new(),
         }
     }
 }
@@ -454,6 +467,18 @@ mod tests {
                 hint_runtime::parse_toml(&format!("engine = \"vosk\"\n[vosk]\n{table}")).unwrap();
             let e = c.validate().unwrap_err();
             assert!(e.contains(key), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_speed_out_of_range_is_named() {
+        for speeds in ["[0.92, 3.0]", "[1.0]", "[nan]", "[0.1]"] {
+            let c: VoiceConfig = hint_runtime::parse_toml(&format!(
+                "engine = \"moonshine\"\n[moonshine]\nagain_at_speeds = {speeds}"
+            ))
+            .unwrap();
+            let e = c.validate().unwrap_err();
+            assert!(e.starts_with("moonshine.again_at_speeds"), "{speeds}: {e}");
         }
     }
 

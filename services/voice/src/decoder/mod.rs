@@ -88,6 +88,7 @@ pub fn open(cfg: &crate::config::VoiceConfig) -> anyhow::Result<Box<dyn Decoder>
                     pocketsphinx::PocketsphinxDecoder::new(&cfg.pocketsphinx, &cfg.vocabulary)?,
                     &cfg.vocabulary,
                     cfg.moonshine.veto.clone(),
+                    cfg.moonshine.again_at_speeds.clone(),
                 ))),
                 #[cfg(not(feature = "pocketsphinx"))]
                 Beside::Pocketsphinx => anyhow::bail!(

@@ -11,6 +11,12 @@
 //!   least `confidence`). A stop survives that veto unless the transcript
 //!   also sounds like no stop phrase (its phonetic stop cost at least
 //!   `stop_cost`; without `[moonshine.sounds_like]` a stop always survives).
+//! - If that is no command, and `[moonshine] again_at_speeds` names speeds:
+//!   the utterance again at each speed (slower and lower, faster and
+//!   higher: another talker's tempo and vocal tract), each copy through
+//!   the rule above; if every copy is the same command, it stands. One copy
+//!   alone was measured to let too much through; both agreeing gained
+//!   directions in the accented voices and let one sentence through on dev.
 //!
 //! Fitted on the corpus's development half (services/voice/README.md):
 //! Moonshine alone misses directions in the synthetic voices ("ghost raid"
@@ -32,6 +38,7 @@ pub struct PairedDecoder {
     pocketsphinx: PocketsphinxDecoder,
     vocabulary: Vocabulary,
     veto: Option<Veto>,
+    again_at_speeds: Vec<f64>,
 }
 
 impl PairedDecoder {
@@ -40,13 +47,48 @@ impl PairedDecoder {
         pocketsphinx: PocketsphinxDecoder,
         vocabulary: &Vocabulary,
         veto: Option<Veto>,
+        again_at_speeds: Vec<f64>,
     ) -> Self {
         Self {
             moonshine,
             pocketsphinx,
             vocabulary: vocabulary.clone(),
             veto,
+            again_at_speeds,
         }
+    }
+
+    /// Both decoders on one utterance, at once, and the rule.
+    fn hear(&mut self, utterance: &Utterance) -> Result<Option<Heard>, DecodeError> {
+        let (moonshine, pocketsphinx) = (&mut self.moonshine, &mut self.pocketsphinx);
+        let (transcript, grammar) = std::thread::scope(|s| {
+            let g = s.spawn(|| pocketsphinx.decode(utterance));
+            let t = moonshine.decode(utterance);
+            (t, g.join())
+        });
+        let grammar = grammar.map_err(|_| DecodeError::Engine {
+            decoder: "pocketsphinx",
+            why: "its thread panicked".into(),
+        })??;
+        let transcript = transcript?;
+        let sure = self.sure(&transcript);
+        Ok(choose(&self.vocabulary, transcript, grammar, sure))
+    }
+
+    /// The utterance at each of `again_at_speeds`, and what the copies
+    /// agree on ([`agreed`]).
+    fn hear_again(&mut self, samples: &[i16]) -> Result<Option<Heard>, DecodeError> {
+        let speeds = self.again_at_speeds.clone();
+        let mut copies = Vec::new();
+        for &speed in &speeds {
+            let heard = self.hear(&Utterance::Audio(at_speed(samples, speed)))?;
+            let none = command(&self.vocabulary, &heard).is_none();
+            copies.push(heard);
+            if none {
+                break; // no agreement now: spare the other copies
+            }
+        }
+        Ok(agreed(&self.vocabulary, copies, &speeds))
     }
 
     /// Whether Moonshine is sure of a transcript that is no command, and if
@@ -142,24 +184,56 @@ impl Decoder for PairedDecoder {
     }
 
     fn decode(&mut self, utterance: &Utterance) -> Result<Option<Heard>, DecodeError> {
-        let (moonshine, pocketsphinx) = (&mut self.moonshine, &mut self.pocketsphinx);
-        let (transcript, grammar) = std::thread::scope(|s| {
-            let g = s.spawn(|| pocketsphinx.decode(utterance));
-            let t = moonshine.decode(utterance);
-            (t, g.join())
-        });
-        let grammar = grammar.map_err(|_| DecodeError::Engine {
-            decoder: "pocketsphinx",
-            why: "its thread panicked".into(),
-        })??;
-        let transcript = transcript?;
-        let sure = self.sure(&transcript);
-        Ok(choose(&self.vocabulary, transcript, grammar, sure))
+        let first = self.hear(utterance)?;
+        if self.again_at_speeds.is_empty() || command(&self.vocabulary, &first).is_some() {
+            return Ok(first);
+        }
+        let Utterance::Audio(samples) = utterance else {
+            return Ok(first);
+        };
+        Ok(self.hear_again(samples)?.or(first))
     }
 
     fn prepare(&mut self) -> Result<(), DecodeError> {
         self.pocketsphinx.prepare()
     }
+}
+
+/// The copies' command, if there is a copy for every speed and every copy
+/// is that one command (a stop too: then every copy heard a stop).
+pub fn agreed(
+    vocabulary: &Vocabulary,
+    copies: Vec<Option<Heard>>,
+    speeds: &[f64],
+) -> Option<Heard> {
+    if speeds.is_empty() || copies.len() != speeds.len() {
+        return None;
+    }
+    let first = command(vocabulary, &copies[0])?;
+    if copies.iter().any(|h| command(vocabulary, h) != Some(first)) {
+        return None;
+    }
+    let mut h = copies.into_iter().next().flatten()?;
+    let said = format!(
+        "heard again at speeds {speeds:?}: every copy {}",
+        first.name()
+    );
+    h.note = Some(match h.note.take() {
+        Some(n) => format!("{said}; {n}"),
+        None => said,
+    });
+    Some(h)
+}
+
+/// The utterance played at `speed` (tempo and pitch together): read as
+/// if sampled at 16 kHz × speed, resampled to 16 kHz.
+pub fn at_speed(samples: &[i16], speed: f64) -> Vec<i16> {
+    const RATE: f64 = 16_000.0;
+    let mut r = crate::audio::Resampler::new((RATE * speed).round() as u32, RATE as u32);
+    let mut out = r.push(samples);
+    // The filter's look-ahead: a little silence so the last sound comes out.
+    out.extend(r.push(&[0; 64]));
+    out
 }
 
 #[cfg(test)]
@@ -182,6 +256,49 @@ mod tests {
     fn pick_sure(t: Option<Heard>, g: Option<Heard>, sure: Option<Sure>) -> Option<Command> {
         let v = Vocabulary::english();
         choose(&v, t, g, sure).and_then(|h| v.classify(&h.text).ok())
+    }
+
+    #[test]
+    fn the_copies_stand_only_if_every_one_is_the_same_command() {
+        let v = Vocabulary::english();
+        let speeds = [0.92, 1.08];
+        let got = |copies: Vec<Option<Heard>>| {
+            agreed(&v, copies, &speeds).and_then(|h| v.classify(&h.text).ok())
+        };
+        assert_eq!(
+            got(vec![heard("left"), heard("go left")]),
+            Some(Command::Left)
+        );
+        assert_eq!(
+            got(vec![heard("stop"), heard("stop it")]),
+            Some(Command::Stop)
+        );
+        assert_eq!(got(vec![heard("left"), heard("right")]), None);
+        assert_eq!(got(vec![heard("left"), heard("I left my keys")]), None);
+        assert_eq!(got(vec![heard("left"), None]), None);
+        // The first copy said no command: the second was never decoded.
+        assert_eq!(got(vec![heard("hello")]), None);
+        let h = agreed(&v, vec![heard("back"), heard("back")], &speeds).unwrap();
+        assert!(h.note.unwrap().contains("every copy back"));
+    }
+
+    #[test]
+    fn a_copy_at_a_speed_is_longer_or_shorter_and_its_tone_moves() {
+        // 0.5 s of 500 Hz at 16 kHz.
+        let tone: Vec<i16> = (0..8000)
+            .map(|i| {
+                (8000.0 * (2.0 * std::f64::consts::PI * 500.0 * i as f64 / 16_000.0).sin()) as i16
+            })
+            .collect();
+        let crossings = |s: &[i16]| s.windows(2).filter(|w| (w[0] < 0) != (w[1] < 0)).count();
+        for speed in [0.92, 1.08] {
+            let copy = at_speed(&tone, speed);
+            let secs = copy.len() as f64 / 16_000.0;
+            assert!((secs - 0.5 / speed).abs() < 0.01, "{speed}: {secs} s");
+            // Its first 0.4 s (the end rings a little around zero).
+            let hz = crossings(&copy[..6400]) as f64 / 2.0 / 0.4;
+            assert!((hz - 500.0 * speed).abs() < 10.0, "{speed}: {hz} Hz");
+        }
     }
 
     #[test]
