@@ -12,21 +12,22 @@ use std::sync::{Mutex, Once};
 /// not know). Keep it as the last field of the test's struct, after the
 /// ports.
 pub struct TestDomain {
-    // Options so that drop can close both nodes before the domain's sweep
-    // (the field below, dropped after them): a sweep that sees a live node
-    // leaves the domain's management segment behind (a file in /dev/shm
-    // per test run).
+    // Options so that drop can close both nodes before the sweep: a sweep
+    // that sees a live node leaves the domain's management segment behind
+    // (a file in /dev/shm per test run).
     service: Option<Bus>,
     test: Option<Bus>,
-    domain: ScratchDomain,
+    domain: Domain,
 }
 
 impl TestDomain {
     pub fn new(service_node: &str, name: &str) -> Self {
-        let domain = ScratchDomain::new(&format!("{name}-"));
+        let domain = Domain::new(&format!("{name}-{}", std::process::id()))
+            .expect("a test's domain name is valid");
+        sweep_again_at_exit(&domain);
         Self {
-            service: Some(Self::node(domain.domain(), service_node)),
-            test: Some(Self::node(domain.domain(), "test-world")),
+            service: Some(Self::node(&domain, service_node)),
+            test: Some(Self::node(&domain, "test-world")),
             domain,
         }
     }
@@ -48,19 +49,19 @@ impl TestDomain {
     /// Another node on the domain: a second process of a service (a
     /// standby beside the active one).
     pub fn another(&self, node: &str) -> Bus {
-        Self::node(self.domain.domain(), node)
+        Self::node(&self.domain, node)
     }
 
     pub fn domain(&self) -> &Domain {
-        self.domain.domain()
+        &self.domain
     }
 }
 
 impl Drop for TestDomain {
     fn drop(&mut self) {
-        // The nodes close here; `domain` sweeps when it drops, after this.
         drop(self.service.take());
         drop(self.test.take());
+        let _ = Bus::sweep(&self.domain);
     }
 }
 

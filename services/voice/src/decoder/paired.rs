@@ -78,9 +78,9 @@ impl PairedDecoder {
     /// The utterance at each of `again_at_speeds`, and what the copies
     /// agree on ([`agreed`]).
     fn hear_again(&mut self, samples: &[i16]) -> Result<Option<Heard>, DecodeError> {
+        let speeds = self.again_at_speeds.clone();
         let mut copies = Vec::new();
-        for i in 0..self.again_at_speeds.len() {
-            let speed = self.again_at_speeds[i];
+        for &speed in &speeds {
             let heard = self.hear(&Utterance::Audio(at_speed(samples, speed)))?;
             let none = command(&self.vocabulary, &heard).is_none();
             copies.push(heard);
@@ -88,7 +88,7 @@ impl PairedDecoder {
                 break; // no agreement now: spare the other copies
             }
         }
-        Ok(agreed(&self.vocabulary, copies, &self.again_at_speeds))
+        Ok(agreed(&self.vocabulary, copies, &speeds))
     }
 
     /// Whether Moonshine is sure of a transcript that is no command, and if
@@ -140,7 +140,15 @@ pub fn choose(
         transcript.as_ref().map_or("", |h| h.text.as_str()),
         grammar.as_ref().map_or("", |h| h.text.as_str()),
     );
-    let with_note = |h: Option<Heard>| h.map(|h| noted(h, note.clone()));
+    let with_note = |h: Option<Heard>| {
+        h.map(|mut h| {
+            h.note = Some(match h.note.take() {
+                Some(n) => format!("{note}; {n}"),
+                None => note.clone(),
+            });
+            h
+        })
+    };
     if t == Some(Command::Stop) {
         return with_note(transcript);
     }
@@ -205,21 +213,16 @@ pub fn agreed(
     if copies.iter().any(|h| command(vocabulary, h) != Some(first)) {
         return None;
     }
-    let h = copies.into_iter().next().flatten()?;
+    let mut h = copies.into_iter().next().flatten()?;
     let said = format!(
         "heard again at speeds {speeds:?}: every copy {}",
         first.name()
     );
-    Some(noted(h, said))
-}
-
-/// `heard` with `note` before the note it has.
-fn noted(mut heard: Heard, note: String) -> Heard {
-    heard.note = Some(match heard.note.take() {
-        Some(n) => format!("{note}; {n}"),
-        None => note,
+    h.note = Some(match h.note.take() {
+        Some(n) => format!("{said}; {n}"),
+        None => said,
     });
-    heard
+    Some(h)
 }
 
 /// The utterance played at `speed` (tempo and pitch together): read as
