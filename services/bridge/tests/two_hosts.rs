@@ -67,7 +67,13 @@ fn two_hosts_fly_a_trial_over_the_bridge_and_refuse_strangers() {
             ("HINT_PKI_DIR", pki.display().to_string()),
             ("HINT_BRIDGE_ARGS", args),
             ("HINT_TARGETS", "window".to_string()),
-            ("HINT_SEED", "1".to_string()),
+            // Seed 11: the calibrated person's first (coarse) push goes 7°
+            // off the window, so the trial commits on that push, whatever
+            // the bridge restarts do to its glide. Seed 1's went 67° off,
+            // at the door: the trial then hung on whether the first
+            // correction came before the blimp settled at the door (a new
+            // task there), a race that CPU load decided.
+            ("HINT_SEED", "11".to_string()),
             ("HINT_PARTICIPANT_AUTOSTART", "false".to_string()),
         ]
     };
