@@ -48,6 +48,12 @@ pub struct Args {
     /// The corpus half to score: dev (tuning may look at it) or eval.
     #[arg(long, default_value = "eval")]
     pub half: String,
+    /// With `--corpus`: the clips of each noise condition laid 2 s apart
+    /// into one continuous stream of that noise, as a microphone hears
+    /// them, instead of each clip alone (what the end-pointer meets in a
+    /// room: the noise before and between the words).
+    #[arg(long, requires = "corpus")]
+    pub stream: bool,
 }
 
 impl Args {

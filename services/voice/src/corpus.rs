@@ -6,11 +6,14 @@
 
 use crate::config::VoiceConfig;
 use crate::decoder::Decoder;
+use crate::offline::Decoded;
 use crate::vocab::Command;
 use anyhow::{bail, Context, Result};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
+
+mod stream;
 
 /// One line of the manifest.
 struct Clip {
@@ -78,23 +81,84 @@ fn cpu_seconds() -> f64 {
     t(u.ru_utime) + t(u.ru_stime)
 }
 
-pub fn score(decoder: &mut dyn Decoder, cfg: &VoiceConfig, dir: &Path, half: &str) -> Result<()> {
+/// What a scoring run heard: each clip's utterances (the manifest's order),
+/// and in a stream the utterances that lay in no clip.
+struct Heard {
+    per_clip: Vec<Vec<Decoded>>,
+    between: Vec<Decoded>,
+    /// A stream's right commands: the clip's last sample to its utterance
+    /// closed and decoded (ms; 0 for one closed before it). The last sample
+    /// is the 0.6 s corpus.sh pads after the speech and the synthesizer's
+    /// own quiet, so this is no end of speech → hint (tests/lab.rs measures
+    /// that): it shows a hint held back by an utterance that does not end.
+    after_clip_ms: Vec<f64>,
+}
+
+impl Heard {
+    fn new(clips: usize) -> Self {
+        Self {
+            per_clip: (0..clips).map(|_| Vec::new()).collect(),
+            between: Vec::new(),
+            after_clip_ms: Vec::new(),
+        }
+    }
+}
+
+/// Each clip on its own, through the end-pointer and the decoder.
+fn hear_clips(
+    decoder: &mut dyn Decoder,
+    cfg: &VoiceConfig,
+    dir: &Path,
+    clips: &[Clip],
+) -> Result<Heard> {
+    let mut heard = Heard::new(clips.len());
+    for (c, out) in clips.iter().zip(heard.per_clip.iter_mut()) {
+        *out = crate::offline::decode_file(decoder, cfg, &dir.join(&c.file))?;
+    }
+    Ok(heard)
+}
+
+/// What the service does with a clip's utterances: a stop if any is one,
+/// else the first command.
+fn answer(decoded: &[Decoded]) -> Option<Command> {
+    if decoded.iter().any(|d| d.command == Some(Command::Stop)) {
+        Some(Command::Stop)
+    } else {
+        decoded.iter().find_map(|d| d.command)
+    }
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    sorted
+        .get(((sorted.len() as f64 - 1.0) * p) as usize)
+        .copied()
+        .unwrap_or(0.0)
+}
+
+/// Scores the decoder on one half: each clip alone, or (`stream`) the
+/// clips laid into a continuous noise bed as a microphone hears them.
+pub fn score(
+    decoder: &mut dyn Decoder,
+    cfg: &VoiceConfig,
+    dir: &Path,
+    half: &str,
+    stream: bool,
+) -> Result<()> {
     let clips = read_manifest(dir, half, &cfg.vocabulary.language)?;
+    let (cpu0, wall0) = (cpu_seconds(), Instant::now());
+    let heard = if stream {
+        stream::hear(decoder, cfg, dir, half, &clips)?
+    } else {
+        hear_clips(decoder, cfg, dir, &clips)?
+    };
     let mut rows: BTreeMap<String, (usize, usize)> = BTreeMap::new();
     let (mut stops_as_directions, mut false_stops) = (0usize, 0usize);
-    let mut decode_ms: Vec<f64> = Vec::new();
-    let mut speech_ms = 0u64;
+    let all = || heard.per_clip.iter().flatten().chain(&heard.between);
+    let mut decode_ms: Vec<f64> = all().map(|d| d.decode_ms).collect();
+    let speech_ms: u64 = all().map(|d| d.speech_ms).sum();
     let mut misses = Vec::new();
-    let (cpu0, wall0) = (cpu_seconds(), Instant::now());
-    for c in &clips {
-        let decoded = crate::offline::decode_file(decoder, cfg, &dir.join(&c.file))?;
-        decode_ms.extend(decoded.iter().map(|d| d.decode_ms));
-        speech_ms += decoded.iter().map(|d| d.speech_ms).sum::<u64>();
-        let answer = if decoded.iter().any(|d| d.command == Some(Command::Stop)) {
-            Some(Command::Stop)
-        } else {
-            decoded.iter().find_map(|d| d.command)
-        };
+    for (c, decoded) in clips.iter().zip(&heard.per_clip) {
+        let answer = answer(decoded);
         let r = rows.entry(row(c)).or_default();
         r.1 += 1;
         if answer == c.expect {
@@ -121,23 +185,47 @@ pub fn score(decoder: &mut dyn Decoder, cfg: &VoiceConfig, dir: &Path, half: &st
             false_stops += 1;
         }
     }
+    // A stream's utterances between clips: each command there is one no
+    // clip asked for.
+    let between_commands: Vec<&Decoded> = heard
+        .between
+        .iter()
+        .filter(|d| d.command.is_some())
+        .collect();
+    false_stops += between_commands
+        .iter()
+        .filter(|d| d.command == Some(Command::Stop))
+        .count();
+    for d in &between_commands {
+        misses.push(format!(
+            "  {:<10} {:<24} {:<7} {:<28} heard [{:?}] -> {}",
+            "between",
+            "",
+            "",
+            "",
+            d.text.as_deref().unwrap_or(""),
+            d.command.map_or("nothing", |a| a.name())
+        ));
+    }
     let cpu = cpu_seconds() - cpu0;
     decode_ms.sort_by(f64::total_cmp);
-    let pct = |p: f64| {
-        decode_ms
-            .get(((decode_ms.len() as f64 - 1.0) * p) as usize)
-            .copied()
-            .unwrap_or(0.0)
-    };
+    let pct = |p: f64| percentile(&decode_ms, p);
+    let mut after_clip_ms = heard.after_clip_ms.clone();
+    after_clip_ms.sort_by(f64::total_cmp);
     let rejected = rows
         .iter()
         .filter(|(k, _)| *k != "direction" && *k != "stop")
         .fold((0, 0), |a, (_, r)| (a.0 + r.0, a.1 + r.1));
     let label = cfg.decoder_id();
     eprintln!(
-        "{label} on the {half} half of {} ({} clips):",
+        "{label} on the {half} half of {} ({} clips{}):",
         dir.display(),
-        clips.len()
+        clips.len(),
+        if stream {
+            ", as streams in their noise beds"
+        } else {
+            ""
+        }
     );
     eprintln!("| clips | right |\n|---|---|");
     for (k, (ok, n)) in &rows {
@@ -161,6 +249,15 @@ pub fn score(decoder: &mut dyn Decoder, cfg: &VoiceConfig, dir: &Path, half: &st
         speech_ms as f64 / 1e3,
         wall0.elapsed().as_secs_f64()
     );
+    if stream {
+        eprintln!(
+            "utterances between clips: {} ({} commands); a right command's clip end → utterance closed and decoded: p50 {:.0} ms, p90 {:.0} ms",
+            heard.between.len(),
+            between_commands.len(),
+            percentile(&after_clip_ms, 0.5),
+            percentile(&after_clip_ms, 0.9)
+        );
+    }
     eprintln!("misses:");
     for m in &misses {
         eprintln!("{m}");
@@ -177,6 +274,10 @@ pub fn score(decoder: &mut dyn Decoder, cfg: &VoiceConfig, dir: &Path, half: &st
             "stops_as_directions": stops_as_directions, "false_stops": false_stops,
             "decode_ms_p50": pct(0.5), "decode_ms_p90": pct(0.9),
             "cpu_s": cpu, "speech_s": speech_ms as f64 / 1e3,
+            "stream": stream, "between": heard.between.len(),
+            "between_commands": between_commands.len(),
+            "after_clip_ms_p50": percentile(&after_clip_ms, 0.5),
+            "after_clip_ms_p90": percentile(&after_clip_ms, 0.9),
         })
     );
     Ok(())

@@ -41,7 +41,7 @@ fn main() -> Result<()> {
         return offline::decode_files(decoder.as_mut(), &cfg, &args.decode);
     }
     if let Some(dir) = &args.corpus {
-        return corpus::score(decoder.as_mut(), &cfg, dir, &args.half);
+        return corpus::score(decoder.as_mut(), &cfg, dir, &args.half, args.stream);
     }
     // Before the bus opens: a command line that names no input ends here.
     let choice = input::choose(&args.input, &cfg)?;

@@ -4,7 +4,7 @@
 
 use crate::config::VoiceConfig;
 use crate::decoder::{Decoder, Utterance};
-use crate::endpoint::Endpointer;
+use crate::endpoint::{Endpointer, Segment};
 use crate::vocab::Command;
 use anyhow::{Context, Result};
 use std::io::Write;
@@ -43,31 +43,39 @@ fn decode_samples(
     let mut segments = ep.push(&samples);
     segments.extend(ep.push(&vec![0; 16_000]));
     segments.extend(ep.finish());
-    let mut out = Vec::new();
-    for seg in segments {
-        let t = Instant::now();
-        let speech_ms = seg.speech_ms();
-        let heard = decoder.decode(&Utterance::Audio(seg.samples))?;
-        let decode_ms = t.elapsed().as_secs_f64() * 1e3;
-        decoder.prepare()?;
-        let (command, why) = match &heard {
-            None => (None, Some("nothing heard".to_string())),
-            Some(h) => match cfg.acceptance().judge(&cfg.vocabulary, h) {
-                Ok(u) => (Some(u.command), None),
-                Err(why) => (None, Some(why)),
-            },
-        };
-        out.push(Decoded {
-            text: heard.as_ref().map(|h| h.text.clone()),
-            confidence: heard.as_ref().map(|h| h.confidence),
-            command,
-            why,
-            note: heard.and_then(|h| h.note),
-            decode_ms,
-            speech_ms,
-        });
-    }
-    Ok(out)
+    segments
+        .into_iter()
+        .map(|seg| decode_segment(decoder, cfg, seg))
+        .collect()
+}
+
+/// One utterance decoded and judged, the decoder made ready for the next.
+pub fn decode_segment(
+    decoder: &mut dyn Decoder,
+    cfg: &VoiceConfig,
+    seg: Segment,
+) -> Result<Decoded> {
+    let t = Instant::now();
+    let speech_ms = seg.speech_ms();
+    let heard = decoder.decode(&Utterance::Audio(seg.samples))?;
+    let decode_ms = t.elapsed().as_secs_f64() * 1e3;
+    decoder.prepare()?;
+    let (command, why) = match &heard {
+        None => (None, Some("nothing heard".to_string())),
+        Some(h) => match cfg.acceptance().judge(&cfg.vocabulary, h) {
+            Ok(u) => (Some(u.command), None),
+            Err(why) => (None, Some(why)),
+        },
+    };
+    Ok(Decoded {
+        text: heard.as_ref().map(|h| h.text.clone()),
+        confidence: heard.as_ref().map(|h| h.confidence),
+        command,
+        why,
+        note: heard.and_then(|h| h.note),
+        decode_ms,
+        speech_ms,
+    })
 }
 
 pub fn decode_files(decoder: &mut dyn Decoder, cfg: &VoiceConfig, files: &[PathBuf]) -> Result<()> {
