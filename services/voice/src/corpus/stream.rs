@@ -11,7 +11,7 @@
 //! Beds: white and hum are the corpus's own (`<half>/white.wav`,
 //! `<half>/hum.wav`, the files its clips were mixed with, at the same
 //! level), looped; clean and babble have the clips' room tone (uniform
-//! noise of ±0.003 full scale, as corpus.sh adds): a crowd also pauses,
+//! noise at their -66 dBFS RMS): a crowd also pauses,
 //! and a babble bed would be other clips' words, scored as nobody's.
 
 use super::{Clip, Heard};
@@ -25,6 +25,8 @@ use std::path::Path;
 const RATE: u64 = 16_000;
 /// Between clips: a person waits a moment between hints.
 const GAP_S: f64 = 2.0;
+/// Room tone (full scale = 1), uniform noise of this RMS.
+const ROOM_TONE_RMS: f64 = 0.0005;
 /// The input's chunk (a microphone driver's period).
 const CHUNK: usize = 320;
 
@@ -63,7 +65,10 @@ impl Bed {
                 }
             }
             Self::RoomTone { state } => {
-                let peak = 0.003 * 32768.0;
+                // The clips' own room tone measures -66 dBFS RMS (sox -m
+                // halves each input): the same here, so the floor does not
+                // step up 10 dB after every clip.
+                let peak = ROOM_TONE_RMS * 3f64.sqrt();
                 for _ in 0..n {
                     // xorshift64: enough for noise, and no dependency.
                     *state ^= *state << 13;
@@ -126,6 +131,7 @@ pub(super) fn hear(
             });
         }
         bed.extend(&mut stream, GAP_S);
+        let between_before = heard.between.len();
         let mut ep = Endpointer::new(cfg.endpoint.clone());
         let mut fed = 0u64;
         for chunk in stream.chunks(CHUNK) {
@@ -137,6 +143,13 @@ pub(super) fn hear(
         if let Some(seg) = ep.finish() {
             place(decoder, cfg, &spans, clips, seg, fed, &mut heard)?;
         }
+        tracing::info!(
+            condition,
+            clips = members.len(),
+            seconds = stream.len() as f64 / RATE as f64,
+            utterances_between = heard.between.len() - between_before,
+            "hint-voice: stream scored"
+        );
     }
     Ok(heard)
 }
@@ -287,10 +300,9 @@ mod tests {
         Bed::RoomTone { state: 7 }.extend(&mut b, 0.5);
         assert_eq!(a.len(), 8_000);
         assert_eq!(a, b);
-        assert!(a.iter().all(|s| s.unsigned_abs() <= 99));
         let rms = (a.iter().map(|&s| f64::from(s).powi(2)).sum::<f64>() / a.len() as f64).sqrt();
-        // Uniform ±98: RMS 98/√3 ≈ 57 (about -55 dBFS).
-        assert!((45.0..70.0).contains(&rms), "{rms}");
+        let dbfs = 20.0 * (rms / 32768.0).log10();
+        assert!((-67.0..-65.0).contains(&dbfs), "{dbfs}");
     }
 
     #[test]
