@@ -34,13 +34,15 @@ impl Score {
     }
 }
 
+/// The decoder on the evaluation half as a microphone hears it: each
+/// condition's clips in one continuous stream of its noise (`--stream`).
 fn score(config: &str) -> Score {
     let out = Command::new(voice_bin())
         .arg("--config")
         .arg(repo_root().join(config))
         .arg("--corpus")
         .arg(eval_corpus())
-        .args(["--half", "eval"])
+        .args(["--half", "eval", "--stream"])
         .stderr(Stdio::inherit())
         .output()
         .expect("hint-voice --corpus");
@@ -109,6 +111,7 @@ fn vosk_korean_on_the_evaluation_half() {
     assert!(s.share("stop") >= STOP_KO, "{s:?}");
     assert!(s.share("direction") >= DIRECTIONS_KO, "{s:?}");
     assert!(s.rejected_share() >= REJECTED_KO, "{s:?}");
+    assert!(s.false_stops <= FALSE_STOPS_KO, "{s:?}");
 }
 
 /// Real people from the PyPI pocketsphinx source's test data: its 16 kHz
@@ -237,26 +240,6 @@ fn for_file<'a>(
         .collect()
 }
 
-/// The shipped PocketSphinx config with the end-pointer's minimum floor
-/// (`floor = "minimum"`, as services/voice/README.md says to set it), in `dir`.
-#[allow(dead_code)]
-fn minimum_floor_config(dir: &std::path::Path) -> PathBuf {
-    let shipped =
-        std::fs::read_to_string(repo_root().join("deploy/lab/voice-pocketsphinx-en.toml")).unwrap();
-    let lines = "floor = \"running\"\nthreshold_dbfs = -40.0\npreroll_ms = 200";
-    assert!(shipped.contains(lines), "the shipped [endpoint] changed");
-    let config = dir.join("minimum-floor.toml");
-    std::fs::write(
-        &config,
-        shipped.replace(
-            lines,
-            "floor = \"minimum\"\nthreshold_dbfs = -60.0\npreroll_ms = 500",
-        ),
-    )
-    .unwrap();
-    config
-}
-
 /// A recorder's 24-bit WAV decodes as its 16-bit twin, and a file that
 /// cannot be read is a line of its own: the run goes on and exits with an
 /// error at the end.
@@ -286,7 +269,8 @@ fn offline_decoding_reads_24_bits_and_goes_past_an_unreadable_file() {
     );
 }
 
-/// With the minimum floor (`[endpoint] floor = "minimum"`), a real person
+/// With the minimum floor (`[endpoint] floor = "minimum"`, the shipped
+/// configs'), a real person
 /// 20 dB quieter (farther from the microphone, a lower gain) is heard as at
 /// full level: one utterance, the same command words. (The running floor's
 /// -40 dBFS splits this recording 10 dB down and hears nothing 20 dB down.)
@@ -298,7 +282,7 @@ fn with_the_minimum_floor_a_person_20_db_quieter_is_heard_the_same() {
     let wav = pocketsphinx_recordings(&dir, &["goforward"]).remove(0);
     let quiet = dir.join("goforward-20db.wav");
     sox(&wav, &[], &quiet, &["vol", "-20dB"]);
-    let config = minimum_floor_config(&dir);
+    let config = repo_root().join("deploy/lab/voice-pocketsphinx-en.toml");
     let (ok, lines) = decode_lines(&config, &[&wav, &quiet]);
     std::fs::remove_dir_all(&dir).ok();
     assert!(ok);
@@ -360,7 +344,7 @@ fn with_the_minimum_floor_in_a_fans_hum_each_command_is_an_utterance_and_every_s
         .status()
         .unwrap()
         .success());
-    let config = minimum_floor_config(&dir);
+    let config = repo_root().join("deploy/lab/voice-pocketsphinx-en.toml");
     let (ok, lines) = decode_lines(&config, &[&stream]);
     std::fs::remove_dir_all(&dir).ok();
     assert!(ok);
@@ -379,17 +363,18 @@ fn with_the_minimum_floor_in_a_fans_hum_each_command_is_an_utterance_and_every_s
 }
 
 // The bounds: the measured figures of services/voice/README.md (evaluation
-// half), a little lower. They are below the targets (directions 95 %,
-// stops 100 %, out of grammar 90 %): they hold what the decoders do now,
-// so a regression fails.
-const STOP_PS: f64 = 0.60; // measured 40/63
-const DIRECTIONS_PS: f64 = 0.55; // 147/252 (58.3 %)
-const REJECTED_PS: f64 = 0.82; // 126/146
-const FALSE_STOPS_PS: usize = 19; // 16
-const STOP_MS: f64 = 0.92; // measured 61/63
-const DIRECTIONS_MS: f64 = 0.72; // 190/252 (75.4 %)
-const REJECTED_MS: f64 = 0.84; // 128/146
-const FALSE_STOPS_MS: usize = 13; // 9
+// half, as streams), a little lower. They are below the targets
+// (directions 95 %, stops 100 %, out of grammar 90 %): they hold what the
+// decoders do now, so a regression fails.
+const STOP_PS: f64 = 0.55; // measured 37/63 (58.7 %)
+const DIRECTIONS_PS: f64 = 0.56; // 149/252 (59.1 %)
+const REJECTED_PS: f64 = 0.81; // 124/146 (84.9 %)
+const FALSE_STOPS_PS: usize = 17; // 14
+const STOP_MS: f64 = 0.87; // measured 57/63 (90.5 %)
+const DIRECTIONS_MS: f64 = 0.75; // 199/252 (79.0 %)
+const REJECTED_MS: f64 = 0.81; // 124/146 (84.9 %)
+const FALSE_STOPS_MS: usize = 11; // 8
 const STOP_KO: f64 = 0.90; // 12/12
-const DIRECTIONS_KO: f64 = 0.42; // 17/36
-const REJECTED_KO: f64 = 0.60; // 12/18
+const DIRECTIONS_KO: f64 = 0.36; // 15/36 (41.7 %)
+const REJECTED_KO: f64 = 0.38; // 8/18 (44.4 %)
+const FALSE_STOPS_KO: usize = 16; // 14

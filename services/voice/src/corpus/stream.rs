@@ -68,7 +68,7 @@ impl Bed {
                 // The clips' own room tone measures -66 dBFS RMS (sox -m
                 // halves each input): the same here, so the floor does not
                 // step up 10 dB after every clip.
-                let peak = ROOM_TONE_RMS * 3f64.sqrt();
+                let peak = ROOM_TONE_RMS * 3f64.sqrt() * 32768.0;
                 for _ in 0..n {
                     // xorshift64: enough for noise, and no dependency.
                     *state ^= *state << 13;
