@@ -188,25 +188,8 @@ fn place(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::decoder::{DecodeError, Heard as Transcript, Utterance};
+    use crate::decoder::testing::GoRight;
     use crate::vocab::Command;
-
-    /// Hears "go right" in any audio.
-    struct GoRight;
-
-    impl Decoder for GoRight {
-        fn engine(&self) -> &'static str {
-            "test"
-        }
-        fn decode(&mut self, _: &Utterance) -> Result<Option<Transcript>, DecodeError> {
-            Ok(Some(Transcript {
-                text: "go right".into(),
-                confidence: 0.9,
-                rejected: None,
-                note: None,
-            }))
-        }
-    }
 
     fn write_wav(path: &Path, samples: &[i16]) {
         let spec = hound::WavSpec {

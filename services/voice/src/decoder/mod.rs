@@ -11,6 +11,8 @@ pub mod moonshine;
 pub mod paired;
 #[cfg(feature = "pocketsphinx")]
 pub mod pocketsphinx;
+#[cfg(test)]
+pub mod testing;
 pub mod typed;
 #[cfg(feature = "vosk")]
 pub mod vosk;

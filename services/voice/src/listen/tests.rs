@@ -2,7 +2,7 @@
 //! ended, and how long a stopping process waits for the one in flight.
 
 use super::*;
-use crate::decoder::{DecodeError, Heard};
+use crate::decoder::testing::GoRight;
 use crate::service::Role;
 use hint_bus::{TopicPublisher, TopicSubscriber};
 use hint_msgs::{topics, DirectionalHint, HintSource, Pose, Transcript};
@@ -10,23 +10,6 @@ use hint_service::testing::TestDomain;
 use hint_service::MockClock;
 
 const CHUNK_NS: u64 = 20_000_000; // audio::CHUNK at 16 kHz
-
-/// Hears "go right" in any audio.
-struct GoRight;
-
-impl Decoder for GoRight {
-    fn engine(&self) -> &'static str {
-        "test"
-    }
-    fn decode(&mut self, _: &Utterance) -> Result<Option<Heard>, DecodeError> {
-        Ok(Some(Heard {
-            text: "go right".into(),
-            confidence: 0.9,
-            rejected: None,
-            note: None,
-        }))
-    }
-}
 
 struct Lab {
     hints: TopicSubscriber<DirectionalHint>,
