@@ -146,7 +146,7 @@ pub fn score(
 ) -> Result<()> {
     let clips = read_manifest(dir, half, &cfg.vocabulary.language)?;
     let (cpu0, wall0) = (cpu_seconds(), Instant::now());
-    let heard = if stream {
+    let mut heard = if stream {
         stream::hear(decoder, cfg, dir, half, &clips)?
     } else {
         hear_clips(decoder, cfg, dir, &clips)?
@@ -210,8 +210,8 @@ pub fn score(
     let cpu = cpu_seconds() - cpu0;
     decode_ms.sort_by(f64::total_cmp);
     let pct = |p: f64| percentile(&decode_ms, p);
-    let mut after_clip_ms = heard.after_clip_ms.clone();
-    after_clip_ms.sort_by(f64::total_cmp);
+    heard.after_clip_ms.sort_by(f64::total_cmp);
+    let after_clip_ms = &heard.after_clip_ms;
     let rejected = rows
         .iter()
         .filter(|(k, _)| *k != "direction" && *k != "stop")
@@ -254,8 +254,8 @@ pub fn score(
             "utterances between clips: {} ({} commands); a right command's clip end → utterance closed and decoded: p50 {:.0} ms, p90 {:.0} ms",
             heard.between.len(),
             between_commands.len(),
-            percentile(&after_clip_ms, 0.5),
-            percentile(&after_clip_ms, 0.9)
+            percentile(after_clip_ms, 0.5),
+            percentile(after_clip_ms, 0.9)
         );
     }
     eprintln!("misses:");
@@ -276,8 +276,8 @@ pub fn score(
             "cpu_s": cpu, "speech_s": speech_ms as f64 / 1e3,
             "stream": stream, "between": heard.between.len(),
             "between_commands": between_commands.len(),
-            "after_clip_ms_p50": percentile(&after_clip_ms, 0.5),
-            "after_clip_ms_p90": percentile(&after_clip_ms, 0.9),
+            "after_clip_ms_p50": percentile(after_clip_ms, 0.5),
+            "after_clip_ms_p90": percentile(after_clip_ms, 0.9),
         })
     );
     Ok(())

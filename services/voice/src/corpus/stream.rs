@@ -4,7 +4,7 @@
 //! room the noise is there before, between and after the words. Here the
 //! clips of each condition are laid one after another into one continuous
 //! stream, `GAP_S` of that condition's bed before each and after the last,
-//! fed to one end-pointer in 20 ms chunks as the service's input is, and
+//! fed to one end-pointer in the service's input chunks (`audio::CHUNK`), and
 //! each utterance counts for the clip its speech overlaps most (an
 //! utterance over no clip counts as heard between clips).
 //!
@@ -15,6 +15,7 @@
 //! and a babble bed would be other clips' words, scored as nobody's.
 
 use super::{Clip, Heard};
+use crate::audio::{CHUNK, DECODER_RATE};
 use crate::config::VoiceConfig;
 use crate::decoder::Decoder;
 use crate::endpoint::{Endpointer, Segment};
@@ -22,13 +23,11 @@ use anyhow::{Context, Result};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-const RATE: u64 = 16_000;
+const RATE: f64 = DECODER_RATE as f64;
 /// Between clips: a person waits a moment between hints.
 const GAP_S: f64 = 2.0;
 /// Room tone (full scale = 1), uniform noise of this RMS.
 const ROOM_TONE_RMS: f64 = 0.0005;
-/// The input's chunk (a microphone driver's period).
-const CHUNK: usize = 320;
 
 /// The noise under a stream.
 enum Bed {
@@ -56,7 +55,7 @@ impl Bed {
 
     /// Appends `seconds` of the bed to `out`.
     fn extend(&mut self, out: &mut Vec<i16>, seconds: f64) {
-        let n = (seconds * RATE as f64).round() as usize;
+        let n = (seconds * RATE).round() as usize;
         match self {
             Self::Loop { samples, at } => {
                 for _ in 0..n {
@@ -146,7 +145,7 @@ pub(super) fn hear(
         tracing::info!(
             condition,
             clips = members.len(),
-            seconds = stream.len() as f64 / RATE as f64,
+            seconds = stream.len() as f64 / RATE,
             utterances_between = heard.between.len() - between_before,
             "hint-voice: stream scored"
         );
@@ -175,7 +174,7 @@ fn place(
     match best {
         Some(span) => {
             if decoded.command.is_some() && decoded.command == clips[span.clip].expect {
-                let waited = closed_at.saturating_sub(span.end) as f64 * 1e3 / RATE as f64;
+                let waited = closed_at.saturating_sub(span.end) as f64 * 1e3 / RATE;
                 heard.after_clip_ms.push(waited + decoded.decode_ms);
             }
             heard.per_clip[span.clip].push(decoded);
@@ -295,7 +294,7 @@ mod tests {
             at: 0,
         };
         let mut out = Vec::new();
-        bed.extend(&mut out, 5.0 / RATE as f64);
+        bed.extend(&mut out, 5.0 / RATE);
         assert_eq!(out, [1, 2, 3, 1, 2]);
     }
 }
