@@ -495,10 +495,11 @@ fn latency_from_the_end_of_speech_to_the_hint_per_decoder() {
 
 /// End of speech → hint, the median's bound: 300 ms of end-pointer
 /// hangover, with the decode inside it (it starts 150 ms into the quiet),
-/// then the bus; the room above is for CI's load. The target is 400 ms.
+/// then the bus; the room above is for a slower CI machine (the test runs
+/// alone: .config/nextest.toml). The target is 400 ms.
 const MEDIAN_LATENCY_MS: f64 = 450.0;
 /// Moonshine beside PocketSphinx: with the dequantized model
 /// (tools/voice/dequantize.sh) its decode also fits inside the hangover
-/// (median 309 ms, as PocketSphinx's: services/voice/README.md); the room
-/// above is for CI's load, a little more for its second decoder.
+/// (median 319 ms, as PocketSphinx's: services/voice/README.md); the room
+/// above is for a slower CI machine, a little more for its second decoder.
 const MEDIAN_LATENCY_MOONSHINE_MS: f64 = 500.0;
