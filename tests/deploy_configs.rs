@@ -150,6 +150,44 @@ fn the_real_lab_config_runs_every_service_restarting_with_its_own_log() {
 }
 
 #[test]
+fn the_voice_swap_config_has_each_decoder_and_its_standby() {
+    // voice.conf is an include (no [supervisord] of its own): read as the
+    // lab reads it, beside sim-lab.conf.
+    let dir = std::env::temp_dir().join(format!("hint-voiceconf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let conf = dir.join("lab-with-voice.conf");
+    let deploy = repo_root().join("deploy/supervisord");
+    std::fs::write(
+        &conf,
+        format!(
+            "[include]\nfiles = {} {}\n",
+            deploy.join("sim-lab.conf").display(),
+            deploy.join("voice.conf").display()
+        ),
+    )
+    .unwrap();
+    let mut expected = vec![
+        "sim",
+        "filter",
+        "attention",
+        "push",
+        "radio",
+        "speak",
+        "participant",
+    ];
+    for d in [
+        "voice-moonshine-en",
+        "voice-pocketsphinx-en",
+        "voice-vosk-ko",
+    ] {
+        expected.push(d);
+        expected.push(Box::leak(format!("{d}-standby").into_boxed_str()));
+    }
+    check_services(conf.to_str().unwrap(), &expected, &["participant"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn the_systemd_units_pass_systemd_analyze_verify() {
     // Not a skip: a machine without it cannot say the units are right
     // (tools/setup.sh installs Debian's `systemd` package, which has it).
