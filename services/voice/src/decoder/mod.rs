@@ -123,32 +123,80 @@ pub fn cache_path(path: &std::path::Path) -> std::path::PathBuf {
 }
 
 /// The out-of-grammar check shared by the engines: the free-vocabulary
-/// transcript must contain the grammar's command word and be short (a
-/// command, not a sentence that happens to hold "right"). `Some(why)` rejects.
+/// transcript, read by the same phrase table (as a whole, or as a command
+/// leading other words: "go left to the door"), must be the grammar's
+/// command. A sentence that holds "right" out of a command's place is then
+/// none by the table's own rules, not by its length. A stop from the grammar
+/// stands whatever the free transcript says: the safety word is never
+/// dropped for a disagreement. `Some(why)` rejects.
 #[allow(dead_code)]
 pub(crate) fn free_vocabulary_disagrees(
     vocabulary: &crate::vocab::Vocabulary,
     grammar_text: &str,
     free_text: &str,
 ) -> Option<String> {
-    use crate::vocab::normalise;
+    use crate::vocab::{normalise, Command};
     let Ok(command) = vocabulary.classify(grammar_text) else {
         return None; // the classifier drops it anyway
     };
-    let free = normalise(free_text);
-    let words: Vec<&str> = free
-        .split_whitespace()
-        .filter(|w| !w.starts_with('[') && !w.starts_with('<'))
-        .collect();
-    let hears = words.iter().any(|w| vocabulary.classify(w) == Ok(command));
-    if !hears {
-        return Some(format!(
-            "free vocabulary heard {free_text:?}, not {}",
+    if command == Command::Stop {
+        return None;
+    }
+    // The engines' own tokens for noise and unknown words ([noise], <UNK>).
+    let free = normalise(
+        &free_text
+            .split_whitespace()
+            .filter(|w| !w.starts_with('[') && !w.starts_with('<'))
+            .collect::<Vec<_>>()
+            .join(" "),
+    );
+    let heard = vocabulary
+        .classify(&free)
+        .ok()
+        .or_else(|| vocabulary.leading_command(&free).map(|(c, _)| c));
+    match heard {
+        Some(c) if c == command => None,
+        Some(c) => Some(format!(
+            "free vocabulary heard {free_text:?}: {}, not {}",
+            c.name(),
             command.name()
-        ));
+        )),
+        None => Some(format!(
+            "free vocabulary heard {free_text:?}: no command, not {}",
+            command.name()
+        )),
     }
-    if words.len() > 3 {
-        return Some(format!("free vocabulary heard a sentence: {free_text:?}"));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::free_vocabulary_disagrees;
+    use crate::vocab::Vocabulary;
+
+    #[test]
+    fn the_free_transcript_must_read_as_the_grammars_command() {
+        let v = Vocabulary::english();
+        // The same command, as a whole or leading other words, of any length.
+        assert_eq!(
+            free_vocabulary_disagrees(&v, "left", "go to the left please"),
+            None
+        );
+        assert_eq!(
+            free_vocabulary_disagrees(&v, "go left", "go left to the door over there"),
+            None
+        );
+        assert_eq!(
+            free_vocabulary_disagrees(&v, "right", "[noise] right <unk>"),
+            None
+        );
+        // Another command, a command word out of place, or no command.
+        assert!(free_vocabulary_disagrees(&v, "left", "go right").is_some());
+        assert!(free_vocabulary_disagrees(&v, "right", "all right then").is_some());
+        assert!(free_vocabulary_disagrees(&v, "left", "i left my keys").is_some());
+        assert!(free_vocabulary_disagrees(&v, "left", "hello robot").is_some());
+        // The safety word stands whatever the free transcript says.
+        assert_eq!(free_vocabulary_disagrees(&v, "stop", "hello robot"), None);
+        // Not a command in the grammar: nothing to check.
+        assert_eq!(free_vocabulary_disagrees(&v, "hello", "hello"), None);
     }
-    None
 }
