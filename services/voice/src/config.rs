@@ -267,6 +267,8 @@ impl Default for PocketsphinxConfig {
 pub struct VoskConfig {
     /// The model folder (has am/, graph/, conf/).
     pub model: Option<PathBuf>,
+    /// `none` by default: the grammar and its garbage word (measured better
+    /// than `free-vocabulary` on the corpus's dev half: services/voice/README.md).
     pub rejection: Rejection,
     /// The model's word for speech outside the grammar. None: the first of
     /// `[unk]`, `<UNK>`, `<unk>` the model knows (models spell it
@@ -283,7 +285,7 @@ impl Default for VoskConfig {
     fn default() -> Self {
         Self {
             model: None,
-            rejection: Rejection::FreeVocabulary,
+            rejection: Rejection::None,
             garbage_word: None,
             garbage_weight: 1,
         }
