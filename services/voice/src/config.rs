@@ -378,6 +378,7 @@ pub struct Veto {
 #[serde(deny_unknown_fields)]
 pub struct SoundsLike {
     /// A CMUdict pronouncing dictionary (Debian's pocketsphinx-en-us ships one).
+    #[cfg_attr(not(feature = "moonshine"), allow(dead_code))]
     pub dict: PathBuf,
     /// A direction is read under this alignment cost per heard phone
     /// (0: a phone-for-phone match; a phone wrong costs 1, half within a kind).

@@ -43,11 +43,13 @@ pub struct HighPass {
 }
 
 /// The Q of each section of a fourth- and an eighth-order Butterworth.
+#[cfg_attr(not(feature = "pocketsphinx"), allow(dead_code))]
 const FOURTH_ORDER: [f64; 2] = [0.541_196_1, 1.306_563];
 const EIGHTH_ORDER: [f64; 4] = [0.509_795_6, 0.601_344_9, 0.899_976_1, 2.562_915_4];
 
 impl HighPass {
     /// Fourth order (24 dB an octave), a corner at `hz` for 16 kHz audio.
+    #[cfg_attr(not(feature = "pocketsphinx"), allow(dead_code))]
     pub fn new(hz: f64) -> Self {
         Self::with_sections(hz, &FOURTH_ORDER)
     }
@@ -73,6 +75,7 @@ impl HighPass {
 }
 
 /// A whole buffer through a fresh filter, rounded back to 16 bits.
+#[cfg_attr(not(feature = "pocketsphinx"), allow(dead_code))]
 pub fn highpassed(samples: &[i16], hz: f64) -> Vec<i16> {
     let mut f = HighPass::new(hz);
     samples

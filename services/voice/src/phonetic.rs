@@ -262,6 +262,7 @@ impl PhoneticReader {
 
     /// How near the transcript comes to a stop phrase anywhere in it (cost
     /// per phone of the phrase; `None`: no phones).
+    #[cfg_attr(not(feature = "pocketsphinx"), allow(dead_code))]
     pub fn stop_cost(&self, transcript: &str) -> Option<f32> {
         let heard = self.lexicon.phones(transcript);
         (!heard.is_empty()).then(|| self.stop_in(&heard))

@@ -226,6 +226,10 @@ impl Vocabulary {
             .map(|(id, _)| id.as_str())
     }
 
+    #[cfg_attr(
+        not(any(feature = "pocketsphinx", feature = "vosk", feature = "moonshine")),
+        allow(dead_code)
+    )]
     fn name_words(&self) -> Vec<String> {
         self.blimps
             .values()
@@ -348,6 +352,7 @@ impl Vocabulary {
     }
 
     /// A leading blimp name (the word as said) and the rest, normalised.
+    #[cfg_attr(not(feature = "moonshine"), allow(dead_code))]
     pub fn split_addressee(&self, transcript: &str) -> (Option<String>, String) {
         let text = normalise(transcript);
         match text.split_once(' ') {
@@ -477,6 +482,7 @@ impl Vocabulary {
     }
 
     /// Every phrase alone, each also after each blimp name ("two go right").
+    #[cfg_attr(not(any(feature = "pocketsphinx", feature = "vosk")), allow(dead_code))]
     pub fn phrases(&self) -> Vec<String> {
         let bare: Vec<String> = self
             .table()
@@ -492,6 +498,7 @@ impl Vocabulary {
 
     /// A JSGF grammar of the phrases, any number of them with fillers
     /// between (for PocketSphinx without a garbage path).
+    #[cfg_attr(not(feature = "pocketsphinx"), allow(dead_code))]
     pub fn jsgf(&self) -> String {
         let mut alts: Vec<String> = self
             .table()

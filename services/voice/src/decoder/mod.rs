@@ -47,6 +47,10 @@ pub enum DecodeError {
         what: &'static str,
     },
     #[error("{decoder}: {why}")]
+    #[cfg_attr(
+        not(any(feature = "pocketsphinx", feature = "vosk", feature = "moonshine")),
+        allow(dead_code)
+    )]
     Engine { decoder: &'static str, why: String },
 }
 

@@ -411,6 +411,7 @@ fn softmax_parts(logits: &[f32]) -> (f32, f64) {
 impl MoonshineDecoder {
     /// How near the text sounds to a stop phrase (cost per phrase phone);
     /// `None` without `[moonshine.sounds_like]` or without phones.
+    #[cfg_attr(not(feature = "pocketsphinx"), allow(dead_code))]
     pub fn stop_cost(&self, text: &str) -> Option<f32> {
         let (_, rest) = self.phrases.split_addressee(text);
         self.sounds_like.as_ref()?.stop_cost(&rest)
