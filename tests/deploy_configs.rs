@@ -81,19 +81,22 @@ fn check_services(conf: &str, expected: &[&str], run_once: &[&str]) {
     }
 }
 
+/// sim-lab.conf's programs.
+const SIM_LAB_PROGRAMS: [&str; 7] = [
+    "sim",
+    "filter",
+    "attention",
+    "push",
+    "radio",
+    "speak",
+    "participant",
+];
+
 #[test]
 fn the_sim_lab_config_runs_every_service_restarting_with_its_own_log() {
     check_services(
         "deploy/supervisord/sim-lab.conf",
-        &[
-            "sim",
-            "filter",
-            "attention",
-            "push",
-            "radio",
-            "speak",
-            "participant",
-        ],
+        &SIM_LAB_PROGRAMS,
         &["participant"],
     );
 }
@@ -166,15 +169,7 @@ fn the_voice_swap_config_has_each_decoder_and_its_standby() {
         ),
     )
     .unwrap();
-    let mut expected = vec![
-        "sim",
-        "filter",
-        "attention",
-        "push",
-        "radio",
-        "speak",
-        "participant",
-    ];
+    let mut expected = SIM_LAB_PROGRAMS.to_vec();
     for d in [
         "voice-moonshine-en",
         "voice-pocketsphinx-en",
