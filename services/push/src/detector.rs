@@ -28,7 +28,9 @@ pub struct DetectorConfig {
     pub cooldown_s: f64,
     /// Time constant of the blimp's velocity controller (s), for v_expected.
     pub controller_tau_s: f64,
-    /// Tracking lost for this long (s) ends a push early.
+    /// Tracking lost for this long (s) ends a push early; the blimp unseen
+    /// this long (no pose, or untracked ones) re-anchors the expected
+    /// velocity on the next tracked pose.
     pub lost_timeout_s: f64,
     /// A deviation above this (m/s, below `threshold_m_s`) for `onset_samples`
     /// that never became a push is reported as a weak shove when it ends,
@@ -181,6 +183,8 @@ pub struct PushDetector {
     push_id: u64,
     expected: [f64; 2],
     last_stamp_ns: Option<u64>,
+    /// The newest tracked pose's stamp, in any phase.
+    last_seen_ns: Option<u64>,
     /// Consecutive deviating samples while idle (they open the window).
     onset: Vec<PushSample>,
     /// Samples of the open window not yet sent. One is always held back so
@@ -205,6 +209,7 @@ impl PushDetector {
             push_id: 0,
             expected: [0.0; 2],
             last_stamp_ns: None,
+            last_seen_ns: None,
             onset: Vec::new(),
             pending: Vec::new(),
             sent: 0,
@@ -255,10 +260,29 @@ impl PushDetector {
             None => 0.0,
         };
         self.last_stamp_ns = Some(obs.stamp_ns);
-        // First-order lag towards the command: what the blimp would do unpushed.
-        let alpha = 1.0 - (-dt / self.cfg.controller_tau_s).exp();
-        for i in 0..2 {
-            self.expected[i] += alpha * (commanded[i] - self.expected[i]);
+        // The blimp unseen for lost_timeout_s (the pose stream stopped, or
+        // tracking was lost): what it did meanwhile is unknown. The command
+        // published here may never have reached it (a link down while this
+        // radio held zero, and the blimp glided on), so the lag below would
+        // call its glide a push. The expectation restarts from what it does
+        // now, as after a cooldown; a push under way ends at the gap.
+        // The first tracked pose too: a detector (re)started mid-flight has
+        // no history of what the blimp was doing.
+        let unseen = obs.tracked
+            && self.last_seen_ns.is_none_or(|t| {
+                obs.stamp_ns.saturating_sub(t) as f64 * 1e-9 >= self.cfg.lost_timeout_s
+            });
+        if obs.tracked {
+            self.last_seen_ns = Some(obs.stamp_ns);
+        }
+        if unseen {
+            self.reanchor(obs, out);
+        } else {
+            // First-order lag towards the command: what the blimp would do unpushed.
+            let alpha = 1.0 - (-dt / self.cfg.controller_tau_s).exp();
+            for i in 0..2 {
+                self.expected[i] += alpha * (commanded[i] - self.expected[i]);
+            }
         }
         match self.phase {
             Phase::Idle => self.watch(obs, out),
@@ -273,6 +297,18 @@ impl PushDetector {
                     out.push(DetectorEvent::Armed);
                 }
             }
+        }
+    }
+
+    /// After the blimp was unseen: the expectation is what it does now, and
+    /// an onset, a deviation or a push from before the gap is over.
+    fn reanchor(&mut self, obs: Observation, out: &mut Vec<DetectorEvent>) {
+        self.expected = obs.velocity;
+        self.onset.clear();
+        self.end_deviation(out);
+        if self.phase == Phase::InPush {
+            let gap_start = self.last_tracked_ns;
+            self.finish(gap_start, out);
         }
     }
 
@@ -425,6 +461,23 @@ mod tests {
         }
     }
 
+    /// A detector that has seen the blimp at rest just before pose 0 (its
+    /// first tracked pose anchors what it expects).
+    fn at_rest(cfg: DetectorConfig) -> PushDetector {
+        let mut d = PushDetector::new(cfg).unwrap();
+        let mut out = Vec::new();
+        d.observe(
+            Observation {
+                stamp_ns: 1_000_000_000 - DT_NS,
+                ..obs(0, [0.0, 0.0])
+            },
+            [0.0, 0.0],
+            &mut out,
+        );
+        assert!(out.is_empty());
+        d
+    }
+
     fn run(
         d: &mut PushDetector,
         range: std::ops::Range<u64>,
@@ -455,7 +508,7 @@ mod tests {
 
     #[test]
     fn a_shove_opens_a_window_of_n_tau_samples_in_step_increments() {
-        let mut d = PushDetector::new(DetectorConfig::default()).unwrap();
+        let mut d = at_rest(DetectorConfig::default());
         assert!(run(&mut d, 0..50, [0.0, 0.0], [0.0, 0.0]).is_empty());
         let ev = run(&mut d, 50..50 + 700, [0.4, 0.1], [0.0, 0.0]);
         assert_eq!(ev[0], DetectorEvent::Started { push_id: 1 });
@@ -475,7 +528,7 @@ mod tests {
 
     #[test]
     fn noise_below_the_threshold_and_short_blips_are_not_pushes() {
-        let mut d = PushDetector::new(DetectorConfig::default()).unwrap();
+        let mut d = at_rest(DetectorConfig::default());
         assert!(run(&mut d, 0..100, [0.05, -0.05], [0.0, 0.0]).is_empty());
         // Two deviating samples (onset needs three), then back to normal.
         let mut out = Vec::new();
@@ -504,7 +557,7 @@ mod tests {
 
     #[test]
     fn lost_tracking_ends_the_push_early_with_a_last_increment() {
-        let mut d = PushDetector::new(DetectorConfig::default()).unwrap();
+        let mut d = at_rest(DetectorConfig::default());
         let mut ev = run(&mut d, 0..40, [0.4, 0.0], [0.0, 0.0]);
         for i in 40..80 {
             d.observe(
@@ -523,9 +576,68 @@ mod tests {
         assert_eq!(d.phase(), Phase::Cooldown);
     }
 
+    /// Poses `range` of a stream whose stamps start `gap` samples late.
+    fn run_after_gap(
+        d: &mut PushDetector,
+        range: std::ops::Range<u64>,
+        gap: u64,
+        v: [f64; 2],
+        cmd: [f64; 2],
+    ) -> Vec<DetectorEvent> {
+        let mut out = Vec::new();
+        for i in range {
+            d.observe(obs(i + gap, v), cmd, &mut out);
+        }
+        out
+    }
+
+    #[test]
+    fn a_glide_through_a_gap_in_the_poses_is_not_a_push() {
+        // Streaming at 0.3 m/s (the detector's first pose already moving:
+        // a detector restarted mid-flight); the link goes down for 1 s (no
+        // poses), this radio holds zero meanwhile, but the blimp never got
+        // the zero and glided on.
+        let mut d = PushDetector::new(DetectorConfig::default()).unwrap();
+        assert!(run(&mut d, 0..240, [0.3, 0.0], [0.3, 0.0]).is_empty());
+        // When the poses come back the blimp still glides at 0.3, and from
+        // then on it gets the zero and follows it (with the lag): no push.
+        let cfg = DetectorConfig::default();
+        let mut out = Vec::new();
+        let mut v = 0.3;
+        for i in 240..640 {
+            d.observe(obs(i + 120, [v, 0.0]), [0.0, 0.0], &mut out);
+            v += (1.0 - (-(DT_NS as f64 * 1e-9) / cfg.controller_tau_s).exp()) * (0.0 - v);
+        }
+        assert!(out.is_empty(), "{out:?}");
+        // (Without the re-anchoring the first poses after the gap, 0.3 m/s
+        // against the zero the lag had reached, were a push.) A shove after
+        // the gap is one.
+        let ev = run_after_gap(&mut d, 640..650, 120, [0.0, 0.5], [0.0, 0.0]);
+        assert!(
+            ev.contains(&DetectorEvent::Started { push_id: 1 }),
+            "{ev:?}"
+        );
+    }
+
+    #[test]
+    fn a_gap_in_the_poses_ends_the_push_under_way() {
+        let mut d = at_rest(DetectorConfig::default());
+        let mut ev = run(&mut d, 0..40, [0.4, 0.0], [0.0, 0.0]);
+        assert!(ev.contains(&DetectorEvent::Started { push_id: 1 }));
+        ev.extend(run_after_gap(&mut d, 40..41, 60, [0.4, 0.0], [0.0, 0.0]));
+        let inc = increments(&ev);
+        assert_eq!(
+            inc.iter().map(|i| i.1).sum::<usize>(),
+            40,
+            "the window ends at the gap"
+        );
+        assert!(inc.last().unwrap().2);
+        assert_eq!(d.phase(), Phase::Cooldown);
+    }
+
     #[test]
     fn the_cooldown_holds_off_a_second_push_then_rearms() {
-        let mut d = PushDetector::new(DetectorConfig::default()).unwrap();
+        let mut d = at_rest(DetectorConfig::default());
         run(&mut d, 0..605, [0.4, 0.0], [0.0, 0.0]);
         assert_eq!(d.phase(), Phase::Cooldown);
         // Still moving fast just after: no new push during the cooldown.
@@ -552,7 +664,7 @@ mod tests {
 
     #[test]
     fn a_shove_below_the_threshold_is_reported_once_when_it_ends_and_is_no_push() {
-        let mut d = PushDetector::new(DetectorConfig::default()).unwrap();
+        let mut d = at_rest(DetectorConfig::default());
         run(&mut d, 0..50, [0.0, 0.0], [0.0, 0.0]);
         // 0.09 m/s for 24 samples (0.2 s), a wobble back under the band and
         // up again (one shove), then still again for 0.4 s.
@@ -576,7 +688,7 @@ mod tests {
 
     #[test]
     fn noise_and_a_push_are_not_weak_shoves() {
-        let mut d = PushDetector::new(DetectorConfig::default()).unwrap();
+        let mut d = at_rest(DetectorConfig::default());
         // Mocap-like noise under 0.06 m/s, and two samples above it.
         let mut ev = run(&mut d, 0..100, [0.03, -0.03], [0.0, 0.0]);
         ev.extend(run(&mut d, 100..102, [0.08, 0.0], [0.0, 0.0]));
