@@ -14,9 +14,11 @@
 //! - If that is no command, and `[moonshine] again_at_speeds` names speeds:
 //!   the utterance again at each speed (slower and lower, faster and
 //!   higher: another talker's tempo and vocal tract), each copy through
-//!   the rule above; if every copy is the same command, it stands. One copy
-//!   alone was measured to let too much through; both agreeing gained
-//!   directions in the accented voices and let one sentence through on dev.
+//!   the rule above; Moonshine's stop in any copy is the stop, else if
+//!   every copy is the same command, it stands. One copy's direction alone
+//!   was measured to let too much through; both agreeing gained directions
+//!   in the accented voices, and a stop from one copy's transcript caught
+//!   3 of the 5 stops the pair missed on dev for one false stop more.
 //!
 //! Fitted on the corpus's development half (services/voice/README.md):
 //! Moonshine alone misses directions in the synthetic voices ("ghost raid"
@@ -60,6 +62,17 @@ impl PairedDecoder {
 
     /// Both decoders on one utterance, at once, and the rule.
     fn hear(&mut self, utterance: &Utterance) -> Result<Option<Heard>, DecodeError> {
+        let (transcript, grammar, sure) = self.hear_both(utterance)?;
+        Ok(choose(&self.vocabulary, transcript, grammar, sure))
+    }
+
+    /// Both decoders' answers on one utterance, decoded at once, and
+    /// whether Moonshine is sure of its transcript.
+    #[allow(clippy::type_complexity)]
+    fn hear_both(
+        &mut self,
+        utterance: &Utterance,
+    ) -> Result<(Option<Heard>, Option<Heard>, Option<Sure>), DecodeError> {
         let (moonshine, pocketsphinx) = (&mut self.moonshine, &mut self.pocketsphinx);
         let (transcript, grammar) = std::thread::scope(|s| {
             let g = s.spawn(|| pocketsphinx.decode(utterance));
@@ -72,7 +85,7 @@ impl PairedDecoder {
         })??;
         let transcript = transcript?;
         let sure = self.sure(&transcript);
-        Ok(choose(&self.vocabulary, transcript, grammar, sure))
+        Ok((transcript, grammar, sure))
     }
 
     /// The utterance at each of `again_at_speeds`, and what the copies
@@ -81,12 +94,12 @@ impl PairedDecoder {
         let speeds = self.again_at_speeds.clone();
         let mut copies = Vec::new();
         for &speed in &speeds {
-            let heard = self.hear(&Utterance::Audio(at_speed(samples, speed)))?;
-            let none = command(&self.vocabulary, &heard).is_none();
-            copies.push(heard);
-            if none {
-                break; // no agreement now: spare the other copies
+            let (transcript, grammar, sure) =
+                self.hear_both(&Utterance::Audio(at_speed(samples, speed)))?;
+            if let Some(stop) = moonshines_stop(&self.vocabulary, &transcript, speed) {
+                return Ok(Some(stop));
             }
+            copies.push(choose(&self.vocabulary, transcript, grammar, sure));
         }
         Ok(agreed(&self.vocabulary, copies, &speeds))
     }
@@ -199,6 +212,27 @@ impl Decoder for PairedDecoder {
     }
 }
 
+/// Moonshine's transcript of a copy at `speed`, if it is a stop: that stop
+/// stands alone (the safety word; PocketSphinx's stops in the copies are
+/// not taken alone: on dev they caught no stop Moonshine's did not and
+/// made 9 false stops more).
+pub fn moonshines_stop(
+    vocabulary: &Vocabulary,
+    transcript: &Option<Heard>,
+    speed: f64,
+) -> Option<Heard> {
+    if command(vocabulary, transcript) != Some(Command::Stop) {
+        return None;
+    }
+    let mut h = transcript.clone()?;
+    let said = format!("heard again at speed {speed}: moonshine's stop");
+    h.note = Some(match h.note.take() {
+        Some(n) => format!("{said}; {n}"),
+        None => said,
+    });
+    Some(h)
+}
+
 /// The copies' command, if there is a copy for every speed and every copy
 /// is that one command (a stop too: then every copy heard a stop).
 pub fn agreed(
@@ -276,10 +310,27 @@ mod tests {
         assert_eq!(got(vec![heard("left"), heard("right")]), None);
         assert_eq!(got(vec![heard("left"), heard("I left my keys")]), None);
         assert_eq!(got(vec![heard("left"), None]), None);
-        // The first copy said no command: the second was never decoded.
+        // Fewer copies than speeds: no agreement.
         assert_eq!(got(vec![heard("hello")]), None);
         let h = agreed(&v, vec![heard("back"), heard("back")], &speeds).unwrap();
         assert!(h.note.unwrap().contains("every copy back"));
+    }
+
+    #[test]
+    fn moonshines_stop_in_a_copy_stands_alone_and_nothing_else_does() {
+        let v = Vocabulary::english();
+        let h = moonshines_stop(&v, &heard("Okay, stop."), 0.92).unwrap();
+        assert_eq!(v.classify(&h.text), Ok(Command::Stop));
+        assert!(h.note.unwrap().contains("speed 0.92"));
+        assert!(moonshines_stop(&v, &heard("Go left."), 0.92).is_none());
+        assert!(moonshines_stop(&v, &heard("Where is it going?"), 1.08).is_none());
+        assert!(moonshines_stop(&v, &None, 1.08).is_none());
+        // A transcript the decoder itself rejected is no stop.
+        let rejected = Some(Heard {
+            rejected: Some("below its confidence".into()),
+            ..heard("stop").unwrap()
+        });
+        assert!(moonshines_stop(&v, &rejected, 1.08).is_none());
     }
 
     #[test]
