@@ -192,7 +192,6 @@ pub struct PushDetector {
     pending: Vec<PushSample>,
     sent: u32,
     collected: u32,
-    last_tracked_ns: u64,
     cooldown_until_ns: u64,
     deviation: Option<Deviation>,
     /// The largest |v − v_expected| of the current (or last) push.
@@ -214,7 +213,6 @@ impl PushDetector {
             pending: Vec::new(),
             sent: 0,
             collected: 0,
-            last_tracked_ns: 0,
             cooldown_until_ns: 0,
             deviation: None,
             push_peak: 0.0,
@@ -268,15 +266,16 @@ impl PushDetector {
         // now, as after a cooldown; a push under way ends at the gap.
         // The first tracked pose too: a detector (re)started mid-flight has
         // no history of what the blimp was doing.
-        let unseen = obs.tracked
-            && self.last_seen_ns.is_none_or(|t| {
-                obs.stamp_ns.saturating_sub(t) as f64 * 1e-9 >= self.cfg.lost_timeout_s
-            });
+        let seen_before = self.last_seen_ns;
         if obs.tracked {
             self.last_seen_ns = Some(obs.stamp_ns);
         }
+        let unseen = obs.tracked
+            && seen_before.is_none_or(|t| {
+                obs.stamp_ns.saturating_sub(t) as f64 * 1e-9 >= self.cfg.lost_timeout_s
+            });
         if unseen {
-            self.reanchor(obs, out);
+            self.reanchor(obs, seen_before, out);
         } else {
             // First-order lag towards the command: what the blimp would do unpushed.
             let alpha = 1.0 - (-dt / self.cfg.controller_tau_s).exp();
@@ -300,15 +299,20 @@ impl PushDetector {
         }
     }
 
-    /// After the blimp was unseen: the expectation is what it does now, and
-    /// an onset, a deviation or a push from before the gap is over.
-    fn reanchor(&mut self, obs: Observation, out: &mut Vec<DetectorEvent>) {
+    /// After the blimp was unseen since `seen_before`: the expectation is
+    /// what it does now, and an onset, a deviation or a push from before the
+    /// gap is over (the push at the gap's start).
+    fn reanchor(
+        &mut self,
+        obs: Observation,
+        seen_before: Option<u64>,
+        out: &mut Vec<DetectorEvent>,
+    ) {
         self.expected = obs.velocity;
         self.onset.clear();
         self.end_deviation(out);
         if self.phase == Phase::InPush {
-            let gap_start = self.last_tracked_ns;
-            self.finish(gap_start, out);
+            self.finish(seen_before.unwrap_or(obs.stamp_ns), out);
         }
     }
 
@@ -347,7 +351,6 @@ impl PushDetector {
         self.sent = 0;
         self.collected = 0;
         self.pending.clear();
-        self.last_tracked_ns = obs.stamp_ns;
         out.push(DetectorEvent::Started {
             push_id: self.push_id,
         });
@@ -400,11 +403,12 @@ impl PushDetector {
         if obs.tracked {
             let dv = (obs.velocity[0] - self.expected[0]).hypot(obs.velocity[1] - self.expected[1]);
             self.push_peak = self.push_peak.max(dv);
-            self.last_tracked_ns = obs.stamp_ns;
             self.add(Self::sample(&obs), out);
             return;
         }
-        let lost_for = obs.stamp_ns.saturating_sub(self.last_tracked_ns) as f64 * 1e-9;
+        // A push starts on a tracked pose: it has a last one.
+        let last = self.last_seen_ns.unwrap_or(obs.stamp_ns);
+        let lost_for = obs.stamp_ns.saturating_sub(last) as f64 * 1e-9;
         if lost_for >= self.cfg.lost_timeout_s {
             self.finish(obs.stamp_ns, out);
         }
@@ -576,21 +580,6 @@ mod tests {
         assert_eq!(d.phase(), Phase::Cooldown);
     }
 
-    /// Poses `range` of a stream whose stamps start `gap` samples late.
-    fn run_after_gap(
-        d: &mut PushDetector,
-        range: std::ops::Range<u64>,
-        gap: u64,
-        v: [f64; 2],
-        cmd: [f64; 2],
-    ) -> Vec<DetectorEvent> {
-        let mut out = Vec::new();
-        for i in range {
-            d.observe(obs(i + gap, v), cmd, &mut out);
-        }
-        out
-    }
-
     #[test]
     fn a_glide_through_a_gap_in_the_poses_is_not_a_push() {
         // Streaming at 0.3 m/s (the detector's first pose already moving:
@@ -612,7 +601,7 @@ mod tests {
         // (Without the re-anchoring the first poses after the gap, 0.3 m/s
         // against the zero the lag had reached, were a push.) A shove after
         // the gap is one.
-        let ev = run_after_gap(&mut d, 640..650, 120, [0.0, 0.5], [0.0, 0.0]);
+        let ev = run(&mut d, 760..770, [0.0, 0.5], [0.0, 0.0]);
         assert!(
             ev.contains(&DetectorEvent::Started { push_id: 1 }),
             "{ev:?}"
@@ -624,7 +613,8 @@ mod tests {
         let mut d = at_rest(DetectorConfig::default());
         let mut ev = run(&mut d, 0..40, [0.4, 0.0], [0.0, 0.0]);
         assert!(ev.contains(&DetectorEvent::Started { push_id: 1 }));
-        ev.extend(run_after_gap(&mut d, 40..41, 60, [0.4, 0.0], [0.0, 0.0]));
+        // 60 poses missing (0.5 s), then one more.
+        ev.extend(run(&mut d, 100..101, [0.4, 0.0], [0.0, 0.0]));
         let inc = increments(&ev);
         assert_eq!(
             inc.iter().map(|i| i.1).sum::<usize>(),

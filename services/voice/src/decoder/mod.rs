@@ -39,6 +39,20 @@ pub struct Heard {
     pub note: Option<String>,
 }
 
+impl Heard {
+    /// `said` before the note it has ("said; note"), or as its note.
+    #[cfg_attr(
+        not(all(feature = "moonshine", feature = "pocketsphinx")),
+        allow(dead_code)
+    )]
+    pub fn note_first(&mut self, said: String) {
+        self.note = Some(match self.note.take() {
+            Some(n) => format!("{said}; {n}"),
+            None => said,
+        });
+    }
+}
+
 #[derive(Debug, Error)]
 pub enum DecodeError {
     #[error("{decoder} cannot decode {what}")]

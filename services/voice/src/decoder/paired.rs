@@ -155,10 +155,7 @@ pub fn choose(
     );
     let with_note = |h: Option<Heard>| {
         h.map(|mut h| {
-            h.note = Some(match h.note.take() {
-                Some(n) => format!("{note}; {n}"),
-                None => note.clone(),
-            });
+            h.note_first(note.clone());
             h
         })
     };
@@ -225,11 +222,7 @@ pub fn moonshines_stop(
         return None;
     }
     let mut h = transcript.clone()?;
-    let said = format!("heard again at speed {speed}: moonshine's stop");
-    h.note = Some(match h.note.take() {
-        Some(n) => format!("{said}; {n}"),
-        None => said,
-    });
+    h.note_first(format!("heard again at speed {speed}: moonshine's stop"));
     Some(h)
 }
 
@@ -248,14 +241,10 @@ pub fn agreed(
         return None;
     }
     let mut h = copies.into_iter().next().flatten()?;
-    let said = format!(
+    h.note_first(format!(
         "heard again at speeds {speeds:?}: every copy {}",
         first.name()
-    );
-    h.note = Some(match h.note.take() {
-        Some(n) => format!("{said}; {n}"),
-        None => said,
-    });
+    ));
     Some(h)
 }
 
