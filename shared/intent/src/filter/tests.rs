@@ -583,3 +583,53 @@ fn a_bad_named_goal_is_refused_and_changes_nothing() {
     }
     assert_eq!(f, before);
 }
+
+/// Two threads split every particle loop (the resampling's running sums
+/// too); the steps must still come out bit for bit as on one. 40 000
+/// particles: several walk blocks per thread, resampling split mid-goal
+/// once a hint has made the goals uneven. The workspace builds this crate
+/// with `parallel` (the bench needs it), so the workspace's tests run this.
+#[cfg(feature = "parallel")]
+#[test]
+fn two_threads_step_to_the_same_bits_as_one() {
+    let mut one = IntentFilter::new(three_goals(), params(40_000), 17).unwrap();
+    let mut two = IntentFilter::new(three_goals(), params(40_000), 17).unwrap();
+    two.set_threads(2);
+    let (xs, vs) = push_towards(Vector2::new(1.0, 1.0), 120);
+    let increments: Vec<_> = xs.chunks(12).zip(vs.chunks(12)).collect();
+    for f in [&mut one, &mut two] {
+        f.direction(&hint(0.3, 1.0)).unwrap();
+        for (i, (x, v)) in increments.iter().enumerate() {
+            f.push(&PushIncrement {
+                positions: x,
+                velocities: v,
+                last: i + 1 == increments.len(),
+            })
+            .unwrap();
+        }
+        f.direction(&hint(1.0, -0.2)).unwrap();
+    }
+    assert_eq!(shapes(&one), shapes(&two));
+    let goals = |f: &IntentFilter| {
+        (0..f.particles().len())
+            .map(|i| f.particles().goal(i))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(goals(&one), goals(&two));
+    let bits = |f: &IntentFilter| {
+        f.posterior()
+            .iter()
+            .map(|p| p.to_bits())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(bits(&one), bits(&two));
+    let middle = one.particles().len() / 2;
+    assert!(
+        (0..3).any(|g| {
+            let r = one.particles().group(g);
+            r.start < middle && middle < r.end
+        }),
+        "the resampling split falls inside a goal: {:?}",
+        one.particles().counts()
+    );
+}

@@ -22,41 +22,64 @@ impl ParticleSet {
         // Target m sits at (u + m)·total/n; particle j takes the targets in
         // (cum_{j−1}, cum_j], so the targets up to it number
         // C_j = ⌊cum_j·n/total − u⌋ + 1 (clamped to 0..=n), and its copies
-        // fill picks[C_{j−1}..C_j]. Branch-free: four slots are written
-        // whatever the count (the next particle overwrites the excess; picks
-        // has four spare slots at the end), a loop only beyond four.
+        // fill picks[C_{j−1}..C_j].
         let n = self.len();
         let k = self.counts.len();
-        let scale = n as f64 / total;
-        let u: f64 = rng.random();
-        const BLOCK: usize = 256;
-        let top = n as f64;
-        let (mut cum, mut prev) = (0.0, 0usize);
-        let (mut sums, mut counts) = ([0.0f64; BLOCK], [0u32; BLOCK]);
-        let picks = &mut self.picks;
-        for g in 0..k {
-            let range = self.group_start[g]..self.group_start[g + 1];
-            let mut start = range.start;
-            while start < range.end {
-                let end = (start + BLOCK).min(range.end);
-                let len = end - start;
-                // The running sum...
-                cum = running_sum(cum, &weights[start..end], &mut sums[..len]);
-                // ...C_j for the block, eight lanes at a time...
-                targets_up_to(&sums[..len], scale, u, top, &mut counts[..len]);
-                // ...and each particle's copies.
-                for (j, &c) in (start..end).zip(&counts[..len]) {
-                    let c = c as usize;
-                    picks[prev..prev + PICK_PAD].fill(j);
-                    if c > prev + PICK_PAD {
-                        picks[prev + PICK_PAD..c].fill(j);
+        let targets = Targets {
+            scale: n as f64 / total,
+            u: rng.random(),
+            top: n as f64,
+        };
+        let groups = &self.group_start[..=k];
+        let (picks, pick_start) = (&mut self.picks[..], &mut self.pick_start[..=k]);
+        let whole = Part {
+            particles: 0..n,
+            cum: 0.0,
+            prev: 0,
+        };
+        let prev = match split_point(groups, self.threads) {
+            Some(h) => {
+                // The second part starts from the running sum and the count
+                // the first will end with: the same block sums in the same
+                // order (additions only, no stores), so every bit is the one
+                // a single thread gets.
+                let mut cum = 0.0;
+                for g in 0..k {
+                    for block in blocks(groups[g]..groups[g + 1], 0..h) {
+                        cum = block_total(cum, &weights[block]);
                     }
-                    prev = prev.max(c);
                 }
-                start = end;
+                let at = targets.up_to(cum) as usize;
+                // Group ends up to h are the first part's to write, the rest
+                // the second's.
+                let first_b = groups.partition_point(|&s| s <= h);
+                let (picks_a, picks_b) = picks.split_at_mut(at);
+                let (starts_a, starts_b) = pick_start.split_at_mut(first_b);
+                let a = Part {
+                    particles: 0..h,
+                    ..whole.clone()
+                };
+                let b = Part {
+                    particles: h..n,
+                    cum,
+                    prev: at,
+                };
+                let (_, end) = join(
+                    || a.fill(groups, weights, &targets, (picks_a, 0), (starts_a, 0)),
+                    || {
+                        b.fill(
+                            groups,
+                            weights,
+                            &targets,
+                            (picks_b, at),
+                            (starts_b, first_b),
+                        )
+                    },
+                );
+                end
             }
-            self.pick_start[g + 1] = prev;
-        }
+            None => whole.fill(groups, weights, &targets, (picks, 0), (pick_start, 0)),
+        };
         // Rounding can leave the last targets past cum_{n−1}: the last particle's.
         if prev < n {
             picks[prev..n].fill(n - 1);
@@ -181,6 +204,146 @@ impl ParticleSet {
         std::mem::swap(&mut self.f, &mut self.spare);
         self.matrices.current = false;
     }
+}
+
+/// Particles per block of the running sum: blocks start at each goal's
+/// first particle and every BLOCK after it, whatever the thread count.
+const BLOCK: usize = 256;
+
+/// Fewer particles than this are resampled on one thread: below it the
+/// hand-over costs more than the second thread saves.
+#[cfg(feature = "parallel")]
+const SPLIT_MIN: usize = 16_384;
+
+/// Where a second thread takes over the running sums: the block boundary at
+/// or before the middle; none on one thread or for a small set.
+fn split_point(groups: &[usize], threads: usize) -> Option<usize> {
+    #[cfg(feature = "parallel")]
+    {
+        let n = *groups.last().expect("group bounds");
+        if threads > 1 && n >= SPLIT_MIN {
+            let half = n / 2;
+            // groups[g] <= half < groups[g + 1]: the goal holding the middle.
+            let g = groups.partition_point(|&s| s <= half) - 1;
+            let h = groups[g] + (half - groups[g]) / BLOCK * BLOCK;
+            return (h > 0).then_some(h);
+        }
+    }
+    let _ = (groups, threads);
+    None
+}
+
+#[cfg(feature = "parallel")]
+use rayon::join;
+
+#[cfg(not(feature = "parallel"))]
+fn join<A: FnOnce() -> RA, B: FnOnce() -> RB, RA, RB>(a: A, b: B) -> (RA, RB) {
+    (a(), b())
+}
+
+/// The blocks of `group` that lie in `part` (which starts at a block
+/// boundary of the group, or before it).
+fn blocks(group: Range<usize>, part: Range<usize>) -> impl Iterator<Item = Range<usize>> {
+    let end = group.end.min(part.end);
+    (group.start.max(part.start)..end)
+        .step_by(BLOCK)
+        .map(move |s| s..(s + BLOCK).min(end))
+}
+
+/// C_j from cum_j: the targets up to a running sum.
+struct Targets {
+    scale: f64,
+    u: f64,
+    top: f64,
+}
+
+impl Targets {
+    fn counts(&self, sums: &[f64], out: &mut [u32]) {
+        targets_up_to(sums, self.scale, self.u, self.top, out)
+    }
+
+    fn up_to(&self, cum: f64) -> u32 {
+        let mut c = [0];
+        targets_up_to_generic(&[cum], self.scale, self.u, self.top, &mut c);
+        c[0]
+    }
+}
+
+/// A run of particles to resample, from a block boundary, with the running
+/// sum and the count of targets before its first particle.
+#[derive(Clone)]
+struct Part {
+    particles: Range<usize>,
+    cum: f64,
+    prev: usize,
+}
+
+impl Part {
+    /// Each particle's copies into `picks` (a slice holding slots `at..`),
+    /// and pick_start[g + 1] for each goal g whose end `starts` holds (a
+    /// slice of pick_start from index `first`). Returns the count of
+    /// targets after the last particle.
+    fn fill(
+        self,
+        groups: &[usize],
+        weights: &[f64],
+        targets: &Targets,
+        (picks, at): (&mut [usize], usize),
+        (starts, first): (&mut [usize], usize),
+    ) -> usize {
+        let (mut cum, mut prev) = (self.cum, self.prev);
+        let (mut sums, mut counts) = ([0.0f64; BLOCK], [0u32; BLOCK]);
+        // Branch-free while there is room: four slots are written whatever
+        // the count (the next particle overwrites the excess; picks has four
+        // spare slots at the end), a loop only beyond four. At the end of a
+        // first part's slice, only the particle's own slots.
+        let room = at + picks.len();
+        for g in 0..groups.len() - 1 {
+            for block in blocks(groups[g]..groups[g + 1], self.particles.clone()) {
+                let len = block.len();
+                // The running sum...
+                cum = running_sum(cum, &weights[block.clone()], &mut sums[..len]);
+                // ...C_j for the block, eight lanes at a time...
+                targets.counts(&sums[..len], &mut counts[..len]);
+                // ...and each particle's copies.
+                for (j, &c) in block.zip(&counts[..len]) {
+                    let c = c as usize;
+                    if prev + PICK_PAD <= room {
+                        picks[prev - at..prev - at + PICK_PAD].fill(j);
+                        if c > prev + PICK_PAD {
+                            picks[prev + PICK_PAD - at..c - at].fill(j);
+                        }
+                    } else if c.min(room) > prev {
+                        // (Capped: the counts only rise, unless a weight
+                        // was not a number.)
+                        picks[prev - at..c.min(room) - at].fill(j);
+                    }
+                    prev = prev.max(c);
+                }
+            }
+            if let Some(start) = (g + 1).checked_sub(first).and_then(|i| starts.get_mut(i)) {
+                *start = prev;
+            }
+        }
+        prev
+    }
+}
+
+/// The last running sum `running_sum` returns for the block, without the
+/// sums: the same additions in the same order.
+fn block_total(base: f64, w: &[f64]) -> f64 {
+    let n = w.len();
+    let q = n / 4;
+    let mut acc = [0.0f64; 4];
+    for i in 0..q {
+        for (k, a) in acc.iter_mut().enumerate() {
+            *a += w[k * q + i];
+        }
+    }
+    for &x in &w[4 * q..] {
+        acc[3] += x;
+    }
+    acc.iter().fold(base, |offset, &total| offset + total)
 }
 
 /// sums[i] = base + w[0] + … + w[i]; returns the last (base if empty). Four
