@@ -454,7 +454,7 @@ impl IntentFilter {
         max: Option<f64>,
         mark: &mut dyn FnMut(StepPhase),
     ) -> StepOutcome {
-        let max = max.unwrap_or_else(|| kernels::max(&self.log_w));
+        let max = max.unwrap_or_else(|| self.particles.max_log_weight(&self.log_w));
         let total = self.weigh_and_estimate(max);
         if commit {
             self.committed = self.provisional;
@@ -485,7 +485,7 @@ impl IntentFilter {
             }
         }
         let range = self.particles.group(best_goal);
-        let best = range.start + kernels::first_argmax(&self.log_w[range]);
+        let best = self.particles.first_argmax(&self.log_w, range);
         self.provisional = Estimate {
             goal: best_goal,
             shape: self.particles.shape(best),

@@ -218,13 +218,6 @@ pub fn max(xs: &[f64]) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// The index of the first largest element (0 for an empty slice): the
-/// maximum by lanes, then a search for its first occurrence.
-pub fn first_argmax(xs: &[f64]) -> usize {
-    let top = max(xs);
-    xs.iter().position(|&x| x == top).unwrap_or(0)
-}
-
 /// Recompute A for every particle from its shape.
 pub fn lds_matrices(theta1: &[f64], theta2: &[f64], r: &[f64], a: [&mut [f32]; 4]) {
     dispatch!(

@@ -361,6 +361,54 @@ impl ParticleSet {
         }
     }
 
+    /// The largest log-weight (the same value on any number of threads: a
+    /// maximum does not depend on the order).
+    pub(crate) fn max_log_weight(&self, log_w: &[f64]) -> f64 {
+        self.reduce_parts(0..log_w.len(), |r| kernels::max(&log_w[r]), f64::max)
+            .unwrap_or(f64::NEG_INFINITY)
+    }
+
+    /// The first particle of `range` with the largest log-weight (its
+    /// start if the range is empty): the maximum by lanes, then a search for
+    /// its first occurrence, each split over the threads.
+    pub(crate) fn first_argmax(&self, log_w: &[f64], range: Range<usize>) -> usize {
+        let top = self
+            .reduce_parts(range.clone(), |r| kernels::max(&log_w[r]), f64::max)
+            .unwrap_or(f64::NEG_INFINITY);
+        let first = |r: Range<usize>| {
+            let start = r.start;
+            log_w[r].iter().position(|&x| x == top).map(|i| start + i)
+        };
+        self.reduce_parts(range.clone(), first, |a, b| a.or(b))
+            .flatten()
+            .unwrap_or(range.start)
+    }
+
+    /// `part` of each of `threads` runs of `range` (of whole walk blocks),
+    /// the results combined in the runs' order; None for an empty range.
+    fn reduce_parts<T: Send>(
+        &self,
+        range: Range<usize>,
+        part: impl Fn(Range<usize>) -> T + Sync + Send,
+        combine: impl Fn(T, T) -> T + Sync + Send,
+    ) -> Option<T> {
+        if range.is_empty() {
+            return None;
+        }
+        #[cfg(feature = "parallel")]
+        if self.threads > 1 {
+            use rayon::prelude::*;
+            let chunk = part_len(range.len(), self.threads);
+            let start = range.start;
+            return (0..range.len().div_ceil(chunk))
+                .into_par_iter()
+                .map(|i| part(start + i * chunk..(start + (i + 1) * chunk).min(range.end)))
+                .reduce_with(combine);
+        }
+        let _ = &combine;
+        Some(part(range))
+    }
+
     /// The A matrices of a run of particles; call `update_matrices` first.
     pub(crate) fn matrices(&self, range: Range<usize>) -> Matrices<'_> {
         let m = &self.matrices;

@@ -25,8 +25,8 @@ impl ThreadTime {
         (thread_cpu_time() - self.0).as_secs_f64()
     }
 
-    /// Seconds from `earlier` to this reading.
-    pub fn since(&self, earlier: &Self) -> f64 {
-        (self.0 - earlier.0).as_secs_f64()
+    /// This reading in seconds.
+    pub fn seconds(&self) -> f64 {
+        self.0.as_secs_f64()
     }
 }

@@ -90,23 +90,36 @@ struct Timing {
     direction_phases_s: [f64; 6],
 }
 
-/// Per-phase CPU times of one step, filled by the filter's phase marks.
+/// Per-phase times of one step, filled by the filter's phase marks: CPU
+/// time of this thread, or the wall clock (for a step split over threads,
+/// whose CPU time is spread over them).
 struct PhaseClock {
-    last: cpu_clock::ThreadTime,
+    read: fn() -> f64,
+    last: f64,
     spent: [f64; 6],
 }
 
 impl PhaseClock {
     fn start() -> Self {
+        Self::with(|| cpu_clock::ThreadTime::now().seconds())
+    }
+
+    fn wall() -> Self {
+        thread_local!(static EPOCH: Instant = Instant::now());
+        Self::with(|| EPOCH.with(|e| e.elapsed().as_secs_f64()))
+    }
+
+    fn with(read: fn() -> f64) -> Self {
         Self {
-            last: cpu_clock::ThreadTime::now(),
+            read,
+            last: read(),
             spent: [0.0; 6],
         }
     }
 
     fn mark(&mut self, phase: StepPhase) {
-        let now = cpu_clock::ThreadTime::now();
-        self.spent[phase as usize] += now.since(&self.last);
+        let now = (self.read)();
+        self.spent[phase as usize] += now - self.last;
         self.last = now;
     }
 }
@@ -245,6 +258,10 @@ struct Scaling {
     push_n_s: f64,
     direction_1_s: f64,
     direction_n_s: f64,
+    /// Wall-clock medians per phase (PHASES' order) on `threads`, a run of
+    /// their own: what the split does not divide.
+    push_phases_n_s: [f64; 6],
+    direction_phases_n_s: [f64; 6],
 }
 
 /// The same mid-push and directional steps on one thread and on `threads`,
@@ -280,6 +297,18 @@ fn time_scaling(n: usize, k: usize, threads: usize, repeats: usize) -> Result<Sc
     if one != many {
         bail!("{threads} threads changed the filter's result at N = {n}");
     }
+    let (mut push_phases, mut dir_phases) = (Vec::new(), Vec::new());
+    pool.install(|| -> Result<()> {
+        for i in 0..repeats {
+            let mut clock = PhaseClock::wall();
+            many.push_phased(&work.increment((i + 2) % 50 == 0), &mut |p| clock.mark(p))?;
+            push_phases.push(clock.spent);
+            let mut clock = PhaseClock::wall();
+            many.direction_phased(&work.hint, &mut |p| clock.mark(p))?;
+            dir_phases.push(clock.spent);
+        }
+        Ok(())
+    })?;
     let [p1, pn, d1, dn] = times.map(median);
     Ok(Scaling {
         n,
@@ -288,6 +317,8 @@ fn time_scaling(n: usize, k: usize, threads: usize, repeats: usize) -> Result<Sc
         push_n_s: pn,
         direction_1_s: d1,
         direction_n_s: dn,
+        push_phases_n_s: phase_medians(&push_phases),
+        direction_phases_n_s: phase_medians(&dir_phases),
     })
 }
 
@@ -419,5 +450,22 @@ fn print_tables(rust: &[Timing], numpy: &[serde_json::Value], scaling: &[Scaling
             us(s.direction_n_s),
             s.direction_1_s / s.direction_n_s
         );
+    }
+    println!(
+        "\nWhere the split step's time goes (wall-clock median µs per phase; a run of its own):\n"
+    );
+    let names: Vec<&str> = PHASES.iter().map(|(_, name)| *name).collect();
+    println!("| N | threads | step | {} |", names.join(" | "));
+    println!("|---:|---:|---|{}", "---:|".repeat(names.len()));
+    for s in scaling {
+        for (step, phases) in [("push", s.push_phases_n_s), ("dir", s.direction_phases_n_s)] {
+            let cells: Vec<String> = phases.iter().map(|&p| us(p)).collect();
+            println!(
+                "| {} | {} | {step} | {} |",
+                s.n,
+                s.threads,
+                cells.join(" | ")
+            );
+        }
     }
 }

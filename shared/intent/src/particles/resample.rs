@@ -405,7 +405,10 @@ fn targets_up_to_generic(sums: &[f64], scale: f64, u: f64, top: f64, out: &mut [
         } else {
             0.0
         };
-        *o = x as i32 as u32;
+        // SAFETY: x is in [0, top] (a NaN fails both tests and is 0) and
+        // top = n fits an i32, so the unchecked truncation is exact; unlike
+        // `as`, it needs no saturation and vectorises.
+        *o = unsafe { x.to_int_unchecked::<i32>() } as u32;
     }
 }
 
