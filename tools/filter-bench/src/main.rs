@@ -423,15 +423,10 @@ fn print_tables(rust: &[Timing], numpy: &[serde_json::Value], scaling: &[Scaling
         );
     }
     println!("\nWhere the Rust step's time goes (median CPU µs per phase; a run of its own):\n");
-    let names: Vec<&str> = PHASES.iter().map(|(_, name)| *name).collect();
-    println!("| N | step | {} |", names.join(" | "));
-    println!("|---:|---|{}", "---:|".repeat(names.len()));
-    for r in rust {
-        for (step, phases) in [("push", r.push_phases_s), ("dir", r.direction_phases_s)] {
-            let cells: Vec<String> = phases.iter().map(|&p| us(p)).collect();
-            println!("| {} | {step} | {} |", r.n, cells.join(" | "));
-        }
-    }
+    let rows = rust
+        .iter()
+        .map(|r| (format!("{}", r.n), r.push_phases_s, r.direction_phases_s));
+    print_phases("| N |", "|---:|", rows);
     if scaling.is_empty() {
         return;
     }
@@ -454,18 +449,26 @@ fn print_tables(rust: &[Timing], numpy: &[serde_json::Value], scaling: &[Scaling
     println!(
         "\nWhere the split step's time goes (wall-clock median µs per phase; a run of its own):\n"
     );
+    let rows = scaling.iter().map(|s| {
+        let key = format!("{} | {}", s.n, s.threads);
+        (key, s.push_phases_n_s, s.direction_phases_n_s)
+    });
+    print_phases("| N | threads |", "|---:|---:|", rows);
+}
+
+/// A table of phase times, a push and a directional row per key.
+fn print_phases(
+    key_header: &str,
+    key_rule: &str,
+    rows: impl Iterator<Item = (String, [f64; 6], [f64; 6])>,
+) {
     let names: Vec<&str> = PHASES.iter().map(|(_, name)| *name).collect();
-    println!("| N | threads | step | {} |", names.join(" | "));
-    println!("|---:|---:|---|{}", "---:|".repeat(names.len()));
-    for s in scaling {
-        for (step, phases) in [("push", s.push_phases_n_s), ("dir", s.direction_phases_n_s)] {
-            let cells: Vec<String> = phases.iter().map(|&p| us(p)).collect();
-            println!(
-                "| {} | {} | {step} | {} |",
-                s.n,
-                s.threads,
-                cells.join(" | ")
-            );
+    println!("{key_header} step | {} |", names.join(" | "));
+    println!("{key_rule}---|{}", "---:|".repeat(names.len()));
+    for (key, push, dir) in rows {
+        for (step, phases) in [("push", push), ("dir", dir)] {
+            let cells: Vec<String> = phases.iter().map(|&p| format!("{:.1}", p * 1e6)).collect();
+            println!("| {key} | {step} | {} |", cells.join(" | "));
         }
     }
 }
