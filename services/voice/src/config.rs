@@ -171,6 +171,12 @@ impl VoiceConfig {
                     v.confidence
                 ));
             }
+            if v.stop_amid_words == Some(0) {
+                return Err(
+                    "moonshine.veto.stop_amid_words 0 would drop every stop: 1 or more, or unset"
+                        .into(),
+                );
+            }
             if !(v.stop_cost.is_finite() && v.stop_cost >= 0.0) {
                 return Err(format!(
                     "moonshine.veto.stop_cost {} is not a cost (finite, 0 or more)",
@@ -371,6 +377,12 @@ pub struct Veto {
     /// ... and its stop too, if the transcript's phonetic stop cost is at
     /// least this (`[moonshine.sounds_like]`).
     pub stop_cost: f32,
+    /// The other decoder's stop amid at least this many words of no phrase
+    /// (its garbage path: "where very stop like stop very") is dropped, at
+    /// any confidence of the transcript, when the transcript is no stop and
+    /// sounds like none (`stop_cost`). Unset: such a stop stands.
+    #[serde(default)]
+    pub stop_amid_words: Option<usize>,
 }
 
 /// The phonetic reading of a transcript (`src/phonetic.rs`).
@@ -442,6 +454,10 @@ mod tests {
             (
                 "[moonshine.veto]\nconfidence = 1.5\nstop_cost = 0.3",
                 "veto.confidence",
+            ),
+            (
+                "[moonshine.veto]\nconfidence = 0.8\nstop_cost = 0.3\nstop_amid_words = 0",
+                "veto.stop_amid_words",
             ),
             (
                 "[moonshine.constrained]\nmin_confidence = 0.1\nstop_min_confidence = -1",

@@ -265,6 +265,16 @@ impl Vocabulary {
         self.table().into_iter().flat_map(|(ws, _)| ws).collect()
     }
 
+    /// How many words of the transcript are in no phrase and no filler
+    /// (in a grammar decoder's answer: its garbage words).
+    pub fn words_outside(&self, transcript: &str) -> usize {
+        let (words, fillers) = (self.phrase_words(), self.fillers_normalised());
+        normalise(transcript)
+            .split_whitespace()
+            .filter(|w| !words.contains(*w) && !fillers.contains(*w))
+            .count()
+    }
+
     /// The words that carry a command: in some phrase of one command and in
     /// no phrase of another ("left", "stop"; not "go", "to", "the").
     pub fn command_words(&self) -> BTreeSet<String> {

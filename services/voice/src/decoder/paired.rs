@@ -11,6 +11,9 @@
 //!   least `confidence`). A stop survives that veto unless the transcript
 //!   also sounds like no stop phrase (its phonetic stop cost at least
 //!   `stop_cost`; without `[moonshine.sounds_like]` a stop always survives).
+//!   With `stop_amid_words`, PocketSphinx's stop amid that many words of no
+//!   phrase (its garbage path) is dropped at any confidence of a
+//!   transcript that is no stop and sounds like none.
 //! - If that is no command, and `[moonshine] again_at_speeds` names speeds:
 //!   the utterance again at each speed (slower and lower, faster and
 //!   higher: another talker's tempo and vocal tract), each copy through
@@ -84,7 +87,7 @@ impl PairedDecoder {
             why: "its thread panicked".into(),
         })??;
         let transcript = transcript?;
-        let sure = self.sure(&transcript);
+        let sure = self.sure(&transcript, &grammar);
         Ok((transcript, grammar, sure))
     }
 
@@ -105,27 +108,43 @@ impl PairedDecoder {
     }
 
     /// Whether Moonshine is sure of a transcript that is no command, and if
-    /// so whether it also sounds like no stop.
-    fn sure(&self, transcript: &Option<Heard>) -> Option<Sure> {
+    /// so whether it also sounds like no stop; or, at any confidence,
+    /// whether it drops the grammar's stop amid garbage words.
+    fn sure(&self, transcript: &Option<Heard>, grammar: &Option<Heard>) -> Option<Sure> {
         let v = self.veto.as_ref()?;
         let h = transcript.as_ref()?;
-        if h.confidence < v.confidence || command(&self.vocabulary, transcript).is_some() {
+        let t = command(&self.vocabulary, transcript);
+        let unlike_stop = self
+            .moonshine
+            .stop_cost(&h.text)
+            .is_some_and(|c| c >= v.stop_cost);
+        let stop_amid_garbage = v.stop_amid_words.is_some_and(|n| {
+            command(&self.vocabulary, grammar) == Some(Command::Stop)
+                && grammar
+                    .as_ref()
+                    .is_some_and(|g| self.vocabulary.words_outside(&g.text) >= n)
+        });
+        if stop_amid_garbage && t != Some(Command::Stop) && unlike_stop {
+            return Some(Sure::OfNoStop);
+        }
+        if h.confidence < v.confidence || t.is_some() {
             return None;
         }
-        Some(Sure {
-            unlike_stop: self
-                .moonshine
-                .stop_cost(&h.text)
-                .is_some_and(|c| c >= v.stop_cost),
-        })
+        Some(Sure::OfNoCommand { unlike_stop })
     }
 }
 
-/// Moonshine is sure of a transcript that is no command.
+/// What Moonshine's transcript says against the grammar's answer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Sure {
-    /// ... and it sounds like no stop phrase either.
-    pub unlike_stop: bool,
+pub enum Sure {
+    /// Moonshine is sure of a transcript that is no command ...
+    OfNoCommand {
+        /// ... and it sounds like no stop phrase either.
+        unlike_stop: bool,
+    },
+    /// The grammar's stop lies amid garbage words, and the transcript is no
+    /// stop and sounds like none.
+    OfNoStop,
 }
 
 /// What the phrase table makes of a decoder's answer (`None`: no command).
@@ -171,15 +190,23 @@ pub fn choose(
         })
     };
     if g == Some(Command::Stop) {
-        if sure.is_some_and(|s| s.unlike_stop) {
-            return vetoed(transcript);
+        match sure {
+            Some(Sure::OfNoCommand { unlike_stop: true }) => return vetoed(transcript),
+            Some(Sure::OfNoStop) => {
+                return with_note(transcript).map(|mut h| {
+                    h.note = h
+                        .note
+                        .map(|n| format!("{n}; pocketsphinx's stop amid garbage words dropped"));
+                    h
+                })
+            }
+            _ => return with_note(grammar),
         }
-        return with_note(grammar);
     }
     if t.is_some() {
         return with_note(transcript);
     }
-    if g.is_some() && sure.is_some() {
+    if g.is_some() && matches!(sure, Some(Sure::OfNoCommand { .. })) {
         return vetoed(transcript);
     }
     match grammar {
@@ -343,7 +370,7 @@ mod tests {
 
     #[test]
     fn a_sure_transcript_vetoes_the_grammars_direction() {
-        let sure = Some(Sure { unlike_stop: false });
+        let sure = Some(Sure::OfNoCommand { unlike_stop: false });
         assert_eq!(
             pick_sure(heard("Turn on the lights."), heard("turn left"), sure),
             None
@@ -359,14 +386,45 @@ mod tests {
     fn a_stop_survives_a_sure_transcript_unless_it_sounds_like_no_stop() {
         let t = || heard("How much does it cost?");
         assert_eq!(
-            pick_sure(t(), heard("stop"), Some(Sure { unlike_stop: false })),
+            pick_sure(
+                t(),
+                heard("stop"),
+                Some(Sure::OfNoCommand { unlike_stop: false })
+            ),
             Some(Command::Stop)
         );
         assert_eq!(
-            pick_sure(t(), heard("stop"), Some(Sure { unlike_stop: true })),
+            pick_sure(
+                t(),
+                heard("stop"),
+                Some(Sure::OfNoCommand { unlike_stop: true })
+            ),
             None
         );
         assert_eq!(pick_sure(t(), heard("stop"), None), Some(Command::Stop));
+    }
+
+    #[test]
+    fn a_grammar_stop_amid_garbage_falls_to_a_transcript_unlike_a_stop() {
+        let garbage_stop = || heard("where very stop like stop very");
+        let dropped = Some(Sure::OfNoStop);
+        assert_eq!(
+            pick_sure(heard("The weather is nice today."), garbage_stop(), dropped),
+            None
+        );
+        // The transcript's own command stands in its place.
+        assert_eq!(
+            pick_sure(heard("Go left."), garbage_stop(), dropped),
+            Some(Command::Left)
+        );
+        // Without the reading, the stop stands as before.
+        assert_eq!(
+            pick_sure(heard("The weather is nice today."), garbage_stop(), None),
+            Some(Command::Stop)
+        );
+        let v = Vocabulary::english();
+        assert_eq!(v.words_outside("where very stop like stop very"), 4);
+        assert_eq!(v.words_outside("okay please stop it now"), 0);
     }
 
     #[test]
