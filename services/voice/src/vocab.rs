@@ -267,6 +267,10 @@ impl Vocabulary {
 
     /// How many words of the transcript are in no phrase and no filler
     /// (in a grammar decoder's answer: its garbage words).
+    #[cfg_attr(
+        not(all(feature = "moonshine", feature = "pocketsphinx")),
+        allow(dead_code)
+    )]
     pub fn words_outside(&self, transcript: &str) -> usize {
         let (words, fillers) = (self.phrase_words(), self.fillers_normalised());
         normalise(transcript)

@@ -114,23 +114,27 @@ impl PairedDecoder {
         let v = self.veto.as_ref()?;
         let h = transcript.as_ref()?;
         let t = command(&self.vocabulary, transcript);
-        let unlike_stop = self
-            .moonshine
-            .stop_cost(&h.text)
-            .is_some_and(|c| c >= v.stop_cost);
+        // The phonetic reading only where a rule below asks for it.
+        let unlike_stop = || {
+            self.moonshine
+                .stop_cost(&h.text)
+                .is_some_and(|c| c >= v.stop_cost)
+        };
         let stop_amid_garbage = v.stop_amid_words.is_some_and(|n| {
             command(&self.vocabulary, grammar) == Some(Command::Stop)
                 && grammar
                     .as_ref()
                     .is_some_and(|g| self.vocabulary.words_outside(&g.text) >= n)
         });
-        if stop_amid_garbage && t != Some(Command::Stop) && unlike_stop {
+        if stop_amid_garbage && t != Some(Command::Stop) && unlike_stop() {
             return Some(Sure::OfNoStop);
         }
         if h.confidence < v.confidence || t.is_some() {
             return None;
         }
-        Some(Sure::OfNoCommand { unlike_stop })
+        Some(Sure::OfNoCommand {
+            unlike_stop: unlike_stop(),
+        })
     }
 }
 
@@ -181,27 +185,22 @@ pub fn choose(
     if t == Some(Command::Stop) {
         return with_note(transcript);
     }
-    let vetoed = |transcript: Option<Heard>| {
+    // The transcript in the grammar's place, and why.
+    let instead = |transcript: Option<Heard>, why: &str| {
         with_note(transcript).map(|mut h| {
-            h.note = h
-                .note
-                .map(|n| format!("{n}; pocketsphinx vetoed: moonshine is sure"));
+            h.note = h.note.map(|n| format!("{n}; {why}"));
             h
         })
     };
+    let vetoed = |transcript| instead(transcript, "pocketsphinx vetoed: moonshine is sure");
     if g == Some(Command::Stop) {
-        match sure {
-            Some(Sure::OfNoCommand { unlike_stop: true }) => return vetoed(transcript),
+        return match sure {
+            Some(Sure::OfNoCommand { unlike_stop: true }) => vetoed(transcript),
             Some(Sure::OfNoStop) => {
-                return with_note(transcript).map(|mut h| {
-                    h.note = h
-                        .note
-                        .map(|n| format!("{n}; pocketsphinx's stop amid garbage words dropped"));
-                    h
-                })
+                instead(transcript, "pocketsphinx's stop amid garbage words dropped")
             }
-            _ => return with_note(grammar),
-        }
+            _ => with_note(grammar),
+        };
     }
     if t.is_some() {
         return with_note(transcript);
