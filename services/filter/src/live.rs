@@ -177,7 +177,8 @@ impl Live {
                     "hint to estimate"
                 );
                 info!(hint = m.hint_id, decoder = m.decoder.as_str().unwrap_or("?"), ?source,
-                    direction = ?m.direction, goal = self.goal_name(), "hint committed");
+                    direction = ?m.direction, position = ?hint.position, heading_deg = hint.heading.to_degrees(),
+                    goal = self.goal_name(), posterior = ?self.filter.posterior(), "hint committed");
                 self.maybe_ask(now_ns);
                 Ok(())
             }

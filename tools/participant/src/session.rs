@@ -14,6 +14,7 @@ use hint_sim::participant::ParticipantTask;
 use hint_sim::{LabScene, Observation, Participant, Recognizer, SimConfig, Strategy, Word};
 use nalgebra::Vector2;
 use serde::Serialize;
+use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 use tracing::info;
 
@@ -80,7 +81,25 @@ struct Lane {
     estimates: TopicSubscriber<Estimate>,
     impulses: TopicPublisher<Impulse>,
     pose: Option<Pose>,
+    /// The poses looked at over the last few seconds, with the session time
+    /// of the look: a word is said in the frame of the pose seen then.
+    seen: VecDeque<(f64, Pose)>,
     estimate: Option<Estimate>,
+}
+
+impl Lane {
+    /// How long `seen` reaches back (s): past the recognizer's delay.
+    const SEEN_S: f64 = 5.0;
+
+    /// The pose last looked at by time `t`, else the oldest one kept.
+    fn pose_seen_at(&self, t: f64) -> Option<Pose> {
+        self.seen
+            .iter()
+            .rev()
+            .find(|(at, _)| *at <= t)
+            .or(self.seen.front())
+            .map(|(_, p)| *p)
+    }
 }
 
 pub struct Session {
@@ -133,6 +152,7 @@ impl Session {
                 impulses: bus.publisher_for(&topics::SIM_IMPULSE, &id)?,
                 id,
                 pose: None,
+                seen: VecDeque::new(),
                 estimate: None,
             });
         }
@@ -163,16 +183,24 @@ impl Session {
         if self.bus.node().wait(TICK).is_err() {
             return Ok(false);
         }
+        let now = self.now();
         for lane in &mut self.lanes {
             if let Some(p) = lane.poses.latest()? {
                 lane.pose = Some(p);
+                lane.seen.push_back((now, p));
+                while lane
+                    .seen
+                    .front()
+                    .is_some_and(|(at, _)| now - at > Lane::SEEN_S)
+                {
+                    lane.seen.pop_front();
+                }
             }
             if let Some(e) = lane.estimates.latest()? {
                 lane.estimate = Some(e);
             }
         }
         self.bus.maintain();
-        let now = self.now();
         if let Some(hand) = self.hand.as_mut() {
             hand.tick(now);
         }
@@ -215,8 +243,8 @@ impl Session {
         Ok(true)
     }
 
-    fn say(&mut self, lane: usize, word: Word) -> Result<()> {
-        let Some(p) = self.lanes[lane].pose else {
+    fn say(&mut self, lane: usize, word: Word, said_at: f64) -> Result<()> {
+        let Some(p) = self.lanes[lane].pose_seen_at(said_at) else {
             return Ok(());
         };
         let d = word.command_direction();
@@ -366,7 +394,7 @@ impl Session {
                             .impulses
                             .publish(Impulse::new([delta_v.x, delta_v.y]))?;
                     }
-                    Deed::Say(word) => self.say(lane, word)?,
+                    Deed::Say { word, said_at } => self.say(lane, word, said_at)?,
                     Deed::Point(direction) => {
                         let now = self.now();
                         let hand = self.hand.as_mut().ok_or_else(|| {

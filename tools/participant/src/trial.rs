@@ -11,8 +11,12 @@ use nalgebra::Vector2;
 pub enum Deed {
     /// Shove the blimp by this velocity change (world frame, m/s).
     Shove(Vector2<f64>),
-    /// Publish this word (already through the recognizer) as a hint.
-    Say(Word),
+    /// Publish this word (already through the recognizer) as a hint, in the
+    /// frame of the pose the person saw when saying it (`said_at`, the
+    /// observation's time): hint-voice too stamps a cue with the pose at
+    /// the utterance, not at its decoding, and a blimp at rest may turn a
+    /// quarter turn in the recognizer's second.
+    Say { word: Word, said_at: f64 },
     /// Hold a hand up to the camera pointing this way (world frame).
     Point(Vector2<f64>),
 }
@@ -66,11 +70,18 @@ impl RestWatch {
     }
 }
 
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    heard_at: f64,
+    said_at: f64,
+    word: Word,
+}
+
 pub struct TrialRun {
     person: Person,
     recognizer: Recognizer,
-    /// A word said, decoded by the recognizer at the given time.
-    pending: Option<(f64, Word)>,
+    /// A word said at `said_at`, decoded by the recognizer at `heard_at`.
+    pending: Option<Pending>,
     target: usize,
     target_position: Vector2<f64>,
     reach_m: f64,
@@ -107,15 +118,22 @@ impl TrialRun {
             Some(Action::Push { delta_v }) => deeds.push(Deed::Shove(delta_v)),
             Some(Action::Say(word)) => {
                 let heard = self.recognizer.decode(word);
-                self.pending = Some((t + self.recognizer.latency(), heard));
+                self.pending = Some(Pending {
+                    heard_at: t + self.recognizer.latency(),
+                    said_at: t,
+                    word: heard,
+                });
             }
             // The camera and hint-gesture are real: no model of their delay.
             Some(Action::Point { direction }) => deeds.push(Deed::Point(direction)),
             None => {}
         }
-        if let Some((at, word)) = self.pending {
-            if t >= at {
-                deeds.push(Deed::Say(word));
+        if let Some(p) = self.pending {
+            if t >= p.heard_at {
+                deeds.push(Deed::Say {
+                    word: p.word,
+                    said_at: p.said_at,
+                });
                 self.pending = None;
             }
         }
@@ -236,6 +254,13 @@ mod tests {
         let said_at = said_at.expect("a word within 4 s");
         // Decided after 0.5–1.1 s of reaction, heard 1 s later.
         assert!((1.5..=2.15).contains(&said_at), "{said_at}");
-        assert!(matches!(deeds[0], Deed::Say(_)));
+        let Deed::Say {
+            said_at: spoken, ..
+        } = deeds[0]
+        else {
+            panic!("a word, not {:?}", deeds[0]);
+        };
+        // The frame is the pose the person saw when speaking, a second before.
+        assert!((said_at - spoken - 1.0).abs() < 0.021, "{said_at} {spoken}");
     }
 }
