@@ -83,6 +83,9 @@ struct PendingHint {
     cue: usize,
     decode_at: f64,
     word: Word,
+    /// The mocap pose when the word was said: the frame the person judged
+    /// it in, as hint-voice stamps a cue with the pose at the utterance.
+    said_from: MocapSample,
 }
 
 /// A pointing hand, read by the camera as `read` (world frame) once held.
@@ -294,6 +297,7 @@ impl World {
                         cue: cues.len() - 1,
                         decode_at: t + recognizer.latency(),
                         word,
+                        said_from: *pose,
                     });
                 }
                 Some(Action::Point { direction }) => {
@@ -360,23 +364,26 @@ impl World {
                     questions.consider(t, filter);
                 }
             }
-            // A word at its decode time; a pointing hand once held, as
-            // hint-gesture sends it: in the command frame of the pose then.
-            let heard = hint
-                .take_if(|h| t >= h.decode_at)
-                .map(|h| (h.cue, h.word.command_direction(), HintSource::Voice));
+            // A word at its decode time, in the frame of the pose it was
+            // said from; a pointing hand once held, as hint-gesture sends
+            // it: in the command frame of the pose then.
+            let heard = hint.take_if(|h| t >= h.decode_at).map(|h| {
+                let d = h.word.command_direction();
+                (h.cue, d, h.said_from, HintSource::Voice)
+            });
             let seen = point.take_if(|p| t >= p.read_at).map(|p| {
                 let d = hint_intent::frames::world_to_command(p.read, pose.heading);
-                (p.cue, d, HintSource::Gesture)
+                (p.cue, d, *pose, HintSource::Gesture)
             });
-            for (cue, direction, source) in heard.into_iter().chain(seen) {
+            for (cue, direction, from, source) in heard.into_iter().chain(seen) {
                 filter.direction(&DirectionalHint {
                     direction,
-                    position: pose.position,
-                    heading: pose.heading,
+                    position: from.position,
+                    heading: from.heading,
                     source,
                 })?;
                 *commitments += 1;
+                cues[cue].read_in = Some(record::pose_record(&from));
                 cues[cue].commit(pose, filter);
                 questions.consider(t, filter);
             }

@@ -70,6 +70,10 @@ pub struct CueRecord {
     pub t_committed: Option<f64>,
     /// Mocap pose at that time: x, y, heading (degrees).
     pub pose_at_commit: Option<[f64; 3]>,
+    /// The pose a directional cue was read in, x, y, heading (degrees): a
+    /// word's when it was said, a pointing hand's when it was read.
+    #[serde(default)]
+    pub read_in: Option<[f64; 3]>,
     pub committed_goal: Option<usize>,
     pub committed_shape: Option<ShapeRecord>,
     /// P(goal) after the cue.
@@ -84,6 +88,7 @@ impl CueRecord {
             cue,
             t_committed: None,
             pose_at_commit: None,
+            read_in: None,
             committed_goal: None,
             committed_shape: None,
             posterior: Vec::new(),
@@ -94,12 +99,17 @@ impl CueRecord {
     pub(super) fn commit(&mut self, pose: &MocapSample, filter: &IntentFilter) {
         let e = filter.committed();
         self.t_committed = Some(pose.t);
-        self.pose_at_commit = Some([pose.position.x, pose.position.y, pose.heading.to_degrees()]);
+        self.pose_at_commit = Some(pose_record(pose));
         self.committed_goal = Some(e.goal);
         self.committed_shape = Some(e.shape.into());
         self.posterior = filter.posterior().to_vec();
         self.varsigma = Some(filter.varsigma());
     }
+}
+
+/// x, y, heading (degrees).
+pub(super) fn pose_record(pose: &MocapSample) -> [f64; 3] {
+    [pose.position.x, pose.position.y, pose.heading.to_degrees()]
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

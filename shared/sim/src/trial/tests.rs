@@ -74,6 +74,42 @@ fn a_word_is_applied_at_its_decode_time() {
 }
 
 #[test]
+fn a_word_is_read_in_the_pose_it_was_said_from_and_a_hand_in_the_pose_then() {
+    // After the push the blimp flies: a word said in flight reaches the
+    // filter a decode latency later, read in the frame of where the person
+    // saw it (hint-voice stamps the pose at the utterance), while a pointing
+    // hand is turned into the frame of the pose when it is read.
+    let (mut words, mut hands) = (0, 0);
+    for seed in 0..12 {
+        for strategy in [Strategy::Combined, Strategy::PushPoint] {
+            let mut s = setup(strategy, 1, seed);
+            // A coarse push that often misses, so that words and hands follow.
+            s.sim.participant.coarse_push_sd_deg = 60.0;
+            let r = run_trial(&s).unwrap();
+            for c in r.cues.iter().skip(1) {
+                let (Some(read), Some(then)) = (c.read_in, c.pose_at_commit) else {
+                    continue;
+                };
+                let moved = (read[0] - then[0]).hypot(read[1] - then[1]);
+                match c.cue {
+                    CueKind::Say { .. } => {
+                        words += 1;
+                        assert!(moved > 0.0, "a word read in the pose at decoding: {c:?}");
+                    }
+                    CueKind::Point { .. } => {
+                        hands += 1;
+                        assert_eq!(read, then, "{c:?}");
+                    }
+                    _ => panic!("only directional cues are read in a pose: {c:?}"),
+                }
+            }
+            assert!(r.cues[0].read_in.is_none(), "a push is read in no pose");
+        }
+    }
+    assert!(words > 0 && hands > 0, "{words} words, {hands} hands");
+}
+
+#[test]
 fn the_same_seed_gives_the_same_trial() {
     let a = run_trial(&setup(Strategy::Combined, 3, 11)).unwrap();
     let b = run_trial(&setup(Strategy::Combined, 3, 11)).unwrap();
