@@ -55,6 +55,14 @@ commands_more=(
   "left|a little to the left" "right|right a bit" "left|slightly left" "straight|go forwards"
   "back|back up" "back|turn around" "stop|hey, stop"
 )
+# How people ask (2026-12-25, later still, after the clips above): a request,
+# a carrier verb with "to the", an amount after the word; and command words
+# after the new fillers, used otherwise. Both halves, every voice.
+commands_asked=(
+  "left|can you go left" "right|move to the right" "back|could you go back please"
+  "straight|just go straight" "left|go left a little" "right|turn to your right"
+)
+near_asked=("you left the door open" "can you tell me the way back")
 # Command words used otherwise: in both halves (they are the named hazards).
 near_misses=(
   "all right then" "I left my keys" "where is it going" "okay" "turn on the lights"
@@ -149,6 +157,16 @@ n_job=$n_first cond_shift=0
     for ph in "${commands_more[@]}"; do job eval en "$v" command "${ph%%|*}" "${ph#*|}"; done
   done
 } >"$out/jobs/more.tsv"
+{
+  for h in dev eval; do
+    local_voices=()
+    if [ "$h" = dev ]; then local_voices=("${voices_dev[@]}" "${accents_dev[@]}"); else local_voices=("${voices_eval[@]}"); fi
+    for v in "${local_voices[@]}"; do
+      for ph in "${commands_asked[@]}"; do job "$h" en "$v" command "${ph%%|*}" "${ph#*|}"; done
+      for ph in "${near_asked[@]}"; do job "$h" en "$v" near-miss none "$ph"; done
+    done
+  done
+} >>"$out/jobs/more.tsv"
 keep() { awk -F'\t' -v h="$half" 'h == "both" || $2 == h' "$@"; }
 keep "$out/jobs/first.tsv" >"$out/jobs/talkers.tsv"
 keep "$out/jobs/first.tsv" "$out/jobs/more.tsv" >"$out/jobs/all.tsv"

@@ -136,6 +136,17 @@ const ENGLISH: &[(Command, &[&str])] = &[
             "a little to the left",
             "left a bit",
             "slightly left",
+            "move to the left",
+            "turn to the left",
+            "move to your left",
+            "turn to your left",
+            "go left a bit",
+            "go left a little",
+            "left a little",
+            "a little bit left",
+            "a little bit to the left",
+            "go a bit left",
+            "go a little left",
         ],
     ),
     (
@@ -154,6 +165,17 @@ const ENGLISH: &[(Command, &[&str])] = &[
             "a little to the right",
             "right a bit",
             "slightly right",
+            "move to the right",
+            "turn to the right",
+            "move to your right",
+            "turn to your right",
+            "go right a bit",
+            "go right a little",
+            "right a little",
+            "a little bit right",
+            "a little bit to the right",
+            "go a bit right",
+            "go a little right",
         ],
     ),
     (
@@ -169,6 +191,10 @@ const ENGLISH: &[(Command, &[&str])] = &[
             "move forward",
             "forwards",
             "go forwards",
+            "go straight ahead",
+            "go straight on",
+            "move ahead",
+            "keep going forward",
         ],
     ),
     (
@@ -187,6 +213,11 @@ const ENGLISH: &[(Command, &[&str])] = &[
             "back up",
             // The hint is a direction in the heading frame: the way back.
             "turn around",
+            "move backwards",
+            "go back a bit",
+            "back a bit",
+            "a little back",
+            "reverse",
         ],
     ),
     (Command::Stop, &["stop", "stop it"]),
@@ -197,10 +228,12 @@ impl Vocabulary {
     pub fn english() -> Self {
         Self {
             language: "en".into(),
-            fillers: ["please", "okay", "now"]
-                .iter()
-                .map(|w| w.to_string())
-                .collect(),
+            fillers: [
+                "please", "okay", "now", "can", "could", "would", "you", "just", "hey", "no",
+            ]
+            .iter()
+            .map(|w| w.to_string())
+            .collect(),
             commands: ENGLISH
                 .iter()
                 .map(|(c, ps)| (*c, ps.iter().map(|p| p.to_string()).collect()))

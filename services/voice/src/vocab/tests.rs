@@ -52,6 +52,33 @@ fn carrier_phrases_politeness_and_repetition_are_commands() {
     ] {
         assert_eq!(v.classify(said), Ok(meant), "{said}");
     }
+    // Asking, not ordering; a carrier verb with "to the"; the amount after.
+    for (said, meant) in [
+        ("can you go left", Command::Left),
+        ("could you go back please", Command::Back),
+        ("hey, just go straight", Command::Straight),
+        ("move to the right", Command::Right),
+        ("turn to your left", Command::Left),
+        ("go left a little", Command::Left),
+        ("no, right", Command::Right),
+        ("would you move ahead", Command::Straight),
+    ] {
+        assert_eq!(v.classify(said), Ok(meant), "{said}");
+    }
+    // The fillers make no command of a sentence that uses the words otherwise.
+    assert_eq!(
+        v.classify("you left the door open"),
+        Err(NotACommand::OutOfPlace("left".into()))
+    );
+    assert_eq!(
+        v.classify("can you tell me the way back"),
+        Err(NotACommand::OutOfPlace("back".into()))
+    );
+    assert_eq!(
+        v.classify("go right, no, left"),
+        Err(NotACommand::Ambiguous(Command::Right, Command::Left))
+    );
+    assert_eq!(v.classify("no, no"), Err(NotACommand::NoCommandWord));
     // "Turn" is no command by itself (it turns left, right or around).
     assert_eq!(
         v.classify("turn on the lights"),
