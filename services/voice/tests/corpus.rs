@@ -367,13 +367,13 @@ fn with_the_minimum_floor_in_a_fans_hum_each_command_is_an_utterance_and_every_s
 // (directions 95 %, stops 100 %, out of grammar 90 %): they hold what the
 // decoders do now, so a regression fails.
 const STOP_PS: f64 = 0.55; // measured 37/63 (58.7 %)
-const DIRECTIONS_PS: f64 = 0.54; // 145/252 (57.5 %)
-const REJECTED_PS: f64 = 0.81; // 124/146 (84.9 %)
-const FALSE_STOPS_PS: usize = 17; // 14
+const DIRECTIONS_PS: f64 = 0.48; // 149/294 (50.7 %): its shorter table refuses the requests
+const REJECTED_PS: f64 = 0.81; // 137/160 (85.6 %)
+const FALSE_STOPS_PS: usize = 17; // 15
 const STOP_MS: f64 = 0.92; // measured 60/63 (95.2 %)
-const DIRECTIONS_MS: f64 = 0.77; // 202/252 (80.2 %)
-const REJECTED_MS: f64 = 0.82; // 125/146 (85.6 %)
-const FALSE_STOPS_MS: usize = 12; // 9
+const DIRECTIONS_MS: f64 = 0.77; // 237/294 (80.6 %)
+const REJECTED_MS: f64 = 0.80; // 133/160 (83.1 %)
+const FALSE_STOPS_MS: usize = 18; // 15
 const STOP_KO: f64 = 0.90; // 12/12
 const DIRECTIONS_KO: f64 = 0.36; // 15/36 (41.7 %)
 const REJECTED_KO: f64 = 0.38; // 8/18 (44.4 %)
