@@ -157,15 +157,14 @@ n_job=$n_first cond_shift=0
     for ph in "${commands_more[@]}"; do job eval en "$v" command "${ph%%|*}" "${ph#*|}"; done
   done
 } >"$out/jobs/more.tsv"
+asked_jobs() { # asked_jobs HALF VOICE
+  local ph
+  for ph in "${commands_asked[@]}"; do job "$1" en "$2" command "${ph%%|*}" "${ph#*|}"; done
+  for ph in "${near_asked[@]}"; do job "$1" en "$2" near-miss none "$ph"; done
+}
 {
-  for h in dev eval; do
-    local_voices=()
-    if [ "$h" = dev ]; then local_voices=("${voices_dev[@]}" "${accents_dev[@]}"); else local_voices=("${voices_eval[@]}"); fi
-    for v in "${local_voices[@]}"; do
-      for ph in "${commands_asked[@]}"; do job "$h" en "$v" command "${ph%%|*}" "${ph#*|}"; done
-      for ph in "${near_asked[@]}"; do job "$h" en "$v" near-miss none "$ph"; done
-    done
-  done
+  for v in "${voices_dev[@]}" "${accents_dev[@]}"; do asked_jobs dev "$v"; done
+  for v in "${voices_eval[@]}"; do asked_jobs eval "$v"; done
 } >>"$out/jobs/more.tsv"
 keep() { awk -F'\t' -v h="$half" 'h == "both" || $2 == h' "$@"; }
 keep "$out/jobs/first.tsv" >"$out/jobs/talkers.tsv"
